@@ -1,0 +1,316 @@
+"""The time step: pair forces, per-particle gather + walls + leapfrog integration, and the
+loop that advances many steps with neighbour-list rebuilds and stability checks.
+
+Scheme (leapfrog / kick-drift): velocities live at half steps. Each step computes contact
+forces from x_n and v_{n-1/2}, then v_{n+1/2} = v_{n-1/2} + dt F/m and x_{n+1} = x_n + dt
+v_{n+1/2}; the same for the angular velocity (spheres need no orientation).
+
+Pair forces are written per pair (``pf``, ``pti``, ``ptj``, ``pm``) and summed per particle
+in a fixed order, so results are bitwise identical for any number of threads.
+"""
+
+import math
+
+import numpy as np
+from numba import literally, njit, prange
+
+from .contact import clear_history, contact_law, in_contact
+from .ids import (PARALLEL, CDT, EPSD, NONFINITE, OK, OVERLAP, RELATIVE, SHIFT_COHESION, SHIFT_DAMPING,
+                  SHIFT_NORMAL, SHIFT_ROLLING, SHIFT_TANGENTIAL, SHIFT_WALLS, W_KIND, W_MAT,
+                  WALL_PLANE, WALL_REVOLVED)
+from .neighbours import build_pairs, carry_history, reverse_index
+from .walls import plane_distance, revolved_distance
+
+
+@njit(cache=True)
+def decode(code):
+    """(normal, damping, tangential, cohesion, rolling, wall mask) from a specialisation code."""
+    return ((code >> SHIFT_NORMAL) & 3, (code >> SHIFT_DAMPING) & 3,
+            (code >> SHIFT_TANGENTIAL) & 3, (code >> SHIFT_COHESION) & 3,
+            (code >> SHIFT_ROLLING) & 3, (code >> SHIFT_WALLS) & 3)
+
+
+@njit(cache=True, parallel=PARALLEL)
+def pair_forces(x, v, w, r, m, inertia, mat, params, pi, pj, hist, active,
+                pf, pti, ptj, pm, dt, nchunks, code):
+    """Contact forces of every listed pair; returns the largest overlap / smaller radius.
+    ``code`` is the literal specialisation code (:func:`dem.kernels.ids.encode`)."""
+    npair = pj.shape[0]
+    worst = np.zeros(nchunks)
+    for c in prange(nchunks):
+        normal_model, damping_model, tangential_model, cohesion_model, rolling_model, _ = \
+            decode(code)
+        omax = 0.0
+        for k in range(c * npair // nchunks, (c + 1) * npair // nchunks):
+            i = pi[k]
+            j = pj[k]
+            dx = x[i, 0] - x[j, 0]
+            dy = x[i, 1] - x[j, 1]
+            dz = x[i, 2] - x[j, 2]
+            dist = math.sqrt(dx * dx + dy * dy + dz * dz)
+            rsum = r[i] + r[j]
+            delta = rsum - dist
+            rstar = r[i] * r[j] / rsum
+            prm = params[mat[i], mat[j]]
+            if not in_contact(delta, active[k], rstar, prm, cohesion_model):
+                if active[k]:
+                    active[k] = 0
+                    clear_history(hist, k)
+                continue
+            active[k] = 1
+            nx = dx / dist
+            ny = dy / dist
+            nz = dz / dist
+            ri = r[i] - 0.5 * delta  # centre-to-contact-point arms
+            rj = r[j] - 0.5 * delta
+            sx = ri * w[i, 0] + rj * w[j, 0]
+            sy = ri * w[i, 1] + rj * w[j, 1]
+            sz = ri * w[i, 2] + rj * w[j, 2]
+            vx = v[i, 0] - v[j, 0] - (sy * nz - sz * ny)
+            vy = v[i, 1] - v[j, 1] - (sz * nx - sx * nz)
+            vz = v[i, 2] - v[j, 2] - (sx * ny - sy * nx)
+            mstar = m[i] * m[j] / (m[i] + m[j])
+            irot = 0.0
+            if rolling_model == RELATIVE:
+                irot = inertia[i] * inertia[j] / (inertia[i] + inertia[j])
+            elif rolling_model == EPSD:
+                # Ai et al. 2011: rolling inertia about the contact point
+                ii = inertia[i] + m[i] * r[i] * r[i]
+                ij = inertia[j] + m[j] * r[j] * r[j]
+                irot = ii * ij / (ii + ij)
+            fx, fy, fz, cx, cy, cz, mx, my, mz, fmu = contact_law(
+                nx, ny, nz, delta, rstar, mstar, irot, vx, vy, vz,
+                w[i, 0] - w[j, 0], w[i, 1] - w[j, 1], w[i, 2] - w[j, 2],
+                hist, k, prm, dt, normal_model, damping_model, tangential_model,
+                cohesion_model, rolling_model)
+            pf[k, 0] = fx
+            pf[k, 1] = fy
+            pf[k, 2] = fz
+            pti[k, 0] = -ri * cx + mx
+            pti[k, 1] = -ri * cy + my
+            pti[k, 2] = -ri * cz + mz
+            ptj[k, 0] = -rj * cx - mx
+            ptj[k, 1] = -rj * cy - my
+            ptj[k, 2] = -rj * cz - mz
+            if rolling_model == CDT:
+                pm[k, 0] = fmu * ri
+                pm[k, 1] = fmu * rj
+            o = delta / min(r[i], r[j])
+            if o > omax:
+                omax = o
+        worst[c] = omax
+    return worst.max()
+
+
+@njit(cache=True, parallel=PARALLEL)
+def integrate(x, v, w, r, m, inertia, mat, params, walls, whist, wactive,
+              row, rev_row, rev, active, pf, pti, ptj, pm, gravity, dt, x_ref, nchunks, code):
+    """Sum forces per particle, add gravity and walls, advance one leapfrog step.
+
+    Returns (largest squared displacement since ``x_ref`` [m^2], largest wall overlap /
+    radius, whether any value became non-finite).
+    """
+    n = x.shape[0]
+    nwall = walls.shape[0]
+    disp = np.zeros(nchunks)
+    worst = np.zeros(nchunks)
+    bad = np.zeros(nchunks, dtype=np.uint8)
+    for c in prange(nchunks):
+        normal_model, damping_model, tangential_model, cohesion_model, rolling_model, \
+            wall_mask = decode(code)
+        dmax = 0.0
+        omax = 0.0
+        for p in range(c * n // nchunks, (c + 1) * n // nchunks):
+            fx = m[p] * gravity[0]
+            fy = m[p] * gravity[1]
+            fz = m[p] * gravity[2]
+            tx = 0.0
+            ty = 0.0
+            tz = 0.0
+            mroll = 0.0
+            for k in range(row[p], row[p + 1]):
+                if active[k]:
+                    fx += pf[k, 0]
+                    fy += pf[k, 1]
+                    fz += pf[k, 2]
+                    tx += pti[k, 0]
+                    ty += pti[k, 1]
+                    tz += pti[k, 2]
+                    if rolling_model == CDT:
+                        mroll += pm[k, 0]
+            for q in range(rev_row[p], rev_row[p + 1]):
+                k = rev[q]
+                if active[k]:
+                    fx -= pf[k, 0]
+                    fy -= pf[k, 1]
+                    fz -= pf[k, 2]
+                    tx += ptj[k, 0]
+                    ty += ptj[k, 1]
+                    tz += ptj[k, 2]
+                    if rolling_model == CDT:
+                        mroll += pm[k, 1]
+            if wall_mask != 0:
+                for wi in range(nwall):
+                    # only the wall kinds in the (literal) mask are compiled in
+                    if walls[wi, W_KIND] == WALL_PLANE:
+                        if not (wall_mask & WALL_PLANE):
+                            continue
+                        dist, nx, ny, nz = plane_distance(walls, wi, x[p, 0], x[p, 1], x[p, 2])
+                    else:
+                        if not (wall_mask & WALL_REVOLVED):
+                            continue
+                        dist, nx, ny, nz = revolved_distance(walls, wi, x[p, 0], x[p, 1],
+                                                             x[p, 2])
+                    delta = r[p] - dist
+                    prm = params[mat[p], int(walls[wi, W_MAT])]
+                    hw = whist[p]
+                    if not in_contact(delta, wactive[p, wi], r[p], prm, cohesion_model):
+                        if wactive[p, wi]:
+                            wactive[p, wi] = 0
+                            clear_history(hw, wi)
+                        continue
+                    wactive[p, wi] = 1
+                    ri = r[p] - 0.5 * delta
+                    vx = v[p, 0] - ri * (w[p, 1] * nz - w[p, 2] * ny)
+                    vy = v[p, 1] - ri * (w[p, 2] * nx - w[p, 0] * nz)
+                    vz = v[p, 2] - ri * (w[p, 0] * ny - w[p, 1] * nx)
+                    irot = inertia[p]
+                    if rolling_model == EPSD:
+                        irot = inertia[p] + m[p] * r[p] * r[p]
+                    wfx, wfy, wfz, cx, cy, cz, mx, my, mz, fmu = contact_law(
+                        nx, ny, nz, delta, r[p], m[p], irot, vx, vy, vz,
+                        w[p, 0], w[p, 1], w[p, 2], hw, wi, prm, dt,
+                        normal_model, damping_model, tangential_model, cohesion_model,
+                        rolling_model)
+                    fx += wfx
+                    fy += wfy
+                    fz += wfz
+                    tx += -ri * cx + mx
+                    ty += -ri * cy + my
+                    tz += -ri * cz + mz
+                    if rolling_model == CDT:
+                        mroll += fmu * ri
+                    o = delta / r[p]
+                    if o > omax:
+                        omax = o
+            # --- leapfrog update
+            h = dt / m[p]
+            v[p, 0] += h * fx
+            v[p, 1] += h * fy
+            v[p, 2] += h * fz
+            wx0 = w[p, 0]
+            wy0 = w[p, 1]
+            wz0 = w[p, 2]
+            g = dt / inertia[p]
+            w[p, 0] += g * tx
+            w[p, 1] += g * ty
+            w[p, 2] += g * tz
+            if rolling_model == CDT and mroll > 0.0:
+                # eq. 20 against the spin the torque was computed for; never reverses it
+                w0 = math.sqrt(wx0 * wx0 + wy0 * wy0 + wz0 * wz0)
+                if w0 > 0.0:
+                    ux = wx0 / w0
+                    uy = wy0 / w0
+                    uz = wz0 / w0
+                    along = w[p, 0] * ux + w[p, 1] * uy + w[p, 2] * uz
+                    dw = min(g * mroll, max(along, 0.0))
+                    w[p, 0] -= dw * ux
+                    w[p, 1] -= dw * uy
+                    w[p, 2] -= dw * uz
+            x[p, 0] += dt * v[p, 0]
+            x[p, 1] += dt * v[p, 1]
+            x[p, 2] += dt * v[p, 2]
+            ddx = x[p, 0] - x_ref[p, 0]
+            ddy = x[p, 1] - x_ref[p, 1]
+            ddz = x[p, 2] - x_ref[p, 2]
+            d2 = ddx * ddx + ddy * ddy + ddz * ddz
+            if not (d2 < 1e300 and abs(w[p, 0]) + abs(w[p, 1]) + abs(w[p, 2]) < 1e300 and
+                    abs(v[p, 0]) + abs(v[p, 1]) + abs(v[p, 2]) < 1e300):
+                bad[c] = 1
+            if d2 > dmax:
+                dmax = d2
+        disp[c] = dmax
+        worst[c] = omax
+    return disp.max(), worst.max(), bad.max() > 0
+
+
+@njit(cache=True)
+def rebuild(x, r, reach, lo, cell, dims, row, pj, hist, active):
+    """New pair list for positions x, carrying history over from the old list."""
+    nrow, npj = build_pairs(x, r, reach, lo, cell, dims)
+    n = x.shape[0]
+    npi = np.empty(npj.shape[0], dtype=np.int64)
+    for i in range(n):
+        for k in range(nrow[i], nrow[i + 1]):
+            npi[k] = i
+    nhist = np.zeros((npj.shape[0], hist.shape[1]))
+    nact = np.zeros(npj.shape[0], dtype=np.uint8)
+    carry_history(row, pj, hist, active, nrow, npj, nhist, nact)
+    rev_row, rev = reverse_index(nrow, npj, n)
+    return nrow, npj, npi, rev_row, rev, nhist, nact
+
+
+@njit(cache=True)
+def advance(n_steps, x, v, w, r, m, inertia, mat, params, walls, whist, wactive,
+            row, pj, pi, rev_row, rev, hist, active, x_ref,
+            gravity, dt, reach, trigger2, lo, cell, dims, max_overlap, nchunks,
+            code, force_rebuild):
+    """Advance up to ``n_steps`` steps. Rebuilds the pair list when a particle has moved more
+    than sqrt(trigger2) since the last build. Stops early on a stability violation.
+
+    Returns (steps done, status, worst value, rebuild count, and the pair-list arrays).
+    """
+    npair = pj.shape[0]
+    cdt = decode(code)[4] == CDT
+    pf = np.zeros((npair, 3))
+    pti = np.zeros((npair, 3))
+    ptj = np.zeros((npair, 3))
+    pm = np.zeros((npair if cdt else 1, 2))
+    rebuilds = 0
+    need = force_rebuild
+    status = OK
+    value = 0.0
+    done = 0
+    for s in range(n_steps):
+        if need:
+            row, pj, pi, rev_row, rev, hist, active = rebuild(
+                x, r, reach, lo, cell, dims, row, pj, hist, active)
+            for q in range(x.shape[0]):
+                for d in range(3):
+                    x_ref[q, d] = x[q, d]
+            npair = pj.shape[0]
+            pf = np.zeros((npair, 3))
+            pti = np.zeros((npair, 3))
+            ptj = np.zeros((npair, 3))
+            pm = np.zeros((npair if cdt else 1, 2))
+            rebuilds += 1
+        over = pair_forces(x, v, w, r, m, inertia, mat, params, pi, pj, hist, active,
+                           pf, pti, ptj, pm, dt, nchunks, code)
+        disp2, wover, bad = integrate(
+            x, v, w, r, m, inertia, mat, params, walls, whist, wactive, row, rev_row, rev,
+            active, pf, pti, ptj, pm, gravity, dt, x_ref, nchunks, code)
+        done = s + 1
+        if bad:
+            status = NONFINITE
+            break
+        worst = max(over, wover)
+        if worst > max_overlap:
+            status = OVERLAP
+            value = worst
+            break
+        need = disp2 > trigger2
+    return done, status, value, rebuilds, need, row, pj, pi, rev_row, rev, hist, active
+
+
+@njit(cache=True)
+def advance_specialised(n_steps, x, v, w, r, m, inertia, mat, params, walls, whist, wactive,
+                        row, pj, pi, rev_row, rev, hist, active, x_ref,
+                        gravity, dt, reach, trigger2, lo, cell, dims, max_overlap, nchunks,
+                        code, force_rebuild):
+    """:func:`advance` compiled for one combination of sub-models and wall kinds: ``code``
+    (:func:`dem.kernels.ids.encode`) becomes a compile-time literal, so the code of every
+    unused sub-model and wall kind is left out of the machine code."""
+    return advance(n_steps, x, v, w, r, m, inertia, mat, params, walls, whist, wactive,
+                   row, pj, pi, rev_row, rev, hist, active, x_ref,
+                   gravity, dt, reach, trigger2, lo, cell, dims, max_overlap, nchunks,
+                   literally(code), force_rebuild)

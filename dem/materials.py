@@ -1,0 +1,194 @@
+"""Materials, per-pair interaction coefficients and the mixing rules (SPEC section 2).
+
+A :class:`Material` holds bulk properties (E, nu, density); an :class:`Interaction` holds the
+coefficients of one material pair (mu_s, mu_r, c_res, w_jkr), which may differ per pair as in
+the paper's Tables 2-3. :class:`MaterialSet` checks that every pair in use is defined (an
+undefined pair is an error, not a default) and derives the pair parameter table of the kernels.
+"""
+
+import math
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from .errors import DemInputError
+from .kernels import ids
+from .units import check_range, to_si
+
+
+@dataclass(frozen=True)
+class Material:
+    """A solid material.
+
+    Parameters
+    ----------
+    name : str
+    youngs_modulus : float or pint quantity
+        Young's modulus E [Pa] as used in the simulation (see :meth:`scaled`).
+    poisson_ratio : float
+        nu, with -1 < nu < 0.5.
+    density : float or pint quantity
+        Solid density [kg/m^3].
+    """
+
+    name: str
+    youngs_modulus: float
+    poisson_ratio: float
+    density: float
+
+    def __post_init__(self):
+        e = to_si(self.youngs_modulus, "Pa", f"{self.name}.youngs_modulus")
+        rho = to_si(self.density, "kg/m^3", f"{self.name}.density")
+        nu = to_si(self.poisson_ratio, "", f"{self.name}.poisson_ratio")
+        check_range(e, f"{self.name}.youngs_modulus [Pa]", 0.0, low_open=True)
+        check_range(nu, f"{self.name}.poisson_ratio", -1.0, 0.5, low_open=True, high_open=True)
+        check_range(rho, f"{self.name}.density [kg/m^3]", 0.0, low_open=True)
+        object.__setattr__(self, "youngs_modulus", e)
+        object.__setattr__(self, "poisson_ratio", nu)
+        object.__setattr__(self, "density", rho)
+
+    @property
+    def shear_modulus(self):
+        """G = E / (2 (1 + nu)) [Pa] (eq. 15)."""
+        return self.youngs_modulus / (2.0 * (1.0 + self.poisson_ratio))
+
+    def scaled(self, e_scale):
+        """This material with E multiplied by ``e_scale`` (E_sim = s E_real, 0 < s <= 1)."""
+        check_range(e_scale, "e_scale", 0.0, 1.0, low_open=True)
+        return replace(self, youngs_modulus=self.youngs_modulus * e_scale)
+
+
+@dataclass(frozen=True)
+class Interaction:
+    """Contact coefficients of one material pair.
+
+    Parameters
+    ----------
+    mu_s : sliding friction coefficient (>= 0).
+    mu_r : rolling friction coefficient (>= 0).
+    c_res : coefficient of restitution, 0 < c_res <= 1 (1 means no damping).
+    w_jkr : JKR surface energy gamma [J/m^2] (>= 0); the work of adhesion is 2 gamma and the
+        load-controlled pull-off force 3 pi gamma r*.
+    rolling_damping : viscous damping ratio eta_r of the EPSD rolling model (0 <= eta_r <= 1).
+    """
+
+    mu_s: float = 0.0
+    mu_r: float = 0.0
+    c_res: float = 1.0
+    w_jkr: float = 0.0
+    rolling_damping: float = 0.3
+
+    def __post_init__(self):
+        w = to_si(self.w_jkr, "J/m^2", "w_jkr")
+        object.__setattr__(self, "w_jkr", w)
+        check_range(self.mu_s, "mu_s", 0.0)
+        check_range(self.mu_r, "mu_r", 0.0)
+        check_range(self.c_res, "c_res", 0.0, 1.0, low_open=True)
+        check_range(w, "w_jkr [J/m^2]", 0.0)
+        check_range(self.rolling_damping, "rolling_damping", 0.0, 1.0)
+
+    @property
+    def damping_factor(self):
+        """-2 sqrt(5/6) beta with beta = ln c / sqrt(ln^2 c + pi^2) (eq. 10); 0 at c_res = 1."""
+        lnc = math.log(self.c_res)
+        beta = lnc / math.sqrt(lnc * lnc + math.pi * math.pi)
+        return -2.0 * math.sqrt(5.0 / 6.0) * beta
+
+
+def effective_modulus(a, b):
+    """E* [Pa]: 1/E* = (1 - nu_a^2)/E_a + (1 - nu_b^2)/E_b (the standard Hertz form)."""
+    return 1.0 / ((1.0 - a.poisson_ratio ** 2) / a.youngs_modulus
+                  + (1.0 - b.poisson_ratio ** 2) / b.youngs_modulus)
+
+
+def effective_shear_modulus(a, b):
+    """G* [Pa]: 1/G* = 2(2 - nu_a)(1 + nu_a)/E_a + 2(2 - nu_b)(1 + nu_b)/E_b (Mindlin)."""
+    def part(m):
+        return 2.0 * (2.0 - m.poisson_ratio) * (1.0 + m.poisson_ratio) / m.youngs_modulus
+    return 1.0 / (part(a) + part(b))
+
+
+@dataclass
+class MaterialSet:
+    """The materials of a scene and the interaction of each pair of them.
+
+    ``interactions`` maps a pair of material names (in either order) to an
+    :class:`Interaction`. Walls have materials too; list them here.
+    """
+
+    materials: list
+    interactions: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        names = [m.name for m in self.materials]
+        if len(set(names)) != len(names):
+            raise DemInputError(f"materials: duplicate names in {names}")
+        self._pairs = {}
+        for key, inter in self.interactions.items():
+            if len(key) != 2 or any(k not in names for k in key):
+                raise DemInputError(
+                    f"interactions: {key!r} must be a pair of material names from {names}")
+            if not isinstance(inter, Interaction):
+                raise DemInputError(f"interactions[{key!r}] must be an Interaction")
+            self._pairs[frozenset(key)] = inter
+
+    def index(self, name):
+        """Integer id of a material by name."""
+        for i, m in enumerate(self.materials):
+            if m.name == name:
+                return i
+        raise DemInputError(f"unknown material {name!r}; known: {[m.name for m in self.materials]}")
+
+    def interaction(self, a, b):
+        """The :class:`Interaction` of materials ``a`` and ``b`` (names)."""
+        try:
+            return self._pairs[frozenset((a, b))]
+        except KeyError:
+            raise DemInputError(f"no interaction defined for the material pair ({a}, {b})") from None
+
+    def pairs(self, used):
+        """The (a, b, Interaction) triples among the material ids in ``used``."""
+        used = sorted(set(int(u) for u in used))
+        out = []
+        for x, i in enumerate(used):
+            for j in used[x:]:
+                a, b = self.materials[i].name, self.materials[j].name
+                out.append((i, j, self.interaction(a, b)))
+        return out
+
+    def table(self, used):
+        """Pair parameter table ``params[mat_i, mat_j, P_*]`` for the kernels, defined for all
+        pairs among the material ids in ``used`` (others stay NaN and must not occur)."""
+        n = len(self.materials)
+        t = np.full((n, n, ids.NPARAM), np.nan)
+        for i, j, inter in self.pairs(used):
+            a, b = self.materials[i], self.materials[j]
+            row = np.empty(ids.NPARAM)
+            row[ids.P_ESTAR] = effective_modulus(a, b)
+            row[ids.P_GSTAR] = effective_shear_modulus(a, b)
+            row[ids.P_DAMP] = inter.damping_factor
+            row[ids.P_MUS] = inter.mu_s
+            row[ids.P_MUR] = inter.mu_r
+            row[ids.P_GAMMA] = inter.w_jkr
+            row[ids.P_ROLL_DAMP] = inter.rolling_damping
+            t[i, j] = row
+            t[j, i] = row
+        return t
+
+    def scaled(self, e_scale):
+        """The same set with every Young's modulus multiplied by ``e_scale``."""
+        return MaterialSet([m.scaled(e_scale) for m in self.materials], dict(self.interactions))
+
+    def to_dict(self):
+        """Plain-data form (for checkpoints and result records)."""
+        return {
+            "materials": [m.__dict__.copy() for m in self.materials],
+            "interactions": [[list(k), v.__dict__.copy()] for k, v in self.interactions.items()],
+        }
+
+    @classmethod
+    def from_dict(cls, d):
+        """Inverse of :meth:`to_dict`."""
+        mats = [Material(**m) for m in d["materials"]]
+        inter = {tuple(k): Interaction(**v) for k, v in d["interactions"]}
+        return cls(mats, inter)

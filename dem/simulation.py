@@ -1,0 +1,337 @@
+"""The simulation: particles, materials, walls and a contact model, advanced in time.
+
+:class:`Simulation` validates and derives everything once (pair parameter table, wall table,
+the reduced contact model, history layout, neighbour-list sizes) and then hands arrays to the
+compiled step loop of :mod:`dem.kernels.step`. It owns the stability guards and checkpoints.
+"""
+
+import json
+import math
+import os
+import tempfile
+
+import numba
+import numpy as np
+
+from .errors import DemInputError, InstabilityError
+from .kernels import ids
+from .kernels.contact import jkr_critical_overlap
+from .kernels.energy import potential_and_forces
+from .kernels.neighbours import remap_pairs
+from .kernels.step import advance_specialised
+from .materials import MaterialSet
+from .models import ContactModel
+from .particles import FIELDS, Particles
+from .timestep import rayleigh_time
+from .walls import wall_from_dict, wall_table, wall_to_dict
+
+#: format tag of checkpoint files
+CHECKPOINT_FORMAT = "dem-checkpoint-1"
+
+
+class Simulation:
+    """A DEM simulation of spheres.
+
+    Parameters
+    ----------
+    particles : Particles
+    materials : MaterialSet
+        Every material pair that can meet (particle-particle, particle-wall) must have an
+        :class:`~dem.materials.Interaction`.
+    walls : sequence of walls from :mod:`dem.walls`.
+    dt : float
+        Time step [s]; see :func:`dem.timestep.time_step`. Refused above the Rayleigh time
+        of the smallest particle unless ``force_dt``.
+    domain : (lo, hi)
+        Box [m] that particles may occupy; particles that leave it are deleted (counted in
+        :attr:`removed`).
+    model : ContactModel
+        Sub-models per slot; slots whose coefficients are zero for all pairs are dropped
+        (:meth:`ContactModel.reduced_to`) so that they are not compiled in.
+    gravity : 3-vector [m/s^2].
+    skin : float, optional
+        Verlet skin [m]; default 0.2 r_min.
+    max_overlap : float
+        Largest overlap / smaller radius allowed before the run stops (default 0.05).
+    energy_guard : float or None
+        Relative tolerance of the energy-growth guard, active while the system has no energy
+        source (no JKR, no insertion): total mechanical energy may not rise above its running
+        minimum by more than this fraction of the energy scale. ``None`` disables it.
+    """
+
+    def __init__(self, particles, materials, dt, domain, walls=(), model=None,
+                 gravity=(0.0, 0.0, -9.81), skin=None, max_overlap=0.05, energy_guard=0.05,
+                 force_dt=False):
+        if not isinstance(materials, MaterialSet):
+            raise DemInputError("materials must be a dem.MaterialSet")
+        self.materials = materials
+        self.walls = tuple(walls)
+        self.requested_model = model or ContactModel()
+        self.dt = float(dt)
+        if not self.dt > 0:
+            raise DemInputError(f"dt = {dt!r} must be > 0 [s]")
+        self.force_dt = bool(force_dt)
+        self.gravity = np.asarray(gravity, dtype=float).reshape(3)
+        lo, hi = (np.asarray(b, dtype=float).reshape(3) for b in domain)
+        if not np.all(hi > lo):
+            raise DemInputError(f"domain must have hi > lo in every axis, got {lo}, {hi}")
+        self.lo, self.hi = lo, hi
+        self.max_overlap = float(max_overlap)
+        self.energy_guard = energy_guard
+        self._skin = skin
+        self.p = particles
+        self.time = 0.0
+        self.steps = 0
+        self.removed = 0
+        self.rebuilds = 0
+        self._energy_min = None
+        self._configure()
+        self._new_pair_list()
+        self._whist = np.zeros((self.p.n, len(self.walls), self.model.history_size))
+        self._wactive = np.zeros((self.p.n, len(self.walls)), dtype=np.uint8)
+
+    # ----------------------------------------------------------------- set-up
+    def _configure(self):
+        """Derive tables, the reduced model and neighbour sizes from the current state."""
+        wall_mats = [self.materials.index(w.material) for w in self.walls]
+        used = sorted(set(np.unique(self.p.mat).tolist()) | set(wall_mats))
+        self.params = self.materials.table(used)
+        self.wall_table, self.wall_mask = wall_table(self.walls, self.materials)
+        pmats = sorted(set(np.unique(self.p.mat).tolist()))
+        inters = [it for i, j, it in self.materials.pairs(used)
+                  if i in pmats or j in pmats]
+        self.model = self.requested_model.reduced_to(inters)
+        self._check_dt()
+        r = self.p.r
+        rmin = float(r.min()) if r.size else 1.0
+        rmax = float(r.max()) if r.size else 1.0
+        self.skin = 0.2 * rmin if self._skin is None else float(self._skin)
+        # the widest gap at which a JKR contact still holds: |delta_c| at the largest r*
+        # and surface energy and the smallest E* of the pairs in use
+        jkr_range = 0.0
+        if self.model.cohesion == "jkr":
+            p = self.params[np.isfinite(self.params[..., 0])]
+            jkr_range = -jkr_critical_overlap(rmax, float(p[:, ids.P_ESTAR].min()),
+                                              float(p[:, ids.P_GAMMA].max()))
+        if jkr_range >= 0.5 * self.skin:
+            self.skin = 4.0 * jkr_range
+        self.reach = self.skin
+        self.trigger = 0.5 * (self.skin - jkr_range)
+        self.cell = 2.0 * rmax + self.reach
+        self.dims = np.maximum(1, np.ceil((self.hi - self.lo) / self.cell)).astype(np.int64)
+        if float(np.prod(self.dims.astype(float))) > 5e7:
+            raise DemInputError(
+                f"domain {self.lo}..{self.hi} [m] needs {int(np.prod(self.dims))} cells of "
+                f"{self.cell:.3g} m; shrink the domain")
+
+    def _check_dt(self):
+        if self.p.n == 0 or self.force_dt:
+            return
+        tr = min(rayleigh_time(float(self.p.r[self.p.mat == k].min()),
+                               self.materials.materials[k])
+                 for k in np.unique(self.p.mat))
+        if self.dt > tr:
+            raise DemInputError(
+                f"dt = {self.dt:.3e} s exceeds the Rayleigh time T_r = {tr:.3e} s of the "
+                f"smallest particle (f = T_sim/T_r = {self.dt / tr:.2f} > 1); lower dt "
+                "(allowed 0 < f <= 1) or pass force_dt=True")
+
+    def _new_pair_list(self):
+        n = self.p.n
+        h = self.model.history_size
+        self._nl = dict(row=np.zeros(n + 1, dtype=np.int64), pj=np.zeros(0, dtype=np.int64),
+                        pi=np.zeros(0, dtype=np.int64), rev_row=np.zeros(n + 1, dtype=np.int64),
+                        rev=np.zeros(0, dtype=np.int64), hist=np.zeros((0, h)),
+                        active=np.zeros(0, dtype=np.uint8))
+        self._x_ref = self.p.x.copy()
+        self._need_rebuild = True
+
+    # ----------------------------------------------------------------- running
+    @property
+    def particles(self):
+        return self.p
+
+    def run(self, steps, chunk=1000, callback=None):
+        """Advance ``steps`` time steps, in chunks; between chunks particles that left the
+        domain are deleted, guards are checked and ``callback(sim)`` is called (return True
+        from it to stop early). Returns the number of steps done."""
+        done = 0
+        while done < steps:
+            n = min(chunk, steps - done)
+            done += self._advance(n)
+            self._remove_outside()
+            self._check_energy()
+            if callback is not None and callback(self):
+                break
+        return done
+
+    def _advance(self, n):
+        if self.p.n == 0:
+            self.steps += n
+            self.time += n * self.dt
+            return n
+        nl = self._nl
+        p = self.p
+        nchunks = 4 * numba.get_num_threads()
+        out = advance_specialised(
+            n, p.x, p.v, p.w, p.r, p.m, p.inertia, p.mat, self.params, self.wall_table,
+            self._whist, self._wactive, nl["row"], nl["pj"], nl["pi"], nl["rev_row"],
+            nl["rev"], nl["hist"], nl["active"], self._x_ref, self.gravity, self.dt,
+            self.reach, self.trigger ** 2, self.lo, self.cell, self.dims, self.max_overlap,
+            nchunks, ids.encode(*self.model.ids, self.wall_mask), self._need_rebuild)
+        done, status, value, rebuilds, need = out[:5]
+        for key, arr in zip(("row", "pj", "pi", "rev_row", "rev", "hist", "active"), out[5:]):
+            nl[key] = arr
+        self._need_rebuild = need
+        self.rebuilds += rebuilds
+        self.steps += done
+        self.time += done * self.dt
+        if status == ids.NONFINITE:
+            raise InstabilityError(
+                f"non-finite positions or velocities at step {self.steps}: the time step is "
+                f"too large for the stiffness; lower dt_fraction (dt = {self.dt:.3e} s) or the "
+                "E scale (youngs_modulus)", "nonfinite", self.steps, "dt_fraction")
+        if status == ids.OVERLAP:
+            raise InstabilityError(
+                f"overlap {value:.3g} of the smaller radius at step {self.steps} exceeds "
+                f"max_overlap = {self.max_overlap}: contacts are too soft or too fast; raise "
+                "the E scale (youngs_modulus), lower the feed speed, or raise max_overlap",
+                "overlap", self.steps, "e_scale")
+        return done
+
+    def _remove_outside(self):
+        inside = np.all((self.p.x >= self.lo) & (self.p.x <= self.hi), axis=1)
+        if not inside.all():
+            self.remove(~inside)
+
+    def remove(self, mask):
+        """Delete the particles where ``mask`` is True, keeping every other contact's
+        history."""
+        mask = np.asarray(mask, dtype=bool)
+        keep = ~mask
+        new_index = np.where(keep, np.cumsum(keep) - 1, -1).astype(np.int64)
+        nl = self._nl
+        row, pj, hist, act = remap_pairs(nl["row"], nl["pj"], nl["hist"], nl["active"],
+                                         new_index)
+        self.removed += int(mask.sum())
+        self.p = self.p.take(keep)
+        self._whist = np.ascontiguousarray(self._whist[keep])
+        self._wactive = np.ascontiguousarray(self._wactive[keep])
+        nl.update(row=row, pj=pj, hist=hist, active=act)
+        self._x_ref = self._x_ref[keep].copy()
+        self._need_rebuild = True  # pi and the reverse index are rebuilt with the list
+
+    def add(self, particles):
+        """Append particles (e.g. fed through an orifice). Existing contacts keep their
+        history."""
+        old_n = self.p.n
+        particles.ids = particles.ids + (int(self.p.ids.max()) + 1 if old_n else 0)
+        self.p = self.p.concat(particles)
+        nw, h = len(self.walls), self.model.history_size
+        self._whist = np.concatenate([self._whist, np.zeros((particles.n, nw, h))])
+        self._wactive = np.concatenate([self._wactive,
+                                        np.zeros((particles.n, nw), dtype=np.uint8)])
+        nl = self._nl
+        nl["row"] = np.concatenate([nl["row"], np.full(particles.n, nl["row"][-1])])
+        self._x_ref = np.concatenate([self._x_ref, particles.x])
+        old_model = self.model
+        self._configure()
+        if self.model != old_model:
+            raise DemInputError("added particles change the contact model in use; create "
+                                "the simulation with all materials present")
+        self._need_rebuild = True
+        self._energy_min = None
+
+    # ----------------------------------------------------------------- diagnostics
+    def contacts(self):
+        """Number of active particle-particle contacts (pairs)."""
+        return int(self._nl["active"].sum())
+
+    def energy(self):
+        """Energies [J]: kinetic (translational, rotational), gravitational (relative to z=0
+        along gravity), Hertz elastic (normal springs only), and their sum.
+
+        Velocities are synchronised to the positions' time level (v_n = v_{n-1/2} + dt/2
+        F(x_n)/m) with the conservative Hertz forces only, which is exact for an undamped,
+        frictionless, cohesionless system and a close estimate otherwise.
+        """
+        p = self.p
+        pot, f = potential_and_forces(p.x, p.r, self.params, p.mat, self.wall_table,
+                                      self.reach, self.lo, self.cell, self.dims)
+        f = f + p.m[:, None] * self.gravity
+        vs = p.v + 0.5 * self.dt * f / p.m[:, None]
+        kin = 0.5 * float(np.sum(p.m * np.sum(vs ** 2, axis=1)))
+        rot = 0.5 * float(np.sum(p.inertia * np.sum(p.w ** 2, axis=1)))
+        grav = -float(np.sum(p.m * (p.x @ self.gravity)))
+        return dict(kinetic=kin, rotational=rot, gravitational=grav, elastic=float(pot),
+                    total=kin + rot + grav + float(pot))
+
+    def _check_energy(self):
+        if (self.energy_guard is None or self.model.cohesion != "none" or self.p.n == 0):
+            return
+        e = self.energy()
+        span = float(np.sum(self.p.m)) * float(np.linalg.norm(self.gravity)) * float(
+            np.max(self.hi - self.lo))
+        scale = e["kinetic"] + e["rotational"] + e["elastic"] + span
+        if self._energy_min is None or e["total"] < self._energy_min[0]:
+            self._energy_min = (e["total"], scale)
+            return
+        emin, scale0 = self._energy_min
+        if e["total"] - emin > self.energy_guard * max(scale0, scale):
+            raise InstabilityError(
+                f"total energy grew by {e['total'] - emin:.3e} J (> {self.energy_guard} of the "
+                f"energy scale {max(scale0, scale):.3e} J) at step {self.steps} in a system "
+                "without energy sources: the integration is unstable; lower dt_fraction "
+                f"(dt = {self.dt:.3e} s) or the E scale", "energy", self.steps, "dt_fraction")
+
+    # ----------------------------------------------------------------- checkpoints
+    def save(self, path):
+        """Write the complete state to one ``.npz`` file, atomically (a crash leaves the old
+        file intact). :meth:`load` restores it exactly."""
+        config = dict(format=CHECKPOINT_FORMAT, materials=self.materials.to_dict(),
+                      walls=[wall_to_dict(w) for w in self.walls],
+                      model=self.requested_model.to_dict(), dt=self.dt,
+                      lo=self.lo.tolist(), hi=self.hi.tolist(), gravity=self.gravity.tolist(),
+                      skin=self._skin, max_overlap=self.max_overlap,
+                      energy_guard=self.energy_guard, force_dt=self.force_dt,
+                      time=self.time, steps=self.steps, removed=self.removed,
+                      rebuilds=self.rebuilds, need_rebuild=bool(self._need_rebuild))
+        arrays = {f"p_{f}": getattr(self.p, f) for f in FIELDS}
+        arrays.update({f"nl_{k}": v for k, v in self._nl.items()})
+        arrays.update(whist=self._whist, wactive=self._wactive, x_ref=self._x_ref,
+                      config=np.array(json.dumps(config)))
+        path = os.fspath(path)
+        d = os.path.dirname(os.path.abspath(path))
+        fd, tmp = tempfile.mkstemp(dir=d, suffix=".tmp.npz")
+        os.close(fd)
+        try:
+            np.savez(tmp, **arrays)
+            os.replace(tmp, path)
+        finally:
+            if os.path.exists(tmp):
+                os.remove(tmp)
+
+    @classmethod
+    def load(cls, path):
+        """Restore a simulation written by :meth:`save`."""
+        try:
+            z = np.load(path, allow_pickle=False)
+            config = json.loads(str(z["config"]))
+        except (OSError, KeyError, ValueError) as exc:
+            raise DemInputError(f"{path}: not a dem checkpoint ({exc})") from None
+        if config.get("format") != CHECKPOINT_FORMAT:
+            raise DemInputError(f"{path}: unknown checkpoint format {config.get('format')!r}")
+        p = Particles(*(z[f"p_{f}"] for f in FIELDS))
+        sim = cls(p, MaterialSet.from_dict(config["materials"]), config["dt"],
+                  (config["lo"], config["hi"]), [wall_from_dict(w) for w in config["walls"]],
+                  ContactModel(**config["model"]), config["gravity"], config["skin"],
+                  config["max_overlap"], config["energy_guard"], config["force_dt"])
+        sim._nl = {k: z[f"nl_{k}"] for k in ("row", "pj", "pi", "rev_row", "rev", "hist",
+                                             "active")}
+        sim._whist = z["whist"]
+        sim._wactive = z["wactive"]
+        sim._x_ref = z["x_ref"]
+        sim._need_rebuild = config["need_rebuild"]
+        for k in ("time", "steps", "removed", "rebuilds"):
+            setattr(sim, k, config[k])
+        return sim

@@ -1,0 +1,76 @@
+"""pidim: Π groups from units, with exact exponents.
+
+Dimensional analysis (Buckingham Π) on top of pint and sympy:
+
+* :class:`Variable` -- a name, a pint unit or quantity, a description;
+* :func:`dimensional_matrix` -- exact rational matrix, its rank and dimensions;
+* :func:`pi_groups` -- ``n - rank`` groups with exact exponents, a documented
+  deterministic choice of repeating variables, or the ones you give;
+* :func:`repeating_sets` -- every valid repeating set;
+* :func:`residual_dimension` / :func:`check_dimensionless` -- dimension check
+  of any product of powers;
+* :func:`check_complete` / :func:`change_basis` -- completeness and basis change;
+* :class:`PiGroup` -- exponents, sympy expression, LaTeX, ``evaluate`` on data;
+* :mod:`pidim.paper` -- the (dimensional) groups of Girnth et al. (2024).
+
+All units live in one pint registry, :data:`ureg`, which is also pint's
+application registry.
+"""
+
+from . import paper
+from .basis import change_basis, check_complete
+from .check import as_group, check_dimensionless, exponents_of, parse_product, residual_dimension
+from .data import to_si
+from .errors import (
+    BasisError,
+    DimensionError,
+    ExpressionError,
+    PidimError,
+    RepeatingSetError,
+    VariableError,
+)
+from .groups import PiGroup, default_repeating, pi_groups, repeating_sets
+from .matrix import DimensionalMatrix, dimensional_matrix
+from .paper import consistent_groups, paper_groups, paper_report
+from .units import CANONICAL_DIMENSIONS, Dimension, dimension_of, to_rational
+from .units import ureg as _ureg
+from .variables import Variable, as_variables, canonical_order, parse_variable_spec
+
+#: The pint ``UnitRegistry`` shared by pidim (also pint's application registry).
+ureg = _ureg
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "ureg",
+    "Variable",
+    "as_variables",
+    "parse_variable_spec",
+    "canonical_order",
+    "Dimension",
+    "dimension_of",
+    "to_rational",
+    "DimensionalMatrix",
+    "dimensional_matrix",
+    "PiGroup",
+    "pi_groups",
+    "default_repeating",
+    "repeating_sets",
+    "parse_product",
+    "exponents_of",
+    "residual_dimension",
+    "check_dimensionless",
+    "as_group",
+    "check_complete",
+    "change_basis",
+    "to_si",
+    "paper_groups",
+    "consistent_groups",
+    "paper_report",
+    "PidimError",
+    "VariableError",
+    "DimensionError",
+    "RepeatingSetError",
+    "ExpressionError",
+    "BasisError",
+]

@@ -1,0 +1,133 @@
+"""Command line interface: ``pidim groups``, ``pidim check``, ``pidim matrix``, ``pidim paper``.
+
+Exit codes: 0 success; 1 ``check`` found a product that is not
+dimensionless; 2 bad input (unknown unit, malformed ``name=unit``, invalid
+repeating set, unknown symbol), reported as one line on stderr.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from .check import parse_product, residual_dimension
+from .errors import PidimError
+from .groups import default_repeating, pi_groups, repeating_sets
+from .matrix import DimensionalMatrix
+from .paper import paper_report
+from .table import groups_table
+from .variables import as_variables, parse_variable_spec
+
+__all__ = ["main"]
+
+
+class _UsageError(Exception):
+    pass
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line instead of usage + message
+        raise _UsageError(message)
+
+
+def _build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="pidim", description="Dimensional analysis with exact Π groups.")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    var_help = "variables as name=unit, e.g. rho=kg/m^3 (quote units with spaces)"
+
+    g = sub.add_parser("groups", help="print the Π groups of a set of variables")
+    g.add_argument("variables", nargs="*", help=var_help)
+    g.add_argument("--repeating", help="comma-separated repeating variables, e.g. E,rho,A")
+    g.add_argument("--isolate", help="comma-separated variables that must appear in one group only")
+    g.add_argument("--all", action="store_true", help="list every valid repeating set and its groups")
+    g.add_argument("--limit", type=int, default=None, help="with --all: at most this many sets")
+    g.add_argument("--integer", action="store_true", help="show integer-cleared exponents")
+    g.add_argument("--paper", action="store_true", help="print the paper's Π analysis instead")
+
+    c = sub.add_parser("check", help="residual dimension of a product of powers")
+    c.add_argument("expression", help='e.g. "E**(-5/2)*w*rho*(A*rho)**(-1/2)*rho_s"')
+    c.add_argument("variables", nargs="+", help=var_help)
+
+    m = sub.add_parser("matrix", help="print the dimensional matrix and its rank")
+    m.add_argument("variables", nargs="+", help=var_help)
+
+    sub.add_parser("paper", help="print the Π analysis of Girnth et al. (2024)")
+    return p
+
+
+def _variables(specs):
+    if not specs:
+        raise PidimError("no variables given: pass name=unit arguments")
+    return as_variables([parse_variable_spec(s) for s in specs])
+
+
+def _cmd_groups(args, out) -> int:
+    if args.paper:
+        print(paper_report(), file=out)
+        return 0
+    variables = _variables(args.variables)
+    dm = DimensionalMatrix(variables)
+    print(f"{len(variables)} variables, rank {dm.rank}: {dm.n_groups} Π groups", file=out)
+    if args.all:
+        sets = repeating_sets(variables, isolate=args.isolate or (), limit=args.limit)
+        capped = " (capped)" if args.limit is not None and len(sets) >= args.limit else ""
+        print(f"{len(sets)} valid repeating sets{capped}", file=out)
+        for i, rep in enumerate(sets, 1):
+            groups = pi_groups(variables, rep, isolate=args.isolate or ())
+            print(f"\n[{i}] repeating: {', '.join(rep) or '(none)'}", file=out)
+            print(groups_table(groups, integer=args.integer), file=out)
+        return 0
+    if args.repeating is not None:
+        rep = args.repeating
+    else:
+        rep = default_repeating(variables, isolate=args.isolate or ())
+    groups = pi_groups(variables, rep, isolate=args.isolate or ())
+    shown = groups[0].repeating if groups else tuple(rep)
+    print(f"repeating: {', '.join(shown) or '(none)'}", file=out)
+    print(groups_table(groups, integer=args.integer), file=out)
+    return 0
+
+
+def _cmd_check(args, out) -> int:
+    variables = _variables(args.variables)
+    expr = parse_product(args.expression, variables)
+    residual = residual_dimension(expr, variables)
+    print(f"{expr}: {residual}", file=out)
+    if residual.is_dimensionless:
+        return 0
+    print(f"not dimensionless: residual dimension {residual}", file=out)
+    return 1
+
+
+def _cmd_matrix(args, out) -> int:
+    dm = DimensionalMatrix(_variables(args.variables))
+    print(dm, file=out)
+    print(f"rank {dm.rank}, {dm.n_groups} Π groups", file=out)
+    return 0
+
+
+def main(argv=None) -> int:
+    """Run the ``pidim`` command; returns the exit code (0, 1 or 2)."""
+    out, err = sys.stdout, sys.stderr
+    try:
+        args = _build_parser().parse_args(argv)
+        handler = {"groups": _cmd_groups, "check": _cmd_check,
+                   "matrix": _cmd_matrix, "paper": lambda a, o: _print_paper(o)}[args.command]
+        return handler(args, out)
+    except SystemExit as exc:  # --help
+        return int(exc.code or 0)
+    except _UsageError as exc:
+        print(f"pidim: error: {exc} (see pidim --help)", file=err)
+        return 2
+    except PidimError as exc:
+        print(f"pidim: error: {exc}", file=err)
+        return 2
+
+
+def _print_paper(out) -> int:
+    print(paper_report(), file=out)
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
