@@ -34,7 +34,10 @@ planes ``x = xlo``, ``x = xhi``, ``y = ylo``, ``y = yhi`` are side walls and
 shrink-wrapped upward, so no particle is lost).
 
 This module imports only numpy at import time; LAMMPS is loaded lazily, so it
-can be imported (and documented) where LAMMPS is not installed.  Run as a
+can be imported (and documented) where LAMMPS is not installed.  The parent-side
+helpers (``bed_params``, ``make_test_bed``) use the engine (``dem.materials``,
+``dem.timestep``, ``dem.psd``, ``dem.packing``), imported inside the functions, so
+the MPI worker never imports ``dem``.  Run as a
 script (``python lammps_peer.py worker CONFIG.json``) it is the MPI worker.
 """
 
@@ -60,9 +63,7 @@ __all__ = [
     "find_mpiexec",
     "mpi_environment",
     "lammps_version",
-    "rayleigh_time",
     "bed_params",
-    "sample_psd_diameters",
     "make_test_bed",
     "lammps_contact_coeffs",
     "granular_model_args",
@@ -209,47 +210,35 @@ def _version_string(lmp) -> str:
 # --------------------------------------------------------------------------
 
 
-def rayleigh_time(r_min: float, E: float, nu: float, density: float) -> float:
-    """Rayleigh time ``T_r = pi r_min sqrt(rho/G) / (0.163 nu + 0.8766)``, ``G = E/(2(1+nu))``."""
-    G = E / (2.0 * (1.0 + nu))
-    return math.pi * r_min * math.sqrt(density / G) / (0.163 * nu + 0.8766)
-
-
 def bed_params(e_scale: float = 1e-3, dt_fraction: float = 0.4, r_min: float = 10e-6) -> dict:
     """Benchmark parameters (AlSi10Mg, SI units) as a plain dict.
 
-    ``E = 75 GPa * e_scale``, ``dt = dt_fraction * T_r(r_min)``.  ``w_jkr`` is
-    the surface energy gamma (J/m^2); see :func:`lammps_contact_coeffs`.
+    ``E = 75 GPa * e_scale``, ``dt = dt_fraction * T_r(r_min)`` with the engine's
+    Rayleigh time (:func:`dem.timestep.time_step`).  ``w_jkr`` is the surface
+    energy gamma (J/m^2); see :func:`lammps_contact_coeffs`.
     """
-    E = 75e9 * e_scale
-    nu = 0.33
-    density = 2670.0
+    from dem.materials import Material  # noqa: PLC0415  (keeps the worker free of dem)
+    from dem.timestep import time_step  # noqa: PLC0415
+
+    mat = Material("AlSi10Mg", 75e9 * e_scale, 0.33, 2670.0)
     return {
-        "E": E,
-        "nu": nu,
-        "density": density,
+        "E": mat.youngs_modulus,
+        "nu": mat.poisson_ratio,
+        "density": mat.density,
         "mu_s": 0.2,
         "mu_r": 0.05,
         "w_jkr": 1e-3,
         "c_res": 0.54,
-        "dt": dt_fraction * rayleigh_time(r_min, E, nu, density),
+        "dt": time_step(dt_fraction, r_min, mat),
         "gravity": 9.81,
     }
 
 
-# PSD: number-based log-normal, median 33.95 um, geometric std 1.23, capped 20-60 um
+# PSD: number-based log-normal, median 33.95 um, geometric std 1.23, truncated to 20-60 um
 PSD_MEDIAN = 33.95e-6
 PSD_GSD = 1.23
 PSD_DMIN = 20e-6
 PSD_DMAX = 60e-6
-
-
-def sample_psd_diameters(n: int, rng: np.random.Generator, median: float = PSD_MEDIAN,
-                         gsd: float = PSD_GSD, dmin: float = PSD_DMIN,
-                         dmax: float = PSD_DMAX) -> np.ndarray:
-    """``n`` diameters from the number-based log-normal PSD, capped (clipped) to ``[dmin, dmax]``."""
-    d = np.exp(rng.normal(math.log(median), math.log(gsd), size=n))
-    return np.clip(d, dmin, dmax)
 
 
 def make_test_bed(n: int = 10_000, seed: int = 0, width: float | None = None,
@@ -257,26 +246,31 @@ def make_test_bed(n: int = 10_000, seed: int = 0, width: float | None = None,
                   method: str = "deposit"):
     """A non-overlapping bed of ``n`` PSD spheres in a square box with walls.
 
-    ``method='deposit'`` (default): sequential ballistic deposition -- each
-    sphere (random order) is dropped at the lowest of ``candidates`` random
-    (x, y) positions and stops where it first touches the floor or a placed
-    sphere (placed at 1 nm gap, so nothing overlaps).  This gives a loose,
-    nearly touching packing that settles within a few thousand steps;
-    a sparse jittered lattice would need ~1e5 steps of free fall at the
-    Rayleigh time step (dt ~ 0.13 us) before contacts form.
+    Diameters: :class:`dem.psd.LogNormalPSD` ``(33.95 um, 1.23, 20 um, 60 um)``
+    (number-based log-normal, truncated), drawn with ``numpy.random.default_rng(seed)``.
+
+    ``method='deposit'`` (default): sequential ballistic deposition,
+    :func:`dem.packing.deposit` -- each sphere (random order) is dropped at the
+    lowest of ``candidates`` random (x, y) positions and stops where it first
+    touches the floor or a placed sphere (placed at 1 nm gap, so nothing
+    overlaps).  This gives a loose, nearly touching packing that settles within
+    a few thousand steps; a sparse jittered lattice would need ~1e5 steps of
+    free fall at the Rayleigh time step (dt ~ 0.13 us) before contacts form.
     ``method='lattice'``: jittered cubic lattice, spacing ``1.02 * d_max``.
 
     ``width`` defaults to ``1 mm * sqrt(n / 1e4)``.  Returns
     ``(positions (n,3), radii (n,), box (3,2))`` with the floor at ``z = 0``;
     ``box[2][1]`` is ``height_factor`` times the top of the bed.
     """
+    from dem.packing import deposit  # noqa: PLC0415
+    from dem.psd import LogNormalPSD  # noqa: PLC0415
+
     rng = np.random.default_rng(seed)
-    d = sample_psd_diameters(n, rng)
+    d = LogNormalPSD(PSD_MEDIAN, PSD_GSD, PSD_DMIN, PSD_DMAX).sample(n, rng)
     r = 0.5 * d
     if width is None:
         width = 1.0e-3 * math.sqrt(n / 1e4)
     L = float(width)
-    pos = np.empty((n, 3))
     if method == "lattice":
         a = 1.02 * d.max()
         m = int(L // a)
@@ -290,44 +284,7 @@ def make_test_bed(n: int = 10_000, seed: int = 0, width: float | None = None,
         slack = 0.5 * (a - d)[:, None]
         pos = pos + rng.uniform(-1, 1, size=(n, 3)) * slack * np.array([1, 1, 0.0])
     elif method == "deposit":
-        gap = 1e-9
-        cell = 2.0 * r.max() + gap
-        nc = max(1, int(L // cell))
-        csize = L / nc
-        cells: dict[tuple[int, int], list[int]] = {}
-        order = rng.permutation(n)
-        placed_xyz = np.zeros((n, 3))
-        placed_r = np.zeros(n)
-        for cnt, i in enumerate(order):
-            ri = r[i]
-            xy = rng.uniform(ri, L - ri, size=(candidates, 2))
-            best_z = np.inf
-            best_xy = None
-            for c in range(candidates):
-                x, y = xy[c]
-                cx, cy = int(x // csize), int(y // csize)
-                idx = []
-                for gx in (cx - 1, cx, cx + 1):
-                    for gy in (cy - 1, cy, cy + 1):
-                        lst = cells.get((gx, gy))
-                        if lst:
-                            idx.extend(lst)
-                z = ri
-                if idx:
-                    idx_a = np.asarray(idx)
-                    p = placed_xyz[idx_a]
-                    rs = placed_r[idx_a] + ri + gap
-                    dxy2 = (p[:, 0] - x) ** 2 + (p[:, 1] - y) ** 2
-                    hit = dxy2 < rs * rs
-                    if hit.any():
-                        z = max(z, float(np.max(p[hit, 2] + np.sqrt(rs[hit] ** 2 - dxy2[hit]))))
-                if z < best_z:
-                    best_z, best_xy = z, (x, y)
-            pos[i] = (best_xy[0], best_xy[1], best_z)
-            placed_xyz[cnt] = pos[i]
-            placed_r[cnt] = ri
-            key = (min(int(best_xy[0] // csize), nc - 1), min(int(best_xy[1] // csize), nc - 1))
-            cells.setdefault(key, []).append(cnt)
+        pos = deposit(r, L, rng, candidates=candidates, gap=1e-9)
     else:
         raise ValueError(f"unknown method {method!r}")
     top = float(np.max(pos[:, 2] + r))

@@ -146,22 +146,24 @@ class MaterialSet:
         except KeyError:
             raise DemInputError(f"no interaction defined for the material pair ({a}, {b})") from None
 
-    def pairs(self, used):
-        """The (a, b, Interaction) triples among the material ids in ``used``."""
-        used = sorted(set(int(u) for u in used))
+    def pairs_of(self, particle_mats, wall_mats=()):
+        """The (i, j, Interaction) triples that can meet: every pair of particle materials,
+        and each particle material with each wall material (walls never meet walls)."""
+        pm = sorted(set(int(u) for u in particle_mats))
+        wm = sorted(set(int(u) for u in wall_mats))
+        keys = {(a, b) for x, a in enumerate(pm) for b in pm[x:]}
+        keys |= {tuple(sorted((a, w))) for a in pm for w in wm}
         out = []
-        for x, i in enumerate(used):
-            for j in used[x:]:
-                a, b = self.materials[i].name, self.materials[j].name
-                out.append((i, j, self.interaction(a, b)))
+        for i, j in sorted(keys):
+            out.append((i, j, self.interaction(self.materials[i].name, self.materials[j].name)))
         return out
 
-    def table(self, used):
-        """Pair parameter table ``params[mat_i, mat_j, P_*]`` for the kernels, defined for all
-        pairs among the material ids in ``used`` (others stay NaN and must not occur)."""
+    def table(self, pairs):
+        """Pair parameter table ``params[mat_i, mat_j, P_*]`` for the kernels, filled for the
+        ``(i, j, Interaction)`` triples of :meth:`pairs_of` (other entries stay NaN)."""
         n = len(self.materials)
         t = np.full((n, n, ids.NPARAM), np.nan)
-        for i, j, inter in self.pairs(used):
+        for i, j, inter in pairs:
             a, b = self.materials[i], self.materials[j]
             row = np.empty(ids.NPARAM)
             row[ids.P_ESTAR] = effective_modulus(a, b)

@@ -37,6 +37,8 @@ class Particles:
         r = np.ascontiguousarray(r, dtype=float).reshape(n)
         if n and not np.all(r > 0):
             raise DemInputError("radii must be > 0 [m]; got min(r) = %r" % float(r.min()))
+        if not (np.all(np.isfinite(x)) and np.all(np.isfinite(r))):
+            raise DemInputError("particle positions and radii must be finite")
         mat = np.broadcast_to(np.asarray(mat, dtype=np.int64), (n,)).copy()
         rho = np.array([materials.materials[k].density for k in mat]) if n else np.zeros(0)
         m = rho * 4.0 / 3.0 * np.pi * r ** 3

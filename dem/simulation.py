@@ -18,15 +18,21 @@ from .kernels import ids
 from .kernels.contact import jkr_critical_overlap
 from .kernels.energy import potential_and_forces
 from .kernels.neighbours import remap_pairs
-from .kernels.step import advance_specialised
+from .kernels.step import advance, advance_specialised
 from .materials import MaterialSet
 from .models import ContactModel
 from .particles import FIELDS, Particles
-from .timestep import rayleigh_time
+from .timestep import hertz_contact_time, rayleigh_time
 from .walls import wall_from_dict, wall_table, wall_to_dict
 
 #: format tag of checkpoint files
 CHECKPOINT_FORMAT = "dem-checkpoint-1"
+
+#: Default of ``Simulation(specialise=...)``. True compiles one step per combination of
+#: sub-models (fastest; each new combination costs ~15 s of compilation, cached on disk);
+#: False runs one generic step that branches on the model ids at run time (one compilation
+#: for all combinations; the test suite uses it to keep compile time down).
+SPECIALISE = True
 
 
 class Simulation:
@@ -53,6 +59,8 @@ class Simulation:
         Verlet skin [m]; default 0.2 r_min.
     max_overlap : float
         Largest overlap / smaller radius allowed before the run stops (default 0.05).
+    specialise : bool, optional
+        Compile a step for exactly this model (default :data:`SPECIALISE`).
     energy_guard : float or None
         Relative tolerance of the energy-growth guard, active while the system has no energy
         source (no JKR, no insertion): total mechanical energy may not rise above its running
@@ -61,7 +69,7 @@ class Simulation:
 
     def __init__(self, particles, materials, dt, domain, walls=(), model=None,
                  gravity=(0.0, 0.0, -9.81), skin=None, max_overlap=0.05, energy_guard=0.05,
-                 force_dt=False):
+                 force_dt=False, specialise=None):
         if not isinstance(materials, MaterialSet):
             raise DemInputError("materials must be a dem.MaterialSet")
         self.materials = materials
@@ -71,6 +79,7 @@ class Simulation:
         if not self.dt > 0:
             raise DemInputError(f"dt = {dt!r} must be > 0 [s]")
         self.force_dt = bool(force_dt)
+        self.specialise = SPECIALISE if specialise is None else bool(specialise)
         self.gravity = np.asarray(gravity, dtype=float).reshape(3)
         lo, hi = (np.asarray(b, dtype=float).reshape(3) for b in domain)
         if not np.all(hi > lo):
@@ -85,6 +94,7 @@ class Simulation:
         self.removed = 0
         self.rebuilds = 0
         self._energy_min = None
+        self._energy_checked = -10 ** 18
         self._configure()
         self._new_pair_list()
         self._whist = np.zeros((self.p.n, len(self.walls), self.model.history_size))
@@ -94,13 +104,10 @@ class Simulation:
     def _configure(self):
         """Derive tables, the reduced model and neighbour sizes from the current state."""
         wall_mats = [self.materials.index(w.material) for w in self.walls]
-        used = sorted(set(np.unique(self.p.mat).tolist()) | set(wall_mats))
-        self.params = self.materials.table(used)
+        pairs = self.materials.pairs_of(np.unique(self.p.mat).tolist(), wall_mats)
+        self.params = self.materials.table(pairs)
         self.wall_table, self.wall_mask = wall_table(self.walls, self.materials)
-        pmats = sorted(set(np.unique(self.p.mat).tolist()))
-        inters = [it for i, j, it in self.materials.pairs(used)
-                  if i in pmats or j in pmats]
-        self.model = self.requested_model.reduced_to(inters)
+        self.model = self.requested_model.reduced_to(it for _, _, it in pairs)
         self._check_dt()
         r = self.p.r
         rmin = float(r.min()) if r.size else 1.0
@@ -113,6 +120,11 @@ class Simulation:
             p = self.params[np.isfinite(self.params[..., 0])]
             jkr_range = -jkr_critical_overlap(rmax, float(p[:, ids.P_ESTAR].min()),
                                               float(p[:, ids.P_GAMMA].max()))
+        if jkr_range > 0.1 * rmin:
+            raise DemInputError(
+                f"w_jkr is so large that a JKR contact would hold to a gap of {jkr_range:.3g} m "
+                f"(> 0.1 of the smallest radius {rmin:.3g} m), beyond the model's validity; "
+                "lower w_jkr or raise the E scale")
         if jkr_range >= 0.5 * self.skin:
             self.skin = 4.0 * jkr_range
         self.reach = self.skin
@@ -173,7 +185,8 @@ class Simulation:
         nl = self._nl
         p = self.p
         nchunks = 4 * numba.get_num_threads()
-        out = advance_specialised(
+        step = advance_specialised if self.specialise else advance
+        out = step(
             n, p.x, p.v, p.w, p.r, p.m, p.inertia, p.mat, self.params, self.wall_table,
             self._whist, self._wactive, nl["row"], nl["pj"], nl["pi"], nl["rev_row"],
             nl["rev"], nl["hist"], nl["active"], self._x_ref, self.gravity, self.dt,
@@ -192,12 +205,32 @@ class Simulation:
                 f"too large for the stiffness; lower dt_fraction (dt = {self.dt:.3e} s) or the "
                 "E scale (youngs_modulus)", "nonfinite", self.steps, "dt_fraction")
         if status == ids.OVERLAP:
+            # fewer than ~10 steps per Hertz contact at the fastest relative speed means the
+            # time step, not the stiffness, is at fault
+            steps_per_contact = self._steps_per_contact()
+            if steps_per_contact < 10.0:
+                knob, advice = "dt_fraction", (
+                    f"the fastest contacts last only {steps_per_contact:.2g} steps: lower "
+                    f"dt_fraction (dt = {self.dt:.3e} s)")
+            else:
+                knob, advice = "e_scale", (
+                    "contacts are too soft for the impact speeds: raise the E scale "
+                    "(youngs_modulus) or lower the feed speed")
             raise InstabilityError(
                 f"overlap {value:.3g} of the smaller radius at step {self.steps} exceeds "
-                f"max_overlap = {self.max_overlap}: contacts are too soft or too fast; raise "
-                "the E scale (youngs_modulus), lower the feed speed, or raise max_overlap",
-                "overlap", self.steps, "e_scale")
+                f"max_overlap = {self.max_overlap}; {advice} (or raise max_overlap)",
+                "overlap", self.steps, knob)
         return done
+
+    def _steps_per_contact(self):
+        """Time steps per Hertz impact of the smallest particles at twice the top speed."""
+        vmax = 2.0 * float(np.sqrt((self.p.v ** 2).sum(axis=1)).max())
+        if not vmax > 0.0 or not np.isfinite(vmax):
+            return 0.0 if not np.isfinite(vmax) else np.inf
+        k = int(np.argmin(self.p.r))
+        estar = float(np.nanmin(self.params[..., ids.P_ESTAR]))
+        tc = hertz_contact_time(self.p.r[k] / 2, self.p.m[k] / 2, estar, vmax)
+        return tc / self.dt
 
     def _remove_outside(self):
         inside = np.all((self.p.x >= self.lo) & (self.p.x <= self.hi), axis=1)
@@ -247,6 +280,10 @@ class Simulation:
         """Number of active particle-particle contacts (pairs)."""
         return int(self._nl["active"].sum())
 
+    def wall_contacts(self):
+        """Number of active particle-wall contacts."""
+        return int(self._wactive.sum())
+
     def energy(self):
         """Energies [J]: kinetic (translational, rotational), gravitational (relative to z=0
         along gravity), Hertz elastic (normal springs only), and their sum.
@@ -266,9 +303,14 @@ class Simulation:
         return dict(kinetic=kin, rotational=rot, gravitational=grav, elastic=float(pot),
                     total=kin + rot + grav + float(pot))
 
+    #: steps between two evaluations of the energy guard
+    energy_check_interval = 500
+
     def _check_energy(self):
-        if (self.energy_guard is None or self.model.cohesion != "none" or self.p.n == 0):
+        if (self.energy_guard is None or self.model.cohesion != "none" or self.p.n == 0
+                or self.steps - self._energy_checked < self.energy_check_interval):
             return
+        self._energy_checked = self.steps
         e = self.energy()
         span = float(np.sum(self.p.m)) * float(np.linalg.norm(self.gravity)) * float(
             np.max(self.hi - self.lo))

@@ -32,7 +32,7 @@ from .errors import (
 from .groups import PiGroup, default_repeating, pi_groups, repeating_sets
 from .matrix import DimensionalMatrix, dimensional_matrix
 from .paper import consistent_groups, paper_groups, paper_report
-from .units import CANONICAL_DIMENSIONS, Dimension, dimension_of, to_rational
+from .units import CANONICAL_DIMENSIONS, Dimension, dimension_of, to_rational  # noqa: F401
 from .units import ureg as _ureg
 from .variables import Variable, as_variables, canonical_order, parse_variable_spec
 

@@ -147,7 +147,7 @@ class PiGroup:
         return sympy.pretty(self.expr, use_unicode=True)
 
     def latex(self) -> str:
-        """LaTeX of the expression, with ``name = `` in front when named."""
+        """LaTeX of the expression, preceded by ``name =`` when the group is named."""
         body = sympy.latex(self.expr)
         if self.name:
             return f"{sympy.latex(sympy.Symbol(self.name))} = {body}"

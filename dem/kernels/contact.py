@@ -18,7 +18,7 @@ from .ids import (CDT, EPSD, JKR, MINDLIN, NONE, P_DAMP, P_ESTAR, P_GAMMA, P_GST
 _JKR_MAX_ITER = 60
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def jkr_contact_radius(delta, rstar, estar, gamma):
     """Stable (largest) contact radius a [m] of a JKR contact at overlap ``delta`` [m].
 
@@ -44,14 +44,14 @@ def jkr_contact_radius(delta, rstar, estar, gamma):
     return x * x
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def jkr_critical_overlap(rstar, estar, gamma):
     """Overlap delta_c = -3 a_c**2 / r* [m] (negative) at which a JKR contact breaks."""
     ac = (math.pi * gamma * rstar * rstar / (4.0 * estar)) ** (1.0 / 3.0)
     return -3.0 * ac * ac / rstar
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _rotate_into_plane(h, k, nx, ny, nz):
     """Project the history vector h[k, 0:3] onto the plane normal to n, keeping its length."""
     hx = h[k, 0]
@@ -71,7 +71,7 @@ def _rotate_into_plane(h, k, nx, ny, nz):
     return hx * s, hy * s, hz * s
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def contact_law(nx, ny, nz, delta, rstar, mstar, irot, vx, vy, vz, wx, wy, wz,
                 hist, k, prm, dt, normal_model, damping_model, tangential_model,
                 cohesion_model, rolling_model):
@@ -224,7 +224,7 @@ def contact_law(nx, ny, nz, delta, rstar, mstar, irot, vx, vy, vz, wx, wy, wz,
     return fx, fy, fz, cx, cy, cz, mx, my, mz, fn_mu_r
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def in_contact(delta, was_active, rstar, prm, cohesion_model):
     """Whether a contact is active: touching (delta > 0), or for JKR touching once and still
     above the critical (negative) overlap delta_c."""
@@ -237,7 +237,7 @@ def in_contact(delta, was_active, rstar, prm, cohesion_model):
     return delta > 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def clear_history(hist, k):
     """Zero a contact's history row when the contact has ended."""
     for c in range(hist.shape[1]):

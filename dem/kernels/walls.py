@@ -16,7 +16,7 @@ from numba import njit
 from .ids import W_A, W_P, W_R0, W_R1, W_S0, W_S1
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def plane_distance(walls, w, x, y, z):
     """Signed distance [m] from plane ``w`` to (x, y, z), and the plane's unit normal."""
     ax = walls[w, W_A]
@@ -26,7 +26,7 @@ def plane_distance(walls, w, x, y, z):
     return d, ax, ay, az
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def revolved_distance(walls, w, x, y, z):
     """Distance [m] from the revolved segment ``w`` to (x, y, z) and the unit normal from the
     segment's closest point towards the point."""
