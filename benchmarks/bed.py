@@ -35,6 +35,11 @@ Measured
     untimed steps so that velocities and contact history form, then ``--steps`` timed steps
     on 1 and 2 MPI ranks (one per thread count); ratio = ours(t threads) / LAMMPS(t ranks).
 
+Shared machines: with numba's OpenMP threading layer, t threads on t cores stall at every
+parallel region while another process holds one of the cores (measured: 2 threads 5-50x
+slower than 1), so each timed run is also split into ``--chunk``-step chunks and the best
+chunk's rate is reported next to the whole run's; the load average is recorded per run.
+
 Output: one human-readable line and one JSON line per run; the LAST line is one JSON
 summary object whose ``particle_steps_per_s`` etc. are dicts keyed by the thread (rank)
 count as a string.
@@ -131,6 +136,17 @@ def measure_compile(params):
 
 
 # ----------------------------------------------------------------------- settling
+def engine_hash():
+    """Hash of the engine's kernel and simulation sources (to tell which engine settled)."""
+    import hashlib  # noqa: PLC0415
+
+    root = Path(dem.__file__).parent
+    h = hashlib.sha256()
+    for f in sorted(root.glob("kernels/*.py")) + [root / "simulation.py"]:
+        h.update(f.read_bytes())
+    return h.hexdigest()[:16]
+
+
 def settled_bed(n, seed, params, resettle, settle_threads):
     """Path of the settled checkpoint and the box; settles (and caches) it if needed, on
     ``settle_threads`` threads (the result does not depend on the thread count)."""
@@ -145,8 +161,13 @@ def settled_bed(n, seed, params, resettle, settle_threads):
         except dem.DemInputError:
             ok = False
         if ok:
-            log(f"settled bed: reusing {path}")
-            return path, r, box, None
+            meta = path.with_suffix(".json")
+            settled_by = json.loads(meta.read_text()).get("engine_hash") \
+                if meta.exists() else None
+            same = settled_by == engine_hash()
+            log(f"settled bed: reusing {path}" + ("" if same else
+                " (settled by another version of the engine sources; --resettle to redo)"))
+            return path, r, box, None, same
         log(f"settled bed: {path} does not match this bed; settling again")
     path.parent.mkdir(parents=True, exist_ok=True)
     numba.set_num_threads(settle_threads)
@@ -166,8 +187,11 @@ def settled_bed(n, seed, params, resettle, settle_threads):
     sim.steps = sum(s for s, _, _ in SETTLE)
     sim.save(path)
     settle_s = time.perf_counter() - t0
+    path.with_suffix(".json").write_text(json.dumps(
+        {"engine_hash": engine_hash(), "stages": SETTLE, "settle_threads": settle_threads,
+         "settle_s": settle_s}))
     log(f"settled bed: {n} particles in {settle_s:.1f} s, saved to {path}")
-    return path, r, box, settle_s
+    return path, r, box, settle_s, True
 
 
 # ----------------------------------------------------------------------- timed runs
@@ -257,6 +281,11 @@ def main(argv=None):
     log(f"DEM bed benchmark: N={n}, steps={steps}, threads={a.threads}, seed={a.seed}; "
         f"load average at start {load_start}, {os.cpu_count()} CPUs, "
         f"numba {numba.__version__} (max threads {numba.config.NUMBA_NUM_THREADS})")
+    busy = load_start is not None and load_start[0] > 0.5 * (os.cpu_count() or 1)
+    if busy:
+        log(f"  warning: the machine is busy (1-min load {load_start[0]} on {os.cpu_count()} "
+            "CPUs): multi-thread figures can be far too low (numba's OpenMP threads wait on "
+            "each other at every parallel region); see particle_steps_per_s_best_chunk")
     threads = [t for t in a.threads if 1 <= t <= numba.config.NUMBA_NUM_THREADS]
     if threads != a.threads:
         log(f"  skipping thread counts above NUMBA_NUM_THREADS: using {threads}")
@@ -267,7 +296,7 @@ def main(argv=None):
         f"(numba cache {'warm' if warm else 'cold: compiled and written'}; "
         f"{ncache} cache files before)")
 
-    path, r, box, settle_s = settled_bed(n, a.seed, params, a.resettle,
+    path, r, box, settle_s, same_engine = settled_bed(n, a.seed, params, a.resettle,
                                         min(a.settle_threads, numba.config.NUMBA_NUM_THREADS))
 
     rows, finals = {}, {}
@@ -335,12 +364,14 @@ def main(argv=None):
         "numba_cache_warm": warm,
         "settle_s": None if settle_s is None else round(settle_s, 2),
         "settled_from_cache": settle_s is None,
+        "settled_by_this_engine": same_engine,
         "lammps": lammps,
         "lammps_contacts_per_particle_geometric":
             {str(t): lrows[t]["contacts_per_particle_geometric"] for t in lrows} or None,
         "ratio_vs_lammps": ratio,
         "bitwise_identical_across_threads": identical,
         "load_avg_start": load_start,
+        "machine_busy_at_start": busy,
         "load_avg_end": load_average(),
         "cpus": os.cpu_count(),
     }

@@ -12,11 +12,16 @@ from .errors import DemInputError
 class Particles:
     """State of N spheres (SI units).
 
-    x, v, w : (N, 3) positions [m], velocities [m/s] (at the half step), angular
-        velocities [rad/s].
-    r, m, inertia : (N,) radii [m], masses [kg], moments of inertia [kg m^2].
-    mat : (N,) material ids (int64) into the scene's :class:`~dem.materials.MaterialSet`.
-    ids : (N,) persistent integer ids (kept through deletions).
+    Attributes
+    ----------
+    x, v, w : ndarray (N, 3)
+        Positions [m], velocities [m/s] (at the half step), angular velocities [rad/s].
+    r, m, inertia : ndarray (N,)
+        Radii [m], masses [kg], moments of inertia [kg m^2].
+    mat : ndarray (N,)
+        Material ids (int64) into the scene's :class:`~dem.materials.MaterialSet`.
+    ids : ndarray (N,)
+        Persistent integer ids (kept through deletions).
     """
 
     x: np.ndarray

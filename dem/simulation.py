@@ -5,6 +5,7 @@ the reduced contact model, history layout, neighbour-list sizes) and then hands 
 compiled step loop of :mod:`dem.kernels.step`. It owns the stability guards and checkpoints.
 """
 
+import contextlib
 import json
 import math
 import os
@@ -177,6 +178,23 @@ class Simulation:
                 break
         return done
 
+    #: below this many particles the step runs on one thread (results are bitwise the same
+    #: for any thread count, so this changes only the speed)
+    parallel_threshold = 1000
+
+    @contextlib.contextmanager
+    def _threads(self):
+        """Run a kernel on one thread for small systems, on all threads otherwise."""
+        threads = numba.get_num_threads()
+        use = 1 if self.p.n < self.parallel_threshold else threads
+        if use != threads:
+            numba.set_num_threads(use)
+        try:
+            yield use
+        finally:
+            if use != threads:
+                numba.set_num_threads(threads)
+
     def _advance(self, n):
         if self.p.n == 0:
             self.steps += n
@@ -184,14 +202,15 @@ class Simulation:
             return n
         nl = self._nl
         p = self.p
-        nchunks = 4 * numba.get_num_threads()
         step = advance_specialised if self.specialise else advance
-        out = step(
-            n, p.x, p.v, p.w, p.r, p.m, p.inertia, p.mat, self.params, self.wall_table,
-            self._whist, self._wactive, nl["row"], nl["pj"], nl["pi"], nl["rev_row"],
-            nl["rev"], nl["hist"], nl["active"], self._x_ref, self.gravity, self.dt,
-            self.reach, self.trigger ** 2, self.lo, self.cell, self.dims, self.max_overlap,
-            nchunks, ids.encode(*self.model.ids, self.wall_mask), self._need_rebuild)
+        with self._threads() as use:
+            out = step(
+                n, p.x, p.v, p.w, p.r, p.m, p.inertia, p.mat, self.params, self.wall_table,
+                self._whist, self._wactive, nl["row"], nl["pj"], nl["pi"], nl["rev_row"],
+                nl["rev"], nl["hist"], nl["active"], self._x_ref, self.gravity, self.dt,
+                self.reach, self.trigger ** 2, self.lo, self.cell, self.dims,
+                self.max_overlap, 4 * use, ids.encode(*self.model.ids, self.wall_mask),
+                self._need_rebuild)
         done, status, value, rebuilds, need = out[:5]
         for key, arr in zip(("row", "pj", "pi", "rev_row", "rev", "hist", "active"), out[5:]):
             nl[key] = arr
@@ -293,8 +312,9 @@ class Simulation:
         frictionless, cohesionless system and a close estimate otherwise.
         """
         p = self.p
-        pot, f = potential_and_forces(p.x, p.r, self.params, p.mat, self.wall_table,
-                                      self.reach, self.lo, self.cell, self.dims)
+        with self._threads():
+            pot, f = potential_and_forces(p.x, p.r, self.params, p.mat, self.wall_table,
+                                          self.reach, self.lo, self.cell, self.dims)
         f = f + p.m[:, None] * self.gravity
         vs = p.v + 0.5 * self.dt * f / p.m[:, None]
         kin = 0.5 * float(np.sum(p.m * np.sum(vs ** 2, axis=1)))
