@@ -12,8 +12,11 @@ The bed
     the LAMMPS peer runs the same numbers.
 
 Settling (untimed, cached)
-    8000 steps at 100 g without cohesion (w_jkr = 0), then 4000 steps at 1 g with the full
-    model. The settled state is saved with :meth:`dem.Simulation.save` to
+    8000 steps at 100 g without cohesion (w_jkr = 0), then 28000 steps at 1 g with the full
+    model: with cohesion the bed compacts for about 20000 steps (contacts per particle
+    4.3 -> 4.9); after 28000 steps the mean speed is about 0.1 mm/s (after 4000 steps it
+    was 5.5 mm/s, the bed still collapsing). The mean and largest speed after each stage are
+    logged. The settled state is saved with :meth:`dem.Simulation.save` to
     ``$PIDIM_CACHE/bench/bed-N-SEED.npz`` (``$PIDIM_CACHE`` defaults to ``~/.cache/pidim``)
     and reused on later runs unless ``--resettle``.
 
@@ -62,7 +65,7 @@ import dem
 from dem import lammps_peer as lp
 
 MATERIAL = "AlSi10Mg"
-SETTLE = ((8000, 100.0, 0.0), (4000, 1.0, 1.0))  # (steps, gravity factor, cohesion factor)
+SETTLE = ((8000, 100.0, 0.0), (28000, 1.0, 1.0))  # (steps, gravity factor, cohesion factor)
 PROBE_N = 200
 
 
@@ -180,8 +183,10 @@ def settled_bed(n, seed, params, resettle, settle_threads):
         sim.run(steps, chunk=2000)
         if sim.p.n != n:
             raise RuntimeError(f"{n - sim.p.n} particles left the domain while settling")
+        speed = np.linalg.norm(sim.p.v, axis=1)
         log(f"  settle stage {steps} steps at {gf:g} g, cohesion x{cf:g}: "
             f"{2 * sim.contacts() / n:.2f} contacts/particle, {sim.rebuilds} rebuilds, "
+            f"mean |v| {speed.mean() * 1e3:.3g} mm/s (max {speed.max() * 1e3:.3g}), "
             f"{time.perf_counter() - t0:.1f} s")
     # record the steps of both stages so that a cached file can be recognised
     sim.steps = sum(s for s, _, _ in SETTLE)

@@ -1,6 +1,9 @@
-"""The ``dem`` command line: inspect the engine's models and time steps.
+"""The ``dem`` command line: run the virtual experiments, inspect models and time steps.
 
-The virtual experiments (``dem run repose|bulk-density``) are added with the scenes.
+``dem run repose --material AlSi10Mg --mu-r 0.05 --w-jkr 1e-3`` runs the angle-of-repose
+experiment, ``dem run bulk-density ...`` the bulk-density one; ``--quick`` shrinks either to a
+smoke scene. A run writes into its output folder and resumes from its checkpoint when started
+again with the same folder.
 """
 
 import argparse
@@ -32,6 +35,44 @@ def _timestep(args):
     return 0
 
 
+def _run(args):
+    import json
+    from pathlib import Path
+
+    from .scenes import QUICK, SCENES
+    from .scenes.common import powder_spec
+
+    scene_cls, config_cls = SCENES[args.scene]
+    opts = dict(mu_r=args.mu_r, w_jkr=args.w_jkr, e_scale=args.e_scale,
+                dt_fraction=args.dt_fraction, scale=args.scale,
+                coarse_graining=args.coarse_graining, seed=args.seed,
+                settle_speed=args.settle_speed, max_time=args.max_time,
+                checkpoint_every=args.checkpoint_every, vtk_every=args.vtk_every)
+    if args.quick:
+        opts.update(QUICK[args.scene])
+    config = config_cls(powder=powder_spec(args.material), **opts)
+    scene = scene_cls(config)
+    out = Path(args.out or f"runs/{args.scene}-{args.material}-mur{args.mu_r:g}-w{args.w_jkr:g}"
+                           f"-s{config.scale:g}-k{config.coarse_graining:g}-seed{args.seed}")
+    record = scene.run(out, resume=not args.fresh, progress=not args.no_progress)
+    res = record["result"]
+    print(f"{args.scene}: {args.material}, mu_r = {args.mu_r:g}, w_jkr = {args.w_jkr:g} J/m^2, "
+          f"scale {config.scale:g}, k {config.coarse_graining:g}")
+    for key, value in res.items():
+        if isinstance(value, float):
+            print(f"  {key:<28} {value:.6g}")
+        elif not isinstance(value, (list, dict)):
+            print(f"  {key:<28} {value}")
+    print(f"  {'particles (inserted/left)':<28} {record['particles_inserted']}/"
+          f"{record['particles_left']}")
+    print(f"  {'steps, simulated time':<28} {record['steps']}, {record['simulated_time_s']:.4g} s")
+    print(f"  {'wall time':<28} {record['wall_time_s']:.1f} s")
+    print(f"  record: {out / 'result.json'}")
+    if args.json:
+        print(json.dumps(record))
+    return 0
+
+
 def build_parser():
     p = argparse.ArgumentParser(prog="dem", description="numba DEM engine for spheres")
     p.add_argument("--version", action="version", version=f"dem {__version__}")
@@ -47,6 +88,26 @@ def build_parser():
     t.add_argument("--dt-fraction", type=float, default=0.4, help="f = T_sim/T_r")
     t.add_argument("--force", action="store_true", help="allow f > 1")
     t.set_defaults(func=_timestep)
+    r = sub.add_parser("run", help="run a virtual experiment")
+    r.add_argument("scene", choices=["repose", "bulk-density"])
+    r.add_argument("--material", default="AlSi10Mg", help="powder from datasets/powders")
+    r.add_argument("--mu-r", type=float, default=0.05, help="rolling friction [-]")
+    r.add_argument("--w-jkr", type=float, default=1e-3, help="JKR surface energy [J/m^2]")
+    r.add_argument("--e-scale", type=float, default=1e-3, help="E_sim / E_real")
+    r.add_argument("--dt-fraction", type=float, default=0.4, help="f = T_sim / T_r")
+    r.add_argument("--scale", type=float, default=1.0, help="scene scale factor")
+    r.add_argument("--coarse-graining", type=float, default=1.0, help="k: radii x k")
+    r.add_argument("--settle-speed", type=float, default=5e-3, help="[m/s]")
+    r.add_argument("--max-time", type=float, default=2.0, help="simulated time cap [s]")
+    r.add_argument("--checkpoint-every", type=float, default=300.0, help="wall seconds")
+    r.add_argument("--vtk-every", type=float, default=None, help="simulated seconds")
+    r.add_argument("--seed", type=int, default=0)
+    r.add_argument("--out", default=None, help="output folder (default under runs/)")
+    r.add_argument("--quick", action="store_true", help="small smoke scene")
+    r.add_argument("--fresh", action="store_true", help="ignore an existing checkpoint")
+    r.add_argument("--no-progress", action="store_true")
+    r.add_argument("--json", action="store_true", help="also print the record as JSON")
+    r.set_defaults(func=_run)
     return p
 
 

@@ -30,7 +30,7 @@ REGISTRY = {
     ("tangential", "none"): (ids.NONE, 0),
     ("tangential", "mindlin"): (ids.MINDLIN, 3),
     ("cohesion", "none"): (ids.NONE, 0),
-    ("cohesion", "jkr"): (ids.JKR, 0),
+    ("cohesion", "jkr"): (ids.JKR, 1),  # warm start of the contact radius
     ("rolling", "none"): (ids.NONE, 0),
     ("rolling", "cdt"): (ids.CDT, 0),
     ("rolling", "relative"): (ids.RELATIVE, 0),

@@ -53,7 +53,8 @@ class Simulation:
         Box [m] that particles may occupy; particles that leave it are deleted (counted in
         :attr:`removed`).
     model : ContactModel
-        Sub-models per slot; slots whose coefficients are zero for all pairs are dropped
+        Sub-models per slot; slots whose coefficients are zero for all interactions of
+        ``materials`` are dropped
         (:meth:`ContactModel.reduced_to`) so that they are not compiled in.
     gravity : 3-vector [m/s^2].
     skin : float, optional
@@ -96,6 +97,7 @@ class Simulation:
         self.rebuilds = 0
         self._energy_min = None
         self._energy_checked = -10 ** 18
+        self.extra = None
         self._configure()
         self._new_pair_list()
         self._whist = np.zeros((self.p.n, len(self.walls), self.model.history_size))
@@ -108,7 +110,9 @@ class Simulation:
         pairs = self.materials.pairs_of(np.unique(self.p.mat).tolist(), wall_mats)
         self.params = self.materials.table(pairs)
         self.wall_table, self.wall_mask = wall_table(self.walls, self.materials)
-        self.model = self.requested_model.reduced_to(it for _, _, it in pairs)
+        # reduce over every interaction of the set (not only the pairs present now), so
+        # that particles added later never change the compiled model
+        self.model = self.requested_model.reduced_to(self.materials.interactions.values())
         self._check_dt()
         r = self.p.r
         rmin = float(r.min()) if r.size else 1.0
@@ -117,8 +121,8 @@ class Simulation:
         # the widest gap at which a JKR contact still holds: |delta_c| at the largest r*
         # and surface energy and the smallest E* of the pairs in use
         jkr_range = 0.0
-        if self.model.cohesion == "jkr":
-            p = self.params[np.isfinite(self.params[..., 0])]
+        p = self.params[np.isfinite(self.params[..., 0])]
+        if self.model.cohesion == "jkr" and len(p):
             jkr_range = -jkr_critical_overlap(rmax, float(p[:, ids.P_ESTAR].min()),
                                               float(p[:, ids.P_GAMMA].max()))
         if jkr_range > 0.1 * rmin:
@@ -347,9 +351,10 @@ class Simulation:
                 f"(dt = {self.dt:.3e} s) or the E scale", "energy", self.steps, "dt_fraction")
 
     # ----------------------------------------------------------------- checkpoints
-    def save(self, path):
+    def save(self, path, extra=None):
         """Write the complete state to one ``.npz`` file, atomically (a crash leaves the old
-        file intact). :meth:`load` restores it exactly."""
+        file intact). :meth:`load` restores it exactly; ``extra`` (JSON-able) comes back as
+        the loaded simulation's :attr:`extra`, e.g. the state of a scene's phases."""
         config = dict(format=CHECKPOINT_FORMAT, materials=self.materials.to_dict(),
                       walls=[wall_to_dict(w) for w in self.walls],
                       model=self.requested_model.to_dict(), dt=self.dt,
@@ -357,7 +362,8 @@ class Simulation:
                       skin=self._skin, max_overlap=self.max_overlap,
                       energy_guard=self.energy_guard, force_dt=self.force_dt,
                       time=self.time, steps=self.steps, removed=self.removed,
-                      rebuilds=self.rebuilds, need_rebuild=bool(self._need_rebuild))
+                      rebuilds=self.rebuilds, need_rebuild=bool(self._need_rebuild),
+                      extra=extra)
         arrays = {f"p_{f}": getattr(self.p, f) for f in FIELDS}
         arrays.update({f"nl_{k}": v for k, v in self._nl.items()})
         arrays.update(whist=self._whist, wactive=self._wactive, x_ref=self._x_ref,
@@ -396,4 +402,5 @@ class Simulation:
         sim._need_rebuild = config["need_rebuild"]
         for k in ("time", "steps", "removed", "rebuilds"):
             setattr(sim, k, config[k])
+        sim.extra = config.get("extra")
         return sim

@@ -19,28 +19,59 @@ _JKR_MAX_ITER = 60
 
 
 @njit(cache=True, inline="always")
-def jkr_contact_radius(delta, rstar, estar, gamma):
-    """Stable (largest) contact radius a [m] of a JKR contact at overlap ``delta`` [m].
+def _jkr_upper_start(c, q):
+    """A start of Newton's method to the right of the largest root of x**4 - c x - q."""
+    if q > 0.0:
+        # x**4 = c x + q <= 2 max(c x, q) bounds the root from above
+        return max((2.0 * c) ** (1.0 / 3.0), (2.0 * q) ** 0.25)
+    # in tension x**4 < c x, so x < c**(1/3)
+    return c ** (1.0 / 3.0)
+
+
+@njit(cache=True, inline="always")
+def jkr_sqrt_radius(delta, rstar, estar, gamma, x0):
+    """sqrt(a) of the stable (largest) JKR contact radius a [m] at overlap ``delta`` [m].
 
     Solves ``delta = a**2/r* - 2 sqrt(pi gamma a / E*)`` (eq. 18 of the paper, with gamma the
-    surface energy) as the quartic ``x**4 - c x - r* delta = 0`` in ``x = sqrt(a)``,
-    ``c = 2 r* sqrt(pi gamma / E*)``. Newton's method started to the right of the largest root
-    of this convex function converges to it monotonically. Valid for ``delta >= delta_c``.
+    surface energy) as the quartic ``f(x) = x**4 - c x - r* delta = 0`` in ``x = sqrt(a)``,
+    ``c = 2 r* sqrt(pi gamma / E*)``, by Newton's method. f is convex, so Newton started to the
+    right of the largest root converges to it monotonically. ``x0 > 0`` is a warm start (the
+    contact's root of the previous step): where f is increasing there (f'(x0) > 0) the first
+    step lands to the right of the root (convexity) and the rest converges monotonically; a
+    warm start where f' <= 0, or an iteration that fails to decrease after the first step,
+    falls back to the safe upper-bound start. ``x0 <= 0``: no warm start. Valid for
+    ``delta >= delta_c``.
     """
     c = 2.0 * rstar * math.sqrt(math.pi * gamma / estar)
     q = rstar * delta
-    if q > 0.0:
-        # x**4 = c x + q <= 2 max(c x, q) bounds the root from above
-        x = max((2.0 * c) ** (1.0 / 3.0), (2.0 * q) ** 0.25)
-    else:
-        # in tension x**4 < c x, so x < c**(1/3)
-        x = c ** (1.0 / 3.0)
+    x = x0
+    if x0 > 0.0 and 4.0 * x0 * x0 * x0 > c:
+        for it in range(_JKR_MAX_ITER):
+            x3 = x * x * x
+            dx = (x3 * x - c * x - q) / (4.0 * x3 - c)
+            if abs(dx) <= 1e-12 * x:
+                x -= dx
+                return x
+            if it > 0 and dx < 0.0:
+                break  # not monotone: fall back
+            x -= dx
+            if not 4.0 * x * x * x > c:
+                break
+    x = _jkr_upper_start(c, q)
     for _ in range(_JKR_MAX_ITER):
         x3 = x * x * x
         dx = (x3 * x - c * x - q) / (4.0 * x3 - c)
         x -= dx
         if dx <= 1e-12 * x:
             break
+    return x
+
+
+@njit(cache=True, inline="always")
+def jkr_contact_radius(delta, rstar, estar, gamma):
+    """Stable (largest) contact radius a [m] of a JKR contact at overlap ``delta`` [m], from
+    the safe upper-bound start (no warm start); see :func:`jkr_sqrt_radius`."""
+    x = jkr_sqrt_radius(delta, rstar, estar, gamma, 0.0)
     return x * x
 
 
@@ -86,8 +117,10 @@ def contact_law(nx, ny, nz, delta, rstar, mstar, irot, vx, vy, vz, wx, wy, wz,
     vx, vy, vz : relative velocity of i's contact point against j's [m/s].
     wx, wy, wz : relative angular velocity omega_i - omega_j [rad/s].
     hist, k : per-contact history array and this contact's row; columns 0:3 the tangential
-        spring [m] (Mindlin), then 3 for the EPSD rolling angle [rad] when present.
-    prm : the pair's parameter row (see :mod:`dem.kernels.ids`, ``P_*``).
+        spring [m] (Mindlin), then 1 for the JKR warm start (sqrt of the last contact
+        radius, 0 = none), then 3 for the EPSD rolling angle [rad], each when present.
+    prm : the pair's parameters (a row of the table or :func:`pair_params`; see
+        :mod:`dem.kernels.ids`, ``P_*``).
     dt : time step [s].
 
     Returns
@@ -98,10 +131,19 @@ def contact_law(nx, ny, nz, delta, rstar, mstar, irot, vx, vy, vz, wx, wy, wz,
         on j); and ``mu_r |F_n|`` [N] for the CDT model (torque magnitude per unit arm).
     """
     estar = prm[P_ESTAR]
+    # history columns: Mindlin 0:3, then the JKR warm start (1), then EPSD (3); a history
+    # without the JKR column (a checkpoint of an older layout) runs without warm starts
+    oj = 3 if tangential_model == MINDLIN else 0
+    warm = cohesion_model == JKR and hist.shape[1] >= oj + (4 if rolling_model == EPSD else 1)
     # --- normal: Hertz (eq. 7) or JKR (eq. 18); a is the contact radius (eq. 6)
     if cohesion_model == JKR:
         gamma = prm[P_GAMMA]
-        a = jkr_contact_radius(delta, rstar, estar, gamma)
+        if warm:
+            xa = jkr_sqrt_radius(delta, rstar, estar, gamma, hist[k, oj])
+            hist[k, oj] = xa
+        else:
+            xa = jkr_sqrt_radius(delta, rstar, estar, gamma, 0.0)
+        a = xa * xa
         fne = 4.0 * estar * a * a * a / (3.0 * rstar) - 4.0 * math.sqrt(
             math.pi * gamma * estar * a * a * a)
     else:
@@ -175,7 +217,7 @@ def contact_law(nx, ny, nz, delta, rstar, mstar, irot, vx, vy, vz, wx, wy, wz,
     elif rolling_model == EPSD:
         # Ai et al. 2011 type C: spring k_r = 2.25 S_n mu_r^2 r*^2, slider at mu_r r* |F_n|,
         # viscous damping 2 eta_r sqrt(I_r k_r) switched off while sliding
-        o = 3 if tangential_model == MINDLIN else 0
+        o = oj + 1 if warm else oj
         dn = wx * nx + wy * ny + wz * nz
         rwx = wx - dn * nx
         rwy = wy - dn * ny
@@ -225,6 +267,14 @@ def contact_law(nx, ny, nz, delta, rstar, mstar, irot, vx, vy, vz, wx, wy, wz,
 
 
 @njit(cache=True, inline="always")
+def pair_params(params, a, b):
+    """The parameters of material pair (a, b) as a tuple of scalars (no array view in the
+    hot loops); indexed like a row of ``params`` by the ``P_*`` ids."""
+    return (params[a, b, 0], params[a, b, 1], params[a, b, 2], params[a, b, 3],
+            params[a, b, 4], params[a, b, 5], params[a, b, 6])
+
+
+@njit(cache=True, inline="always")
 def in_contact(delta, was_active, rstar, prm, cohesion_model):
     """Whether a contact is active: touching (delta > 0), or for JKR touching once and still
     above the critical (negative) overlap delta_c."""
@@ -244,5 +294,5 @@ def clear_history(hist, k):
         hist[k, c] = 0.0
 
 
-__all__ = ["jkr_contact_radius", "jkr_critical_overlap", "contact_law", "in_contact",
+__all__ = ["jkr_contact_radius", "jkr_sqrt_radius", "pair_params", "jkr_critical_overlap", "contact_law", "in_contact",
            "clear_history", "NONE"]

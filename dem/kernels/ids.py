@@ -38,7 +38,7 @@ P_MUS = 3  # sliding friction mu_s [-]
 P_MUR = 4  # rolling friction mu_r [-]
 P_GAMMA = 5  # surface energy gamma = w_jkr [J/m^2]
 P_ROLL_DAMP = 6  # rolling viscous damping ratio eta_r of the EPSD model [-]
-NPARAM = 7
+NPARAM = 7  # dem.kernels.contact.pair_params loads exactly these
 
 # columns of the wall table walls[k, :] -----------------------------------------------------
 W_KIND = 0

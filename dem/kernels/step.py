@@ -14,7 +14,7 @@ import math
 import numpy as np
 from numba import literally, njit, prange
 
-from .contact import clear_history, contact_law, in_contact
+from .contact import clear_history, contact_law, in_contact, pair_params
 from .ids import (PARALLEL, CDT, EPSD, NONFINITE, OK, OVERLAP, RELATIVE, SHIFT_COHESION, SHIFT_DAMPING,
                   SHIFT_NORMAL, SHIFT_ROLLING, SHIFT_TANGENTIAL, SHIFT_WALLS, W_KIND, W_MAT,
                   WALL_PLANE, WALL_REVOLVED)
@@ -50,12 +50,23 @@ def pair_forces(x, v, w, r, m, inertia, mat, params, pi, pj, hist, active,
             dist = math.sqrt(dx * dx + dy * dy + dz * dz)
             rsum = r[i] + r[j]
             delta = rsum - dist
+            if delta < 0.0 and not active[k]:
+                continue  # apart and not held (what in_contact says, without its inputs)
             rstar = r[i] * r[j] / rsum
-            prm = params[mat[i], mat[j]]
+            prm = pair_params(params, mat[i], mat[j])
             if not in_contact(delta, active[k], rstar, prm, cohesion_model):
                 if active[k]:
                     active[k] = 0
                     clear_history(hist, k)
+                    # the gather adds every pair's slots: an inactive pair's must be +0.0
+                    # (adding +0.0 to a sum that starts at +0.0 changes no bit)
+                    for d in range(3):
+                        pf[k, d] = 0.0
+                        pti[k, d] = 0.0
+                        ptj[k, d] = 0.0
+                    if rolling_model == CDT:
+                        pm[k, 0] = 0.0
+                        pm[k, 1] = 0.0
                 continue
             active[k] = 1
             nx = dx / dist
@@ -128,27 +139,27 @@ def integrate(x, v, w, r, m, inertia, mat, params, walls, whist, wactive,
             ty = 0.0
             tz = 0.0
             mroll = 0.0
+            # every listed pair is added: the slots of a pair out of contact hold +0.0
+            # (zeroed when it leaves contact, zero since the list was built otherwise)
             for k in range(row[p], row[p + 1]):
-                if active[k]:
-                    fx += pf[k, 0]
-                    fy += pf[k, 1]
-                    fz += pf[k, 2]
-                    tx += pti[k, 0]
-                    ty += pti[k, 1]
-                    tz += pti[k, 2]
-                    if rolling_model == CDT:
-                        mroll += pm[k, 0]
+                fx += pf[k, 0]
+                fy += pf[k, 1]
+                fz += pf[k, 2]
+                tx += pti[k, 0]
+                ty += pti[k, 1]
+                tz += pti[k, 2]
+                if rolling_model == CDT:
+                    mroll += pm[k, 0]
             for q in range(rev_row[p], rev_row[p + 1]):
                 k = rev[q]
-                if active[k]:
-                    fx -= pf[k, 0]
-                    fy -= pf[k, 1]
-                    fz -= pf[k, 2]
-                    tx += ptj[k, 0]
-                    ty += ptj[k, 1]
-                    tz += ptj[k, 2]
-                    if rolling_model == CDT:
-                        mroll += pm[k, 1]
+                fx -= pf[k, 0]
+                fy -= pf[k, 1]
+                fz -= pf[k, 2]
+                tx += ptj[k, 0]
+                ty += ptj[k, 1]
+                tz += ptj[k, 2]
+                if rolling_model == CDT:
+                    mroll += pm[k, 1]
             if wall_mask != 0:
                 for wi in range(nwall):
                     # only the wall kinds in the (literal) mask are compiled in
@@ -162,7 +173,9 @@ def integrate(x, v, w, r, m, inertia, mat, params, walls, whist, wactive,
                         dist, nx, ny, nz = revolved_distance(walls, wi, x[p, 0], x[p, 1],
                                                              x[p, 2])
                     delta = r[p] - dist
-                    prm = params[mat[p], int(walls[wi, W_MAT])]
+                    if delta < 0.0 and not wactive[p, wi]:
+                        continue  # apart and not held
+                    prm = pair_params(params, mat[p], int(walls[wi, W_MAT]))
                     hw = whist[p]
                     if not in_contact(delta, wactive[p, wi], r[p], prm, cohesion_model):
                         if wactive[p, wi]:

@@ -1,0 +1,22 @@
+"""The virtual experiments of the paper: angle of repose and bulk density."""
+
+from .bulk_density import BulkDensity, BulkDensityConfig
+from .common import Interrupted, PowderSpec, SceneConfig, alsi10mg
+from .measure import cup_density, heap_profile, volume_below
+from .repose import Repose, ReposeConfig
+
+SCENES = {"repose": (Repose, ReposeConfig), "bulk-density": (BulkDensity, BulkDensityConfig)}
+
+#: smoke-test sizes (``dem run ... --quick`` and the tests): radii x 2 (w_jkr x 4); a 1.4 mm
+#: table (~20 particles wide) under an orifice 2.4 mm up; a cup of 0.3 x the paper's size
+QUICK = {
+    "repose": dict(table_diameter=1.4e-3, orifice_diameter=0.6e-3, orifice_height=2.4e-3,
+                   coarse_graining=2.0, feed_rate=2e-5, growth_window=0.005, max_time=0.4,
+                   chunk=500, settle_speed=0.01),
+    "bulk-density": dict(scale=0.3, coarse_graining=2.0, feed_rate=2e-3, max_time=0.3,
+                         chunk=500, settle_speed=0.01),
+}
+
+__all__ = ["QUICK", "BulkDensity", "BulkDensityConfig", "Interrupted", "PowderSpec", "Repose",
+           "ReposeConfig", "SCENES", "SceneConfig", "alsi10mg", "cup_density", "heap_profile",
+           "volume_below"]

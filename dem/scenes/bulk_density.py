@@ -1,0 +1,124 @@
+"""The bulk-density virtual experiment (SPEC section 5; paper section 3.2).
+
+A cup of diameter 1.95 mm and height 2.3 mm (6.5 % of the 25 cm^3 ISO 3923-1 cup) is filled
+from above by a feeder over its opening until it overflows (``overfill`` times the mass the
+cup would hold at random close packing has been fed); what spills over the rim falls out of
+the scene. After settling, the cup is struck off at the rim: particles whose centres lie above
+the rim plane are deleted, and rho_s = (solid mass below the rim plane, counting the cut
+spheres as caps) / cup volume (:func:`dem.scenes.measure.cup_density`).
+
+Phases: ``pour`` -> ``settle`` -> ``done`` (strike-off and measurement at the end).
+"""
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..particles import Particles
+from ..simulation import Simulation
+from ..walls import Cylinder, Disc
+from .common import Feeder, Scene, SceneConfig
+from .measure import cup_density
+
+
+@dataclass
+class BulkDensityConfig(SceneConfig):
+    """Bulk-density inputs (sizes in m at scale 1, scaled by ``scale``).
+
+    cup_diameter, cup_height : the paper's 1.95 mm and 2.3 mm.
+    pour_height : height of the feeder region above the rim.
+    feed_rate : feeder mass rate [kg/s] at scale 1 (scaled by scale^2.5).
+    overfill : fed mass / (cup volume x 0.64 x solid density), > 1 to overflow.
+    """
+
+    cup_diameter: float = 1.95e-3
+    cup_height: float = 2.3e-3
+    pour_height: float = 0.5e-3
+    feed_rate: float = 2e-4
+    overfill: float = 1.3
+
+    def scaled_feed_rate(self):
+        return self.feed_rate * self.scale ** 2.5
+
+
+class BulkDensity(Scene):
+    """Bulk density: a cup filled to overflowing, settled, struck off at the rim."""
+
+    name = "bulk-density"
+    phases = ("pour", "settle")
+
+    def __init__(self, config):
+        super().__init__(config)
+        c = self.config
+        self.cup_radius = 0.5 * c.cup_diameter * c.scale
+        self.rim_z = c.cup_height * c.scale
+        dmax = c.psd.d_max
+        self.walls = (Disc((0.0, 0.0, 0.0), self.cup_radius, "wall"),
+                      Cylinder((0.0, 0.0, 0.0), self.cup_radius, self.rim_z, "wall"))
+        z0 = self.rim_z + dmax
+        self.feeder = Feeder((0.0, 0.0), 0.8 * self.cup_radius, z0,
+                             z0 + max(c.pour_height * c.scale, 8 * dmax),
+                             c.scaled_feed_rate(), speed=0.0)
+        volume = math.pi * self.cup_radius ** 2 * self.rim_z
+        self.feed_mass = c.overfill * 0.64 * volume * c.powder.material.density
+
+    def build(self):
+        c = self.config
+        ms = c.materials()
+        dmax = c.psd.d_max
+        side = self.cup_radius + 6 * dmax
+        lo = (-side, -side, -6 * dmax)
+        hi = (side, side, self.feeder.z1 + 4 * dmax)
+        empty = Particles.spheres(np.zeros((0, 3)), np.zeros(0), 0, ms)
+        return Simulation(empty, ms, c.time_step(), (lo, hi), self.walls,
+                          skin=0.2 * c.psd.d_min / 2)
+
+    def in_cup(self, sim):
+        p = sim.p
+        return (np.hypot(p.x[:, 0], p.x[:, 1]) < self.cup_radius) & (p.x[:, 2] > 0.0)
+
+    def phase_pour(self, sim, state, rng):
+        c = self.config
+        fed = state.get("fed_mass", 0.0)
+        n0 = sim.p.n
+        fed += self.feeder.feed(sim, state, rng, c.psd, c.chunk * sim.dt,
+                                budget=self.feed_mass - fed)
+        state["inserted"] += sim.p.n - n0
+        state["fed_mass"] = fed
+        left = self.feed_mass - fed
+        return "settle" if left < Feeder.mean_particle_mass(sim, c.psd) else "pour"
+
+    def phase_settle(self, sim, state, rng):
+        # settled: every particle still in the scene (the cup's contents and any resting on
+        # the rim) is slower than settle_speed; what spills falls out of the scene
+        p = sim.p
+        speed = float(np.sqrt((p.v ** 2).sum(axis=1)).max()) if p.n else 0.0
+        if speed < self.config.settle_speed:
+            state["settled_speed"] = speed
+            return "done"
+        return "settle"
+
+    def estimate_end_time(self, state):
+        c = self.config
+        fill = self.feed_mass / max(c.scaled_feed_rate(), 1e-30)
+        fall = math.sqrt(2 * (self.feeder.z1) / 9.81)
+        return min(c.max_time, fill + 2 * fall)
+
+    def measure(self, sim, state, out_dir):
+        p = sim.p
+        above = p.x[:, 2] > self.rim_z
+        sim.remove(above)  # strike-off: the excess above the rim is scraped away
+        state["struck_off"] = int(above.sum())
+        dens = np.array([sim.materials.materials[k].density for k in sim.p.mat])
+        res = cup_density(sim.p.x, sim.p.r, dens, (0.0, 0.0), self.cup_radius, 0.0, self.rim_z)
+        return dict(bulk_density_kg_m3=res["bulk_density"],
+                    bulk_density_g_cm3=res["bulk_density"] / 1000.0,
+                    bulk_density_spread_kg_m3=res.get("spread"),
+                    solid_fraction=res["solid_fraction"],
+                    particles_in_cup=res["particles_in_cup"], struck_off=state["struck_off"],
+                    fed_mass_kg=float(state.get("fed_mass", 0.0)),
+                    settled_max_speed=state.get("settled_speed"),
+                    method="solid volume below the rim plane (caps for cut spheres) of the "
+                           "particles inside the cup, over pi R^2 H; spread: std over four "
+                           "quadrants")

@@ -1,0 +1,340 @@
+"""What both virtual experiments share: the powder and contact inputs, the feeder, and the
+runner that drives a scene's phases with progress, checkpoints, VTK snapshots and a result
+record.
+
+A scene is a list of phases (MercuryDPM's calibration drivers do the same). The runner
+advances the simulation in fixed chunks of steps and, after each chunk, calls the current
+phase, which may insert or delete particles and returns the next phase's name. All of a
+scene's state lives in one JSON-able dict (``state``), saved with the simulation in every
+checkpoint; chunk boundaries depend only on the step count, so a resumed run gives the same
+result as an uninterrupted one.
+"""
+
+import json
+import math
+import os
+import socket
+import tempfile
+import time
+from dataclasses import asdict, dataclass, field, fields
+from pathlib import Path
+
+import numpy as np
+
+from .. import __version__
+from ..errors import DemInputError
+from ..materials import Interaction, Material, MaterialSet
+from ..particles import Particles, insert_random
+from ..psd import LogNormalPSD
+from ..simulation import Simulation
+from ..timestep import time_step
+from ..units import check_range
+
+
+@dataclass(frozen=True)
+class PowderSpec:
+    """A powder for the scenes: its solid (real E), number-based PSD of diameters, and the
+    sliding friction and restitution of its particle-particle and particle-wall pairs."""
+
+    name: str
+    material: Material
+    psd: LogNormalPSD
+    mu_s: float
+    c_res: float
+    wall_mu_s: float = None
+    wall_c_res: float = None
+    wall_material: Material = None
+
+    def materials(self, mu_r, w_jkr, e_scale):
+        """The scene's MaterialSet: the powder and the wall material, E scaled by
+        ``e_scale``, with the pair interactions (mu_r and w_jkr are the calibration inputs)."""
+        powder = self.material.scaled(e_scale)
+        wall = (self.wall_material or Material("wall", self.material.youngs_modulus,
+                                               self.material.poisson_ratio,
+                                               self.material.density)).scaled(e_scale)
+        wall = Material("wall", wall.youngs_modulus, wall.poisson_ratio, wall.density)
+        pp = Interaction(self.mu_s, mu_r, self.c_res, w_jkr)
+        pw = Interaction(self.mu_s if self.wall_mu_s is None else self.wall_mu_s, mu_r,
+                         self.c_res if self.wall_c_res is None else self.wall_c_res, w_jkr)
+        return MaterialSet([Material(self.name, powder.youngs_modulus, powder.poisson_ratio,
+                                     powder.density), wall],
+                           {(self.name, self.name): pp, (self.name, "wall"): pw})
+
+
+def alsi10mg():
+    """The paper's AlSi10Mg powder (SPEC section 4), for defaults and tests."""
+    return PowderSpec("AlSi10Mg", Material("AlSi10Mg", 75e9, 0.33, 2670.0),
+                      LogNormalPSD(33.95e-6, 1.23, 20e-6, 60e-6), mu_s=0.2, c_res=0.54)
+
+
+def powder_spec(name):
+    """The scenes' view of a shipped powder (``datasets/powders``, :mod:`dem.powders`): its
+    solid, PSD, sliding friction and restitution. The walls get the powder's own material
+    and coefficients (the paper does not state the wall material of its scenes)."""
+    from ..powders import powder
+
+    pw = powder(name)
+    return PowderSpec(pw.name, pw.material, pw.psd, mu_s=pw.mu_s, c_res=pw.c_res)
+
+
+@dataclass
+class SceneConfig:
+    """Inputs shared by the scenes; every field has the paper's value as default.
+
+    mu_r, w_jkr : rolling friction [-] and JKR surface energy [J/m^2] (calibration inputs).
+    e_scale : E_sim / E_real (paper: 1e-3).
+    dt_fraction : f = T_sim / T_r (paper: 0.4).
+    scale : scene scale factor on every geometric size (1 = the paper's geometry).
+    coarse_graining : k, radii multiplied by k and w_jkr by k^2 (SPEC section 3).
+    settle_speed : "settled" when the largest particle speed in the measured region is
+        below this [m/s].
+    max_time : simulated time [s] after which an unfinished run stops with an error.
+    chunk : steps between two phase checks.
+    checkpoint_every : wall-clock seconds between checkpoints.
+    vtk_every : simulated seconds between VTK snapshots (None: only the final state).
+    seed : seed of every random choice (PSD draws, insertion).
+    """
+
+    powder: PowderSpec = field(default_factory=alsi10mg)
+    mu_r: float = 0.05
+    w_jkr: float = 1e-3
+    e_scale: float = 1e-3
+    dt_fraction: float = 0.4
+    scale: float = 1.0
+    coarse_graining: float = 1.0
+    settle_speed: float = 5e-3
+    max_time: float = 2.0
+    chunk: int = 2000
+    checkpoint_every: float = 300.0
+    vtk_every: float = None
+    seed: int = 0
+
+    def validate(self):
+        check_range(self.mu_r, "mu_r", 0.0)
+        check_range(self.w_jkr, "w_jkr [J/m^2]", 0.0)
+        check_range(self.e_scale, "e_scale", 0.0, 1.0, low_open=True)
+        check_range(self.dt_fraction, "dt_fraction", 0.0, 1.0, low_open=True)
+        check_range(self.scale, "scale", 0.0, low_open=True)
+        check_range(self.coarse_graining, "coarse_graining", 1.0)
+        check_range(self.settle_speed, "settle_speed [m/s]", 0.0, low_open=True)
+        check_range(self.max_time, "max_time [s]", 0.0, low_open=True)
+        if int(self.chunk) < 1:
+            raise DemInputError(f"chunk = {self.chunk!r} must be >= 1 [steps]")
+        return self
+
+    @property
+    def psd(self):
+        """The PSD with coarse graining applied (diameters x k)."""
+        k = self.coarse_graining
+        p = self.powder.psd
+        return LogNormalPSD(p.median * k, p.gsd, p.d_min * k, p.d_max * k)
+
+    def materials(self):
+        # coarse graining keeps the cohesion-to-weight ratio: w_jkr x k^2 (SPEC section 3)
+        return self.powder.materials(self.mu_r, self.w_jkr * self.coarse_graining ** 2,
+                                     self.e_scale)
+
+    def time_step(self):
+        return time_step(self.dt_fraction, self.psd.d_min / 2, self.materials().materials)
+
+    def to_record(self):
+        d = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "powder"}
+        d["powder"] = self.powder.name
+        return d
+
+
+@dataclass
+class Feeder:
+    """Inserts particles from a PSD into a vertical cylinder region at a mass rate.
+
+    centre : (x, y) of the region's axis [m]; radius [m]; z0, z1 : its height range [m];
+    rate : mass per simulated second [kg/s]; speed : initial downward speed [m/s].
+    """
+
+    centre: tuple
+    radius: float
+    z0: float
+    z1: float
+    rate: float
+    speed: float = 0.0
+
+    @staticmethod
+    def mean_particle_mass(sim, psd, mat_id=0):
+        """Mean particle mass [kg] of the PSD: a budget below it is complete."""
+        return sim.materials.materials[mat_id].density * psd.mean_volume()
+
+    def feed(self, sim, state, rng, psd, dt_feed, mat_id=0, budget=np.inf):
+        """Insert about ``rate * dt_feed`` kg (plus what did not fit before, at most
+        ``budget`` kg) where there is room; returns the mass inserted [kg]."""
+        rho = sim.materials.materials[mat_id].density
+        want = min(self.rate * dt_feed + state.get("feed_deficit", 0.0), budget)
+        mean_mass = rho * psd.mean_volume()
+        n = int(want / mean_mass)
+        if n <= 0:
+            state["feed_deficit"] = want
+            return 0.0
+        d = psd.sample(n, rng)
+        lo = (self.centre[0] - self.radius, self.centre[1] - self.radius, self.z0)
+        hi = (self.centre[0] + self.radius, self.centre[1] + self.radius, self.z1)
+        near = (np.abs(sim.p.x[:, 2] - 0.5 * (self.z0 + self.z1)) < 0.5 * (self.z1 - self.z0)
+                + 2 * psd.d_max)
+        x, r = insert_random(lo, hi, d, rng, sim.p.x[near], sim.p.r[near], cylinder=True,
+                             max_tries=200, require_all=False)
+        if len(r):
+            v = np.zeros((len(r), 3))
+            v[:, 2] = -self.speed
+            sim.add(Particles.spheres(x, r, mat_id, sim.materials, v=v))
+        mass = float(np.sum(rho * 4.0 / 3.0 * math.pi * r ** 3))
+        state["feed_deficit"] = max(want - mass, 0.0)
+        return mass
+
+
+def write_json_atomic(path, data):
+    """Write JSON so that a crash leaves either the old or the new file, never half of one."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
+    with os.fdopen(fd, "w") as f:
+        json.dump(data, f, indent=2, default=_jsonable)
+    os.replace(tmp, path)
+
+
+def _jsonable(o):
+    if isinstance(o, (np.integer,)):
+        return int(o)
+    if isinstance(o, (np.floating,)):
+        return float(o)
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if hasattr(o, "__dataclass_fields__"):
+        return asdict(o)
+    return str(o)
+
+
+class Interrupted(Exception):
+    """Raised by :meth:`Scene.run` when ``stop_after_chunks`` is reached (tests, dry runs);
+    the checkpoint written just before lets the run resume."""
+
+
+class Scene:
+    """Base class of the virtual experiments: subclasses define ``name``, :meth:`build`
+    (geometry and an empty simulation), ``phases`` (method names in order) and
+    :meth:`measure`."""
+
+    name = "scene"
+    phases = ()
+
+    def __init__(self, config):
+        self.config = config.validate()
+
+    # --- to be provided by subclasses
+    def build(self):
+        raise NotImplementedError
+
+    def measure(self, sim, state, out_dir):
+        raise NotImplementedError
+
+    def estimate_end_time(self, state):
+        """A guess of the simulated time at the end [s], for the progress bar's ETA."""
+        return self.config.max_time
+
+    # --- the runner
+    def run(self, out_dir, resume=True, progress=True, stop_after_chunks=None):
+        """Run the scene to the end, writing into ``out_dir``: ``checkpoint.npz`` (resumed
+        from when present and ``resume``), VTK files, the PNG of the measurement and
+        ``result.json``. Returns the result record."""
+        cfg = self.config
+        out = Path(out_dir)
+        out.mkdir(parents=True, exist_ok=True)
+        ckpt = out / "checkpoint.npz"
+        rng = np.random.default_rng(cfg.seed)
+        wall0 = time.perf_counter()
+        if resume and ckpt.exists():
+            sim = Simulation.load(ckpt)
+            state = sim.extra["state"]
+            rng.bit_generator.state = state.pop("rng")
+        else:
+            sim, state = self.build(), {}
+            state.update(phase=self.phases[0], wall_s=0.0, inserted=0, chunks=0,
+                         vtk_next=0.0, phase_times={})
+        series = self._vtk_series(out)
+        bar = self._progress_bar(progress, sim, state)
+        last_ckpt = time.perf_counter()
+        chunks_now = 0
+        try:
+            while state["phase"] != "done":
+                sim.run(cfg.chunk, chunk=cfg.chunk)
+                state["chunks"] += 1
+                chunks_now += 1
+                nxt = getattr(self, "phase_" + state["phase"])(sim, state, rng)
+                if nxt != state["phase"]:
+                    state["phase_times"][state["phase"]] = sim.time
+                    state["phase"] = nxt
+                if series is not None and cfg.vtk_every and sim.time >= state["vtk_next"]:
+                    series.write(sim)
+                    state["vtk_next"] = sim.time + cfg.vtk_every
+                if bar is not None:
+                    self._update_bar(bar, sim, state)
+                if sim.time > cfg.max_time and state["phase"] != "done":
+                    self._checkpoint(sim, state, rng, ckpt, wall0)  # inspect or resume
+                    raise DemInputError(
+                        f"{self.name}: phase {state['phase']!r} not finished after "
+                        f"max_time = {cfg.max_time} s of simulated time; raise max_time or "
+                        f"settle_speed (now {cfg.settle_speed} m/s)")
+                now = time.perf_counter()
+                stop = stop_after_chunks is not None and chunks_now >= stop_after_chunks
+                if now - last_ckpt >= cfg.checkpoint_every or stop:
+                    self._checkpoint(sim, state, rng, ckpt, wall0)
+                    last_ckpt = now
+                if stop and state["phase"] != "done":
+                    raise Interrupted(f"stopped after {chunks_now} chunks; resume from {ckpt}")
+        finally:
+            if bar is not None:
+                bar.close()
+        state["wall_s"] += time.perf_counter() - wall0
+        result = self.measure(sim, state, out)
+        record = self._record(sim, state, result)
+        if series is not None:
+            series.write(sim)
+        write_json_atomic(out / "result.json", record)
+        self._checkpoint(sim, state, rng, ckpt, None)
+        return record
+
+    def _checkpoint(self, sim, state, rng, path, wall0):
+        s = dict(state)
+        if wall0 is not None:
+            s["wall_s"] = state["wall_s"] + time.perf_counter() - wall0
+        s["rng"] = rng.bit_generator.state
+        sim.save(path, extra={"state": s, "scene": self.name})
+
+    def _record(self, sim, state, result):
+        return dict(scene=self.name, inputs=self.config.to_record(), result=result,
+                    particles_inserted=int(state["inserted"]),
+                    particles_left=int(sim.p.n), particles_removed=int(sim.removed),
+                    steps=int(sim.steps), simulated_time_s=float(sim.time),
+                    time_step_s=float(sim.dt), wall_time_s=float(state["wall_s"]),
+                    phase_end_times_s=state["phase_times"], engine=f"dem {__version__}",
+                    contact_model=sim.model.to_dict(), seed=self.config.seed,
+                    host=socket.gethostname())
+
+    def _vtk_series(self, out):
+        try:
+            from ..vtk import VTKSeries
+        except ImportError:
+            return None
+        return VTKSeries(out / "vtk", self.name)
+
+    def _progress_bar(self, progress, sim, state):
+        if not progress:
+            return None
+        from tqdm import tqdm
+
+        bar = tqdm(total=round(self.estimate_end_time(state), 6), unit="s(sim)",
+                   bar_format="{l_bar}{bar}| {n:.4f}/{total:.4f} s sim [{elapsed}<{remaining}]"
+                              " {postfix}", dynamic_ncols=True)
+        self._update_bar(bar, sim, state)
+        return bar
+
+    def _update_bar(self, bar, sim, state):
+        bar.total = round(max(self.estimate_end_time(state), sim.time), 6)
+        bar.n = round(sim.time, 6)
+        bar.set_postfix_str(f"{state['phase']}, {sim.p.n} particles, {sim.steps} steps")

@@ -1,0 +1,141 @@
+"""Pure measurements of a final state: the heap's angle of repose and the cup's bulk density.
+
+Angle of repose (automatic, replacing the paper's hand-drawn tangents):
+
+1. take the particles resting on the table (centre above the table plane, within its radius);
+2. split them into ``sectors`` azimuthal sectors about the table axis (both sides of every
+   section through the apex are covered);
+3. in each sector, bin the radial distance between ``fit_from`` and ``fit_to`` of the table
+   radius into ``bins`` bins and take the outer envelope: the highest top point z + r of the
+   particles in each bin;
+4. fit a straight line z(rho) to the envelope points of each sector by least squares; the
+   sector's angle is atan(-slope);
+5. report the mean and the standard deviation over the sectors (and the count used).
+
+Bulk density: the mass of the solid below the rim plane and inside the cup, the part of each
+sphere cut by the rim plane counted as a spherical cap, divided by the cup's volume.
+"""
+
+import math
+
+import numpy as np
+
+
+def heap_profile(x, r, centre, table_radius, table_z, sectors=8, bins=12, fit_from=0.2,
+                 fit_to=0.8):
+    """Envelope points and per-sector line fits of a heap.
+
+    Parameters are in metres; ``centre`` is the (x, y) of the table axis. Returns a dict with
+    ``angles_deg`` (per sector, NaN where too few bins had particles), ``mean_deg``,
+    ``std_deg``, ``sectors_used``, and the envelope arrays ``rho``, ``z``, ``sector`` for
+    plotting (heights above the table).
+    """
+    x = np.asarray(x, float)
+    r = np.asarray(r, float)
+    dx = x[:, 0] - centre[0]
+    dy = x[:, 1] - centre[1]
+    rho = np.hypot(dx, dy)
+    top = x[:, 2] + r - table_z
+    on = (rho <= table_radius) & (x[:, 2] > table_z)
+    phi = np.mod(np.arctan2(dy, dx), 2 * np.pi)
+    sec = np.minimum((phi / (2 * np.pi) * sectors).astype(int), sectors - 1)
+    edges = np.linspace(fit_from * table_radius, fit_to * table_radius, bins + 1)
+    env_rho, env_z, env_sec, angles = [], [], [], []
+    for s in range(sectors):
+        sel = on & (sec == s)
+        pts_r, pts_z = [], []
+        for b in range(bins):
+            inb = sel & (rho >= edges[b]) & (rho < edges[b + 1])
+            if inb.any():
+                k = np.argmax(np.where(inb, top, -np.inf))
+                pts_r.append(rho[k])
+                pts_z.append(top[k])
+        env_rho += pts_r
+        env_z += pts_z
+        env_sec += [s] * len(pts_r)
+        if len(pts_r) >= max(3, bins // 2):
+            slope = np.polyfit(pts_r, pts_z, 1)[0]
+            angles.append(math.degrees(math.atan(-slope)))
+        else:
+            angles.append(float("nan"))
+    a = np.array(angles)
+    good = a[np.isfinite(a)]
+    return dict(angles_deg=a.tolist(), mean_deg=float(good.mean()) if good.size else float("nan"),
+                std_deg=float(good.std(ddof=1)) if good.size > 1 else float("nan"),
+                sectors_used=int(good.size), particles_on_table=int(on.sum()),
+                rho=np.array(env_rho), z=np.array(env_z), sector=np.array(env_sec),
+                fit_from=fit_from, fit_to=fit_to)
+
+
+def plot_heap_profile(path, x, r, centre, table_radius, table_z, profile):
+    """Save a PNG of the heap: all particles' tops (rho, z), the envelope per sector and the
+    fitted lines, so a person can judge the automatic angle."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    x = np.asarray(x, float)
+    rho = np.hypot(x[:, 0] - centre[0], x[:, 1] - centre[1])
+    top = x[:, 2] + np.asarray(r) - table_z
+    on = (rho <= table_radius) & (x[:, 2] > table_z)
+    fig, ax = plt.subplots(figsize=(7, 4.2), dpi=120)
+    ax.scatter(rho[on] * 1e3, top[on] * 1e3, s=2, c="0.75", label="particle tops")
+    cmap = plt.get_cmap("tab10")
+    grid = np.linspace(profile["fit_from"], profile["fit_to"], 2) * table_radius
+    for s, ang in enumerate(profile["angles_deg"]):
+        m = profile["sector"] == s
+        if not m.any():
+            continue
+        ax.plot(profile["rho"][m] * 1e3, profile["z"][m] * 1e3, "o", ms=3, color=cmap(s % 10))
+        if np.isfinite(ang):
+            c = np.polyfit(profile["rho"][m], profile["z"][m], 1)
+            ax.plot(grid * 1e3, np.polyval(c, grid) * 1e3, "-", lw=1, color=cmap(s % 10))
+    ax.axvspan(profile["fit_from"] * table_radius * 1e3, profile["fit_to"] * table_radius * 1e3,
+               color="0.9", zorder=-1, label="fitted range")
+    ax.set_xlabel("distance from the table axis [mm]")
+    ax.set_ylabel("height above the table [mm]")
+    ax.set_title(f"angle of repose {profile['mean_deg']:.1f}° ± {profile['std_deg']:.1f}° "
+                 f"({profile['sectors_used']} sectors)")
+    ax.set_xlim(0, table_radius * 1e3 * 1.05)
+    ax.set_ylim(bottom=0)
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.legend(loc="upper right", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def volume_below(z_centre, r, z_plane):
+    """Volume [m^3] of each sphere below the plane z = z_plane (spherical caps where cut)."""
+    z_centre = np.asarray(z_centre, float)
+    r = np.asarray(r, float)
+    h = np.clip(z_plane - (z_centre - r), 0.0, 2.0 * r)  # height of the part below the plane
+    return np.pi * h * h * (3.0 * r - h) / 3.0
+
+
+def cup_density(x, r, density, centre, cup_radius, bottom_z, rim_z, quadrants=True):
+    """Bulk density [kg/m^3] of the spheres in a cup: solid mass below the rim plane of the
+    particles whose centres lie inside the cup, over the cup volume pi R^2 H.
+
+    ``density`` is the solid density per particle [kg/m^3] (array or scalar). Returns a dict
+    with ``bulk_density``, ``solid_fraction``, the four quadrant values and their standard
+    deviation as the spread."""
+    x = np.asarray(x, float)
+    r = np.asarray(r, float)
+    dens = np.broadcast_to(np.asarray(density, float), r.shape)
+    dx = x[:, 0] - centre[0]
+    dy = x[:, 1] - centre[1]
+    inside = (np.hypot(dx, dy) < cup_radius) & (x[:, 2] > bottom_z)
+    vol = volume_below(x[:, 2], r, rim_z) * inside
+    cup = math.pi * cup_radius ** 2 * (rim_z - bottom_z)
+    mass = float(np.sum(vol * dens))
+    out = dict(bulk_density=mass / cup, solid_mass=mass, cup_volume=cup,
+               particles_in_cup=int(inside.sum()))
+    out["solid_fraction"] = float(np.sum(vol)) / cup
+    if quadrants:
+        q = (dx >= 0).astype(int) * 2 + (dy >= 0).astype(int)
+        vals = [float(np.sum((vol * dens)[q == k])) / (cup / 4) for k in range(4)]
+        out["quadrants"] = vals
+        out["spread"] = float(np.std(vals, ddof=1))
+    return out

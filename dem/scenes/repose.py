@@ -1,0 +1,166 @@
+"""The angle-of-repose virtual experiment (SPEC section 5; paper section 3.2).
+
+A table disc of diameter 2 mm; above it, at 4 mm, an orifice of diameter 0.5 mm at the foot
+of a funnel. Powder is created in the funnel just above the orifice at a mass rate (the
+feeder) and falls onto the table; what rolls past the table's edge falls out of the scene
+and is deleted. Feeding stops when the heap stops growing (its mass grew by less than
+``growth_tol`` over ``growth_window`` of simulated time) or when ``max_feed_mass`` has been
+fed. The heap then settles (largest speed on the table below ``settle_speed``) and its
+angle is measured from the free surface by :func:`dem.scenes.measure.heap_profile`.
+
+Phases: ``feed`` -> ``settle`` -> ``done``.
+"""
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..simulation import Simulation
+from ..walls import Cone, Disc
+from .common import Feeder, Scene, SceneConfig
+from .measure import heap_profile, plot_heap_profile
+
+
+@dataclass
+class ReposeConfig(SceneConfig):
+    """Angle-of-repose inputs (sizes in m at scale 1, scaled by ``scale``).
+
+    table_diameter, orifice_diameter, orifice_height : the paper's 2 mm, 0.5 mm, 4 mm.
+    funnel_top_diameter, funnel_height : an optional funnel wall above the orifice
+        (``funnel_height = 0``, the default, leaves it out: the feeder then creates the
+        powder in the orifice's cross-section, as a DEM "particle factory"; cohesive powder
+        arches in a 0.5 mm funnel and stops the feed).
+    feed_rate : mass rate of the feeder [kg/s] at scale 1 (scaled by scale^3... see
+        :meth:`scaled_feed_rate`).
+    growth_window [s], growth_tol [-] : the heap has stopped growing when its mass grew by
+        less than growth_tol over the last growth_window of simulated time.
+    max_feed_mass_factor : stop feeding after this many times the mass of a 75 degree cone
+        on the table.
+    """
+
+    table_diameter: float = 2e-3
+    orifice_diameter: float = 0.5e-3
+    orifice_height: float = 4e-3
+    funnel_top_diameter: float = 1.5e-3
+    funnel_height: float = 0.0
+    feed_rate: float = 4e-5
+    growth_window: float = 0.02
+    growth_tol: float = 0.01
+    max_feed_mass_factor: float = 2.0
+
+    def scaled_feed_rate(self):
+        """Feed rate [kg/s]: a heap's mass grows as scale^3 and its fall time as
+        sqrt(scale), so the rate scales as scale^2.5 to keep the filling time in proportion."""
+        return self.feed_rate * self.scale ** 2.5
+
+
+class Repose(Scene):
+    """Angle of repose: heap on a table fed through an orifice."""
+
+    name = "repose"
+    phases = ("feed", "settle")
+
+    def __init__(self, config):
+        super().__init__(config)
+        c = self.config
+        s = c.scale
+        self.table_radius = 0.5 * c.table_diameter * s
+        self.orifice_radius = 0.5 * c.orifice_diameter * s
+        self.orifice_z = c.orifice_height * s
+        self.funnel_top_radius = 0.5 * c.funnel_top_diameter * s
+        self.funnel_height = c.funnel_height * s
+        dmax = c.psd.d_max
+        # a small scene keeps the orifice at least 5 of the largest particles wide, so the
+        # powder still flows (recorded as orifice_diameter_used)
+        self.orifice_radius = max(self.orifice_radius, 2.5 * dmax)
+        self.funnel_top_radius = max(self.funnel_top_radius, 2 * self.orifice_radius)
+        self.walls = (Disc((0.0, 0.0, 0.0), self.table_radius, "wall"),)
+        if self.funnel_height > 0:
+            self.walls += (Cone((0.0, 0.0, self.orifice_z), self.orifice_radius,
+                                self.funnel_top_radius, self.funnel_height, "wall"),)
+        # the feeder creates powder in the orifice's cross-section, just above it
+        self.feeder = Feeder((0.0, 0.0), self.orifice_radius - 0.5 * dmax,
+                             self.orifice_z + 0.5 * dmax, self.orifice_z + 6 * dmax,
+                             c.scaled_feed_rate(), speed=0.05)
+        cone75 = math.pi * self.table_radius ** 3 * math.tan(math.radians(75)) / 3
+        self.max_feed_mass = c.max_feed_mass_factor * 0.6 * cone75 * c.powder.material.density
+
+    def build(self):
+        c = self.config
+        ms = c.materials()
+        dmax = c.psd.d_max
+        lo = (-self.funnel_top_radius - 4 * dmax,) * 2 + (-4 * dmax,)
+        hi = (self.funnel_top_radius + 4 * dmax,) * 2 + (
+            self.orifice_z + max(self.funnel_height, 6 * dmax) + 4 * dmax,)
+        lo = (min(lo[0], -self.table_radius - 4 * dmax),) * 2 + lo[2:]
+        hi = (max(hi[0], self.table_radius + 4 * dmax),) * 2 + hi[2:]
+        from ..particles import Particles
+
+        empty = Particles.spheres(np.zeros((0, 3)), np.zeros(0), 0, ms)
+        return Simulation(empty, ms, c.time_step(), (lo, hi), self.walls,
+                          skin=0.2 * c.psd.d_min / 2)
+
+    def on_table(self, sim):
+        p = sim.p
+        return (np.hypot(p.x[:, 0], p.x[:, 1]) <= self.table_radius) & (p.x[:, 2] > 0.0) & (
+            p.x[:, 2] < self.orifice_z)
+
+    def heap_mass(self, sim):
+        return float(sim.p.m[self.on_table(sim)].sum())
+
+    def phase_feed(self, sim, state, rng):
+        c = self.config
+        dt_chunk = c.chunk * sim.dt
+        fed = state.get("fed_mass", 0.0)
+        n0 = sim.p.n
+        fed += self.feeder.feed(sim, state, rng, c.psd, dt_chunk,
+                                budget=self.max_feed_mass - fed)
+        state["inserted"] += sim.p.n - n0
+        state["fed_mass"] = fed
+        # heap growth, sampled once per growth window
+        if sim.time >= state.get("next_sample", 0.0):
+            state.setdefault("heap_samples", []).append([sim.time, self.heap_mass(sim)])
+            state["next_sample"] = sim.time + c.growth_window
+        samples = state.get("heap_samples", [])
+        stalled = False
+        if len(samples) >= 3 and samples[-1][1] > 0:
+            grew = samples[-1][1] - samples[-2][1]
+            stalled = grew < c.growth_tol * samples[-1][1]
+        if stalled or self.max_feed_mass - fed < Feeder.mean_particle_mass(sim, c.psd):
+            state["feed_stop_reason"] = "heap stopped growing" if stalled else "max_feed_mass"
+            return "settle"
+        return "feed"
+
+    def phase_settle(self, sim, state, rng):
+        # settled: every particle still in the scene (the heap, and any caught on the
+        # table's rim) is slower than settle_speed; falling ones are fast or gone
+        p = sim.p
+        speed = float(np.sqrt((p.v ** 2).sum(axis=1)).max()) if p.n else 0.0
+        if speed < self.config.settle_speed:
+            state["settled_speed"] = speed
+            return "done"
+        return "settle"
+
+    def estimate_end_time(self, state):
+        c = self.config
+        fill = self.max_feed_mass / max(c.scaled_feed_rate(), 1e-30)
+        fall = math.sqrt(2 * self.orifice_z / 9.81)
+        return min(c.max_time, fill + fall + 2 * c.growth_window)
+
+    def measure(self, sim, state, out_dir):
+        p = sim.p
+        prof = heap_profile(p.x, p.r, (0.0, 0.0), self.table_radius, 0.0)
+        png = out_dir / "repose_profile.png"
+        plot_heap_profile(png, p.x, p.r, (0.0, 0.0), self.table_radius, 0.0, prof)
+        heap = self.on_table(sim)
+        return dict(angle_of_repose_deg=prof["mean_deg"], angle_std_deg=prof["std_deg"],
+                    angle_per_sector_deg=prof["angles_deg"], sectors_used=prof["sectors_used"],
+                    heap_particles=int(heap.sum()), heap_mass_kg=float(p.m[heap].sum()),
+                    fed_mass_kg=float(state.get("fed_mass", 0.0)),
+                    feed_stop_reason=state.get("feed_stop_reason"),
+                    settled_max_speed=state.get("settled_speed"),
+                    orifice_diameter_used=2 * self.orifice_radius,
+                    method="outer envelope in 12 radial bins between 0.2 and 0.8 of the table "
+                           "radius, 8 azimuthal sectors, least-squares line per sector",
+                    profile_png=png.name)
