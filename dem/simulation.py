@@ -7,7 +7,6 @@ compiled step loop of :mod:`dem.kernels.step`. It owns the stability guards and 
 
 import contextlib
 import json
-import math
 import os
 import tempfile
 

@@ -15,3 +15,4 @@ autodoc_member_order = "bysource"
 autodoc_typehints = "description"
 html_theme = "alabaster"
 nitpicky = False
+html_static_path = ["_static"]

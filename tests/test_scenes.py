@@ -2,13 +2,11 @@
 friction; the cup's density of cohesionless spheres lies in the packing band; the strike-off
 accounting is exact; a killed run resumes to the same result."""
 
-import json
 import math
 
 import numpy as np
 import pytest
 
-import dem
 from dem.scenes import (QUICK, BulkDensity, BulkDensityConfig, Interrupted, Repose, ReposeConfig,
                         cup_density, heap_profile, volume_below)
 from dem.cli import main

@@ -78,26 +78,24 @@ class BulkDensity(Scene):
         p = sim.p
         return (np.hypot(p.x[:, 0], p.x[:, 1]) < self.cup_radius) & (p.x[:, 2] > 0.0)
 
-    def phase_pour(self, sim, state, rng):
-        c = self.config
-        fed = state.get("fed_mass", 0.0)
-        n0 = sim.p.n
-        fed += self.feeder.feed(sim, state, rng, c.psd, c.chunk * sim.dt,
-                                budget=self.feed_mass - fed)
-        state["inserted"] += sim.p.n - n0
-        state["fed_mass"] = fed
-        left = self.feed_mass - fed
-        return "settle" if left < Feeder.mean_particle_mass(sim, c.psd) else "pour"
+    def remove_spilled(self, sim):
+        """Delete what spilled over the rim: outside the cup's wall and below the rim (it
+        would otherwise stick to the outer wall)."""
+        p = sim.p
+        out = (np.hypot(p.x[:, 0], p.x[:, 1]) > self.cup_radius) & (p.x[:, 2] < self.rim_z)
+        if out.any():
+            sim.remove(out)
 
     def phase_settle(self, sim, state, rng):
-        # settled: every particle still in the scene (the cup's contents and any resting on
-        # the rim) is slower than settle_speed; what spills falls out of the scene
-        p = sim.p
-        speed = float(np.sqrt((p.v ** 2).sum(axis=1)).max()) if p.n else 0.0
-        if speed < self.config.settle_speed:
-            state["settled_speed"] = speed
-            return "done"
-        return "settle"
+        self.remove_spilled(sim)
+        return super().phase_settle(sim, state, rng)
+
+    def phase_pour(self, sim, state, rng):
+        self.remove_spilled(sim)
+        c = self.config
+        fed = self.feed(sim, state, rng, self.feed_mass - state.get("fed_mass", 0.0))
+        left = self.feed_mass - fed
+        return "settle" if left < Feeder.mean_particle_mass(sim, c.psd) else "pour"
 
     def estimate_end_time(self, state):
         c = self.config

@@ -237,6 +237,27 @@ class Scene:
         """A guess of the simulated time at the end [s], for the progress bar's ETA."""
         return self.config.max_time
 
+    # --- shared phase steps
+    def feed(self, sim, state, rng, budget):
+        """Run the scene's feeder for one chunk, at most ``budget`` kg; keeps the fed mass
+        and the insertion count in ``state``; returns the total fed mass [kg]."""
+        n0 = sim.p.n
+        fed = state.get("fed_mass", 0.0) + self.feeder.feed(
+            sim, state, rng, self.config.psd, self.config.chunk * sim.dt, budget=budget)
+        state["inserted"] += sim.p.n - n0
+        state["fed_mass"] = fed
+        return fed
+
+    def phase_settle(self, sim, state, rng):
+        """Settled when every particle still in the scene (what falls past the table or over
+        the rim leaves it) is slower than ``settle_speed``."""
+        p = sim.p
+        speed = float(np.sqrt((p.v ** 2).sum(axis=1)).max()) if p.n else 0.0
+        if speed < self.config.settle_speed:
+            state["settled_speed"] = speed
+            return "done"
+        return "settle"
+
     # --- the runner
     def run(self, out_dir, resume=True, progress=True, stop_after_chunks=None):
         """Run the scene to the end, writing into ``out_dir``: ``checkpoint.npz`` (resumed

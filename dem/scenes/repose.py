@@ -90,7 +90,10 @@ class Repose(Scene):
         c = self.config
         ms = c.materials()
         dmax = c.psd.d_max
-        lo = (-self.funnel_top_radius - 4 * dmax,) * 2 + (-4 * dmax,)
+        # what falls past the table's edge leaves the scene as soon as its centre is below
+        # the table's top (adhesive particles would otherwise creep round the rim and hang
+        # under the disc)
+        lo = (-self.funnel_top_radius - 4 * dmax,) * 2 + (-0.25 * c.psd.d_min,)
         hi = (self.funnel_top_radius + 4 * dmax,) * 2 + (
             self.orifice_z + max(self.funnel_height, 6 * dmax) + 4 * dmax,)
         lo = (min(lo[0], -self.table_radius - 4 * dmax),) * 2 + lo[2:]
@@ -111,13 +114,7 @@ class Repose(Scene):
 
     def phase_feed(self, sim, state, rng):
         c = self.config
-        dt_chunk = c.chunk * sim.dt
-        fed = state.get("fed_mass", 0.0)
-        n0 = sim.p.n
-        fed += self.feeder.feed(sim, state, rng, c.psd, dt_chunk,
-                                budget=self.max_feed_mass - fed)
-        state["inserted"] += sim.p.n - n0
-        state["fed_mass"] = fed
+        fed = self.feed(sim, state, rng, self.max_feed_mass - state.get("fed_mass", 0.0))
         # heap growth, sampled once per growth window
         if sim.time >= state.get("next_sample", 0.0):
             state.setdefault("heap_samples", []).append([sim.time, self.heap_mass(sim)])
@@ -131,16 +128,6 @@ class Repose(Scene):
             state["feed_stop_reason"] = "heap stopped growing" if stalled else "max_feed_mass"
             return "settle"
         return "feed"
-
-    def phase_settle(self, sim, state, rng):
-        # settled: every particle still in the scene (the heap, and any caught on the
-        # table's rim) is slower than settle_speed; falling ones are fast or gone
-        p = sim.p
-        speed = float(np.sqrt((p.v ** 2).sum(axis=1)).max()) if p.n else 0.0
-        if speed < self.config.settle_speed:
-            state["settled_speed"] = speed
-            return "done"
-        return "settle"
 
     def estimate_end_time(self, state):
         c = self.config
