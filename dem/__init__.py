@@ -8,15 +8,23 @@ The physics and its corrections of Girnth et al. 2024 are in ``shared/SPEC.md``.
 ``dem`` knows nothing of Π groups: it simulates and measures.
 """
 
-from .errors import DemInputError, InstabilityError
-from .materials import Interaction, Material, MaterialSet, effective_modulus, \
-    effective_shear_modulus
-from .models import ContactModel
-from .particles import Particles, insert_random
-from .psd import LogNormalPSD
-from .simulation import Simulation
-from .timestep import hertz_contact_time, hertz_peak_overlap, rayleigh_time, time_step
-from .walls import Cone, Cylinder, Disc, Plane
+import os
+
+# numba's OpenMP threads spin-wait at every parallel region by default; when another
+# process holds a core, a 2-thread step then runs ~17x slower than 1 thread. A bounded spin
+# costs ~7 % on an idle machine and keeps 2 threads useful under load (benchmarks/bed.py).
+# A user's own setting wins.
+os.environ.setdefault("GOMP_SPINCOUNT", "10000")
+
+from .errors import DemInputError, InstabilityError  # noqa: E402
+from .materials import (Interaction, Material, MaterialSet,  # noqa: E402
+                        effective_modulus, effective_shear_modulus)
+from .models import ContactModel  # noqa: E402
+from .particles import Particles, insert_random  # noqa: E402
+from .psd import LogNormalPSD  # noqa: E402
+from .simulation import Simulation  # noqa: E402
+from .timestep import hertz_contact_time, hertz_peak_overlap, rayleigh_time, time_step  # noqa: E402
+from .walls import Cone, Cylinder, Disc, Plane  # noqa: E402
 
 __version__ = "0.1.0"
 

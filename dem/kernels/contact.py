@@ -294,5 +294,5 @@ def clear_history(hist, k):
         hist[k, c] = 0.0
 
 
-__all__ = ["jkr_contact_radius", "jkr_sqrt_radius", "pair_params", "jkr_critical_overlap", "contact_law", "in_contact",
-           "clear_history", "NONE"]
+__all__ = ["jkr_contact_radius", "jkr_sqrt_radius", "pair_params", "jkr_critical_overlap",
+           "contact_law", "in_contact", "clear_history", "NONE"]

@@ -26,10 +26,16 @@ from .measure import cup_density
 class BulkDensityConfig(SceneConfig):
     """Bulk-density inputs (sizes in m at scale 1, scaled by ``scale``).
 
-    cup_diameter, cup_height : the paper's 1.95 mm and 2.3 mm.
-    pour_height : height of the feeder region above the rim.
-    feed_rate : feeder mass rate [kg/s] at scale 1 (scaled by scale^2.5).
-    overfill : fed mass / (cup volume x 0.64 x solid density), > 1 to overflow.
+    Attributes
+    ----------
+    cup_diameter, cup_height : float
+        The paper's 1.95 mm and 2.3 mm.
+    pour_height : float
+        Height of the feeder region above the rim.
+    feed_rate : float
+        Feeder mass rate [kg/s] at scale 1 (scaled by scale^2.5).
+    overfill : float
+        Fed mass / (cup volume x 0.64 x solid density), > 1 to overflow.
     """
 
     cup_diameter: float = 1.95e-3

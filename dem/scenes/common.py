@@ -81,18 +81,30 @@ def powder_spec(name):
 class SceneConfig:
     """Inputs shared by the scenes; every field has the paper's value as default.
 
-    mu_r, w_jkr : rolling friction [-] and JKR surface energy [J/m^2] (calibration inputs).
-    e_scale : E_sim / E_real (paper: 1e-3).
-    dt_fraction : f = T_sim / T_r (paper: 0.4).
-    scale : scene scale factor on every geometric size (1 = the paper's geometry).
-    coarse_graining : k, radii multiplied by k and w_jkr by k^2 (SPEC section 3).
-    settle_speed : "settled" when the largest particle speed in the measured region is
-        below this [m/s].
-    max_time : simulated time [s] after which an unfinished run stops with an error.
-    chunk : steps between two phase checks.
-    checkpoint_every : wall-clock seconds between checkpoints.
-    vtk_every : simulated seconds between VTK snapshots (None: only the final state).
-    seed : seed of every random choice (PSD draws, insertion).
+    Attributes
+    ----------
+    mu_r, w_jkr : float
+        Rolling friction [-] and JKR surface energy [J/m^2] (the calibration inputs).
+    e_scale : float
+        E_sim / E_real (paper: 1e-3).
+    dt_fraction : float
+        f = T_sim / T_r (paper: 0.4).
+    scale : float
+        Scene scale factor on every geometric size (1 = the paper's geometry).
+    coarse_graining : float
+        k: radii multiplied by k and w_jkr by k^2 (SPEC section 3).
+    settle_speed : float
+        "Settled" when the fastest particle in the scene is slower than this [m/s].
+    max_time : float
+        Simulated time [s] after which an unfinished run stops with an error.
+    chunk : int
+        Steps between two phase checks.
+    checkpoint_every : float
+        Wall-clock seconds between checkpoints.
+    vtk_every : float or None
+        Simulated seconds between VTK snapshots (None: only the final state).
+    seed : int
+        Seed of every random choice (PSD draws, insertion).
     """
 
     powder: PowderSpec = field(default_factory=alsi10mg)

@@ -26,17 +26,22 @@ from .measure import heap_profile, plot_heap_profile
 class ReposeConfig(SceneConfig):
     """Angle-of-repose inputs (sizes in m at scale 1, scaled by ``scale``).
 
-    table_diameter, orifice_diameter, orifice_height : the paper's 2 mm, 0.5 mm, 4 mm.
-    funnel_top_diameter, funnel_height : an optional funnel wall above the orifice
-        (``funnel_height = 0``, the default, leaves it out: the feeder then creates the
-        powder in the orifice's cross-section, as a DEM "particle factory"; cohesive powder
-        arches in a 0.5 mm funnel and stops the feed).
-    feed_rate : mass rate of the feeder [kg/s] at scale 1 (scaled by scale^3... see
-        :meth:`scaled_feed_rate`).
-    growth_window [s], growth_tol [-] : the heap has stopped growing when its mass grew by
-        less than growth_tol over the last growth_window of simulated time.
-    max_feed_mass_factor : stop feeding after this many times the mass of a 75 degree cone
-        on the table.
+    Attributes
+    ----------
+    table_diameter, orifice_diameter, orifice_height : float
+        The paper's 2 mm, 0.5 mm and 4 mm.
+    funnel_top_diameter, funnel_height : float
+        An optional funnel wall above the orifice. ``funnel_height = 0``, the default,
+        leaves it out: the feeder then creates the powder in the orifice's cross-section,
+        as a DEM "particle factory" (cohesive powder arches in a 0.5 mm funnel and stops
+        the feed).
+    feed_rate : float
+        Mass rate of the feeder [kg/s] at scale 1 (see :meth:`scaled_feed_rate`).
+    growth_window, growth_tol : float
+        The heap has stopped growing when its mass grew by less than ``growth_tol`` over
+        the last ``growth_window`` [s] of simulated time.
+    max_feed_mass_factor : float
+        Stop feeding after this many times the mass of a 75 degree cone on the table.
     """
 
     table_diameter: float = 2e-3
