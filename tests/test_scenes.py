@@ -53,8 +53,8 @@ def test_heap_profile_recovers_a_built_cone():
 @pytest.fixture(scope="module")
 def heaps(tmp_path_factory):
     out = {}
-    for key, (mu_r, w) in {"base": (0.05, 1e-3), "cohesive": (0.05, 3e-3),
-                           "rolling": (0.12, 1e-3)}.items():
+    for key, (mu_r, w) in {"base": (0.05, 2e-4), "cohesive": (0.05, 6e-4),
+                           "rolling": (0.15, 2e-4)}.items():
         cfg = ReposeConfig(mu_r=mu_r, w_jkr=w, seed=1, **SMALL_REPOSE)
         out[key] = Repose(cfg).run(tmp_path_factory.mktemp(key), progress=False)
     return out
