@@ -157,13 +157,9 @@ def contact_law(nx, ny, nz, delta, rstar, mstar, irot, vx, vy, vz, wx, wy, wz,
     fx = fn * nx
     fy = fn * ny
     fz = fn * nz
-    # load of the sliding and rolling limits: the elastic normal force; for an adhesive
-    # contact F_n + 2 F_c with the pull-off force F_c = 3 pi gamma r* (Thornton & Yin 1991,
-    # as LAMMPS's JKR), so that a contact held by adhesion alone still resists sliding
-    if cohesion_model == JKR:
-        fn_abs = abs(fne + 6.0 * math.pi * prm[P_GAMMA] * rstar)
-    else:
-        fn_abs = abs(fne)
+    # load of the sliding and rolling limits: the elastic normal force, for JKR the net
+    # JKR force (eq. 16 as printed; see docs/dem_engine.md for the alternative F_n + 2 F_c)
+    fn_abs = abs(fne)
     cx = 0.0
     cy = 0.0
     cz = 0.0
