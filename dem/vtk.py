@@ -326,7 +326,8 @@ class VTKSeries:
         As a callback, write only every ``every``-th call.
     """
 
-    def __init__(self, directory, prefix="dem", resolution=64, plane_size=None, every=1):
+    def __init__(self, directory, prefix="dem", resolution=64, plane_size=None, every=1,
+                 resume=False):
         if not _SAFE_NAME.match(prefix):
             raise DemInputError(f"prefix {prefix!r}: use only letters, digits and _ . + -")
         self.directory = os.fspath(directory)
@@ -338,6 +339,27 @@ class VTKSeries:
         self.walls_path = None
         self._calls = 0
         os.makedirs(self.directory, exist_ok=True)
+        if resume:
+            self._continue_collection()
+
+    def _continue_collection(self):
+        """Take up the snapshots an existing collection lists (a resumed run continues its
+        series instead of replacing it)."""
+        import xml.etree.ElementTree as ET
+
+        if not os.path.exists(self.pvd_path):
+            return
+        try:
+            root = ET.parse(self.pvd_path).getroot()
+        except ET.ParseError as exc:
+            raise DemInputError(f"{self.pvd_path}: not a readable collection ({exc})") from None
+        for ds in root.iter("DataSet"):
+            name = os.path.basename(ds.get("file", ""))
+            if os.path.exists(os.path.join(self.directory, name)):
+                self.entries.append((float(ds.get("timestep", 0.0)), name))
+        walls = os.path.join(self.directory, f"{self.prefix}_walls.vtp")
+        if os.path.exists(walls):
+            self.walls_path = walls
 
     @property
     def pvd_path(self):

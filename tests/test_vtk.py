@@ -234,3 +234,20 @@ def test_write_series_and_crash_keeps_collection(tmp_path, monkeypatch):
     assert not [f for f in os.listdir(tmp_path) if f.startswith(".")]  # temp removed
     with pytest.raises(dem.DemInputError):
         dvtk.VTKSeries(tmp_path, 'bad"name')
+
+
+def test_series_resumes_its_collection(tmp_path):
+    from dem.vtk import VTKSeries
+
+    ms = dem.MaterialSet([dem.Material("m", 1e8, 0.3, 2500.0)], {("m", "m"): dem.Interaction()})
+    p = dem.Particles.spheres([[0, 0, 0]], [1e-4], 0, ms)
+    first = VTKSeries(tmp_path, "run")
+    first.write(p, time=0.1)
+    first.write(p, time=0.2)
+    again = VTKSeries(tmp_path, "run", resume=True)
+    assert [t for t, _ in again.entries] == [0.1, 0.2]
+    again.write(p, time=0.3)
+    fresh = VTKSeries(tmp_path, "run")
+    assert fresh.entries == []
+    text = (tmp_path / "run_particles.pvd").read_text()
+    assert text.count("<DataSet") == 3

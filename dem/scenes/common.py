@@ -289,7 +289,9 @@ class Scene:
             sim, state = self.build(), {}
             state.update(phase=self.phases[0], wall_s=0.0, inserted=0, chunks=0,
                          vtk_next=0.0, phase_times={})
-        series = self._vtk_series(out)
+        series = self._vtk_series(out, resume=resume and ckpt.exists())
+        # snapshots written after the checkpoint are written again by the resumed run
+        series.entries = [e for e in series.entries if e[0] <= sim.time]
         bar = self._progress_bar(progress, sim, state)
         last_ckpt = time.perf_counter()
         chunks_now = 0
@@ -302,7 +304,7 @@ class Scene:
                 if nxt != state["phase"]:
                     state["phase_times"][state["phase"]] = sim.time
                     state["phase"] = nxt
-                if series is not None and cfg.vtk_every and sim.time >= state["vtk_next"]:
+                if cfg.vtk_every and sim.time >= state["vtk_next"]:
                     series.write(sim)
                     state["vtk_next"] = sim.time + cfg.vtk_every
                 if bar is not None:
@@ -326,8 +328,7 @@ class Scene:
         state["wall_s"] += time.perf_counter() - wall0
         result = self.measure(sim, state, out)
         record = self._record(sim, state, result)
-        if series is not None:
-            series.write(sim)
+        series.write(sim)
         write_json_atomic(out / "result.json", record)
         self._checkpoint(sim, state, rng, ckpt, None)
         return record
@@ -349,12 +350,10 @@ class Scene:
                     contact_model=sim.model.to_dict(), seed=self.config.seed,
                     host=socket.gethostname())
 
-    def _vtk_series(self, out):
-        try:
-            from ..vtk import VTKSeries
-        except ImportError:
-            return None
-        return VTKSeries(out / "vtk", self.name)
+    def _vtk_series(self, out, resume):
+        from ..vtk import VTKSeries
+
+        return VTKSeries(out / "vtk", self.name, resume=resume)
 
     def _progress_bar(self, progress, sim, state):
         if not progress:
