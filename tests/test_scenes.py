@@ -85,7 +85,6 @@ def test_result_record_and_profile_png(heaps, tmp_path):
     assert rec["inputs"]["mu_r"] == 0.05 and rec["inputs"]["coarse_graining"] == 2.0
 
 
-@pytest.mark.slow
 def test_cup_density_of_cohesionless_spheres_in_packing_band(tmp_path):
     cfg = BulkDensityConfig(mu_r=0.0, w_jkr=0.0, seed=2, **SMALL_CUP)
     rec = BulkDensity(cfg).run(tmp_path, progress=False)
