@@ -15,8 +15,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..particles import Particles
-from ..simulation import Simulation
 from ..walls import Cylinder, Disc
 from .common import Feeder, Scene, SceneConfig
 from .measure import cup_density
@@ -44,8 +42,6 @@ class BulkDensityConfig(SceneConfig):
     feed_rate: float = 2e-4
     overfill: float = 1.3
 
-    def scaled_feed_rate(self):
-        return self.feed_rate * self.scale ** 2.5
 
 
 class BulkDensity(Scene):
@@ -71,14 +67,11 @@ class BulkDensity(Scene):
 
     def build(self):
         c = self.config
-        ms = c.materials()
         dmax = c.psd.d_max
         side = self.cup_radius + 6 * dmax
         lo = (-side, -side, -6 * dmax)
         hi = (side, side, self.feeder.z1 + 4 * dmax)
-        empty = Particles.spheres(np.zeros((0, 3)), np.zeros(0), 0, ms)
-        return Simulation(empty, ms, c.time_step(), (lo, hi), self.walls,
-                          skin=0.2 * c.psd.d_min / 2)
+        return self.empty_simulation(lo, hi)
 
     def in_cup(self, sim):
         p = sim.p

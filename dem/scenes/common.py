@@ -149,6 +149,12 @@ class SceneConfig:
     def time_step(self):
         return time_step(self.dt_fraction, self.psd.d_min / 2, self.materials().materials)
 
+    def scaled_feed_rate(self):
+        """Feed rate [kg/s] of a scene's ``feed_rate`` (given at scale 1): the powder's mass
+        grows as scale^3 and its fall time as sqrt(scale), so the rate scales as scale^2.5
+        to keep the filling time in proportion."""
+        return self.feed_rate * self.scale ** 2.5
+
     def to_record(self):
         d = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "powder"}
         d["powder"] = self.powder.name
@@ -248,6 +254,15 @@ class Scene:
     def estimate_end_time(self, state):
         """A guess of the simulated time at the end [s], for the progress bar's ETA."""
         return self.config.max_time
+
+    def empty_simulation(self, lo, hi):
+        """A simulation of the scene's walls and materials in the box [lo, hi] [m], with no
+        particles yet (the feeder adds them)."""
+        c = self.config
+        ms = c.materials()
+        empty = Particles.spheres(np.zeros((0, 3)), np.zeros(0), 0, ms)
+        return Simulation(empty, ms, c.time_step(), (lo, hi), self.walls,
+                          skin=0.2 * c.psd.d_min / 2)
 
     # --- shared phase steps
     def feed(self, sim, state, rng, budget):

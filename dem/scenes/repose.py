@@ -16,7 +16,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..simulation import Simulation
 from ..walls import Cone, Disc
 from .common import Feeder, Scene, SceneConfig
 from .measure import heap_profile, plot_heap_profile
@@ -36,7 +35,7 @@ class ReposeConfig(SceneConfig):
         as a DEM "particle factory" (cohesive powder arches in a 0.5 mm funnel and stops
         the feed).
     feed_rate : float
-        Mass rate of the feeder [kg/s] at scale 1 (see :meth:`scaled_feed_rate`).
+        Mass rate of the feeder [kg/s] at scale 1 (see :meth:`SceneConfig.scaled_feed_rate`).
     growth_window, growth_tol : float
         The heap has stopped growing when its mass grew by less than ``growth_tol`` over
         the last ``growth_window`` [s] of simulated time.
@@ -54,10 +53,6 @@ class ReposeConfig(SceneConfig):
     growth_tol: float = 0.01
     max_feed_mass_factor: float = 2.0
 
-    def scaled_feed_rate(self):
-        """Feed rate [kg/s]: a heap's mass grows as scale^3 and its fall time as
-        sqrt(scale), so the rate scales as scale^2.5 to keep the filling time in proportion."""
-        return self.feed_rate * self.scale ** 2.5
 
 
 class Repose(Scene):
@@ -93,7 +88,6 @@ class Repose(Scene):
 
     def build(self):
         c = self.config
-        ms = c.materials()
         dmax = c.psd.d_max
         # what falls past the table's edge leaves the scene as soon as its centre is below
         # the table's top (adhesive particles would otherwise creep round the rim and hang
@@ -103,11 +97,7 @@ class Repose(Scene):
             self.orifice_z + max(self.funnel_height, 6 * dmax) + 4 * dmax,)
         lo = (min(lo[0], -self.table_radius - 4 * dmax),) * 2 + lo[2:]
         hi = (max(hi[0], self.table_radius + 4 * dmax),) * 2 + hi[2:]
-        from ..particles import Particles
-
-        empty = Particles.spheres(np.zeros((0, 3)), np.zeros(0), 0, ms)
-        return Simulation(empty, ms, c.time_step(), (lo, hi), self.walls,
-                          skin=0.2 * c.psd.d_min / 2)
+        return self.empty_simulation(lo, hi)
 
     def on_table(self, sim):
         p = sim.p
