@@ -47,9 +47,11 @@ def _run(args):
                 dt_fraction=args.dt_fraction, scale=args.scale,
                 coarse_graining=args.coarse_graining, seed=args.seed,
                 settle_speed=args.settle_speed, max_time=args.max_time,
-                checkpoint_every=args.checkpoint_every, vtk_every=args.vtk_every)
+                checkpoint_every=args.checkpoint_every, vtk_every=args.vtk_every,
+                cohesion=args.cohesion)
     if args.quick:
         opts.update(QUICK[args.scene])
+    opts.update(_settings(config_cls, args.set))
     config = config_cls(powder=powder_spec(args.material), **opts)
     scene = scene_cls(config)
     out = Path(args.out or f"runs/{args.scene}-{args.material}-mur{args.mu_r:g}-w{args.w_jkr:g}"
@@ -71,6 +73,27 @@ def _run(args):
     if args.json:
         print(json.dumps(record))
     return 0
+
+
+def _settings(config_cls, items):
+    """``--set name=value`` pairs as config fields, each converted like its default."""
+    from dataclasses import fields
+
+    known = {f.name: f for f in fields(config_cls) if f.name != "powder"}
+    out = {}
+    for item in items or ():
+        name, sep, text = item.partition("=")
+        name = name.strip().replace("-", "_")
+        if not sep or name not in known:
+            raise DemInputError(f"--set {item!r}: expected name=value with name one of "
+                                f"{sorted(known)}")
+        default = getattr(config_cls, name, None)
+        kind = type(default) if default is not None else float
+        try:
+            out[name] = kind(text)
+        except ValueError:
+            raise DemInputError(f"--set {name}: {text!r} is not a {kind.__name__}") from None
+    return out
 
 
 def build_parser():
@@ -102,6 +125,13 @@ def build_parser():
     r.add_argument("--checkpoint-every", type=float, default=300.0, help="wall seconds")
     r.add_argument("--vtk-every", type=float, default=None, help="simulated seconds")
     r.add_argument("--seed", type=int, default=0)
+    r.add_argument("--cohesion", default="jkr-thornton",
+                   choices=["jkr-thornton", "jkr", "jkr-overlap", "none"],
+                   help="load of the sliding/rolling limits of a JKR contact: |F_n + 2F_c| "
+                        "(Thornton, as LAMMPS; default), the net force (eq. 16 as printed) "
+                        "or the Hertz force of the overlap")
+    r.add_argument("--set", action="append", metavar="NAME=VALUE",
+                   help="any other scene setting, e.g. --set table_diameter=3e-3")
     r.add_argument("--out", default=None, help="output folder (default under runs/)")
     r.add_argument("--quick", action="store_true", help="small smoke scene")
     r.add_argument("--fresh", action="store_true", help="ignore an existing checkpoint")

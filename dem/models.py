@@ -11,7 +11,10 @@ slot                  models
 normal                ``hertz`` (eq. 7)
 damping               ``none``, ``tsuji`` (eq. 10, 17 with S_n = 2E*a, S_t = 8G*a)
 tangential            ``none``, ``mindlin`` (eq. 13-16, history rotated each step)
-cohesion              ``none``, ``jkr`` (eq. 18, hysteresis down to delta_c)
+cohesion              ``none``, ``jkr`` (eq. 18, hysteresis down to delta_c; the
+                      sliding and rolling limits load the net JKR force, eq. 16),
+                      ``jkr-thornton`` (the same force; the limits load |F_n + 2F_c|,
+                      Thornton & Yin 1991, as LAMMPS)
 rolling               ``none``, ``cdt`` (eq. 20), ``relative`` (eq. 21), ``epsd``
                       (elastic-plastic spring-dashpot, Ai et al. 2011 type C)
 ====================  =========================================================
@@ -31,6 +34,8 @@ REGISTRY = {
     ("tangential", "mindlin"): (ids.MINDLIN, 3),
     ("cohesion", "none"): (ids.NONE, 0),
     ("cohesion", "jkr"): (ids.JKR, 1),  # warm start of the contact radius
+    ("cohesion", "jkr-thornton"): (ids.JKR_THORNTON, 1),
+    ("cohesion", "jkr-overlap"): (ids.JKR_OVERLAP, 1),
     ("rolling", "none"): (ids.NONE, 0),
     ("rolling", "cdt"): (ids.CDT, 0),
     ("rolling", "relative"): (ids.RELATIVE, 0),
@@ -43,12 +48,15 @@ SLOTS = ("normal", "damping", "tangential", "cohesion", "rolling")
 @dataclass(frozen=True)
 class ContactModel:
     """A choice of sub-model per slot. The default is the paper's model: Hertz-Mindlin with
-    Tsuji damping, JKR cohesion and the CDT rolling friction (model 1)."""
+    Tsuji damping, JKR cohesion and the CDT rolling friction (model 1). The sliding and
+    rolling limits of an adhesive contact load |F_n + 2F_c| (``jkr-thornton``, as LAMMPS):
+    with the net JKR force (``jkr``, eq. 16 read literally) a contact held by adhesion alone
+    is frictionless, and no heap can form (``docs/dem_engine.md``)."""
 
     normal: str = "hertz"
     damping: str = "tsuji"
     tangential: str = "mindlin"
-    cohesion: str = "jkr"
+    cohesion: str = "jkr-thornton"
     rolling: str = "cdt"
 
     def __post_init__(self):

@@ -10,7 +10,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import integrate, stats
+from scipy import stats
 
 from .errors import DemInputError
 
@@ -56,10 +56,20 @@ class LogNormalPSD:
         return np.where(inside, self._dist.pdf(d) / (hi - lo), 0.0)
 
     def moment(self, k):
-        """E[d^k] over the truncated distribution [m^k]."""
-        val, _ = integrate.quad(lambda d: d ** k * self.pdf(d), self.d_min, self.d_max,
-                                limit=200)
-        return val
+        """E[d^k] over the truncated distribution [m^k], in closed form: with
+        ln d ~ N(mu, s^2) cut to [a, b], E[d^k] = exp(k mu + k^2 s^2 / 2)
+        (Phi(b' - k s) - Phi(a' - k s)) / (Phi(b') - Phi(a')), a' = (ln d_min - mu) / s and
+        b' likewise (a test checks it against quadrature)."""
+        s = math.log(self.gsd)
+        mu = math.log(self.median)
+        a = (math.log(self.d_min) - mu) / s
+        b = (math.log(self.d_max) - mu) / s
+
+        def phi(z):
+            return 0.5 * math.erfc(-z / math.sqrt(2.0))
+
+        return (math.exp(k * mu + 0.5 * (k * s) ** 2) * (phi(b - k * s) - phi(a - k * s))
+                / (phi(b) - phi(a)))
 
     def reference_radius(self):
         """Number-weighted mean radius r_ref [m] (eq. 28)."""

@@ -121,7 +121,7 @@ class Simulation:
         # and surface energy and the smallest E* of the pairs in use
         jkr_range = 0.0
         p = self.params[np.isfinite(self.params[..., 0])]
-        if self.model.cohesion == "jkr" and len(p):
+        if self.model.cohesion != "none" and len(p):
             jkr_range = -jkr_critical_overlap(rmax, float(p[:, ids.P_ESTAR].min()),
                                               float(p[:, ids.P_GAMMA].max()))
         if jkr_range > 0.1 * rmin:

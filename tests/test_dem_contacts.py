@@ -210,6 +210,34 @@ def test_jkr_contact_holds_a_sphere_against_gravity_upside_down():
     assert abs(sim.p.v[0, 2]) < 1e-6
 
 
+def _zero_load_limit_load(cohesion, gamma, rstar, estar):
+    """The load [N] of the sliding and rolling limits of a JKR contact at zero net force."""
+    a0 = (9 * np.pi * gamma * rstar ** 2 / estar) ** (1 / 3)
+    delta0 = a0 ** 2 / rstar - 2 * np.sqrt(np.pi * gamma * a0 / estar)
+    return {"jkr": 0.0, "jkr-thornton": 2 * 3 * np.pi * gamma * rstar,
+            "jkr-overlap": 4 / 3 * estar * np.sqrt(rstar) * delta0 ** 1.5}[cohesion]
+
+
+@pytest.mark.parametrize("cohesion", ["jkr", "jkr-thornton", "jkr-overlap"])
+def test_adhesion_alone_loads_rolling_friction_as_each_model_states(cohesion):
+    """A sphere held to the floor by adhesion alone (no gravity) rolls at u0; the CDT torque
+    mu_r L R decelerates it at (5/7) mu_r L / m, where the load L at zero net force is 0 for
+    the net JKR force (eq. 16), 2F_c = 6 pi gamma r* for Thornton's |F_n + 2F_c|, and the
+    Hertz force of the zero-load overlap for ``jkr-overlap``."""
+    gamma, mu_r, u0 = 1e-4, 0.05, 0.02
+    ms = materials(mu_s=0.5, mu_r=mu_r, c_res=0.3, w_jkr=gamma)
+    model = dem.ContactModel(cohesion=cohesion)
+    sim = sphere_on_floor(ms, v=(u0, 0, 0), w=(0, u0 / R, 0), gravity=(0, 0, 0), model=model)
+    sim.run(int(1e-3 / sim.dt), chunk=20000)  # the adhesive contact settles
+    assert sim.wall_contacts() == 1
+    t0, v0 = sim.time, sim.p.v[0, 0]
+    sim.run(int(4e-3 / sim.dt), chunk=20000)
+    decel = (v0 - sim.p.v[0, 0]) / (sim.time - t0)
+    load = _zero_load_limit_load(cohesion, gamma, R, e_star())
+    scale = 5 / 7 * mu_r * 2 * 3 * np.pi * gamma * R / mass()  # the Thornton value
+    assert decel == pytest.approx(5 / 7 * mu_r * load / mass(), abs=0.02 * scale)
+
+
 def test_per_pair_coefficients_differ():
     """Two materials whose wall pairs have different restitution: each uses its own."""
     a, b = dem.Material("a", 1e8, 0.3, 2500.0), dem.Material("b", 1e8, 0.3, 2500.0)

@@ -232,7 +232,7 @@ def test_specialised_pair_loop_compiles_out_jkr():
         asm = fresh.inspect_asm(sig)
         pows[model.cohesion] = sum(1 for line in asm.splitlines()
                                    if "pow" in line and ("movabs" in line or "call" in line))
-    assert pows["jkr"] > 0 and pows["none"] == 0
+    assert pows["jkr-thornton"] > 0 and pows["none"] == 0
 
 
 # ------------------------------------------------------------------ geometry, insertion

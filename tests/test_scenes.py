@@ -53,8 +53,8 @@ def test_heap_profile_recovers_a_built_cone():
 @pytest.fixture(scope="module")
 def heaps(tmp_path_factory):
     out = {}
-    for key, (mu_r, w) in {"base": (0.05, 2e-4), "cohesive": (0.05, 6e-4),
-                           "rolling": (0.15, 2e-4)}.items():
+    for key, (mu_r, w) in {"base": (0.15, 1e-4), "cohesive": (0.15, 2.5e-4),
+                           "rolling": (0.25, 1e-4)}.items():
         cfg = ReposeConfig(mu_r=mu_r, w_jkr=w, seed=1, **SMALL_REPOSE)
         out[key] = Repose(cfg).run(tmp_path_factory.mktemp(key), progress=False)
     return out
@@ -82,7 +82,7 @@ def test_result_record_and_profile_png(heaps, tmp_path):
                 "simulated_time_s", "wall_time_s", "engine", "seed"):
         assert key in rec
     assert rec["particles_inserted"] >= rec["particles_left"] > 0
-    assert rec["inputs"]["mu_r"] == 0.05 and rec["inputs"]["coarse_graining"] == 2.0
+    assert rec["inputs"]["mu_r"] == 0.15 and rec["inputs"]["coarse_graining"] == 2.0
 
 
 def test_cup_density_of_cohesionless_spheres_in_packing_band(tmp_path):
@@ -115,6 +115,9 @@ def test_killed_run_resumes_to_the_same_result(tmp_path):
     (["run", "repose", "--dt-fraction", "1.5"], "dt_fraction = 1.5 is out of range"),
     (["run", "bulk-density", "--e-scale", "0"], "e_scale = 0.0 is out of range"),
     (["run", "repose", "--material", "Unobtainium"], "Unobtainium"),
+    (["run", "repose", "--set", "table_radius=1e-3"], "--set 'table_radius=1e-3'"),
+    (["run", "repose", "--set", "table_diameter=wide"], "'wide' is not a float"),
+    (["run", "bulk-density", "--set", "cup_diameter=-1"], "cup_diameter = -1.0 is out of range"),
 ])
 def test_cli_bad_parameters_are_one_line_errors(argv, message, capsys, tmp_path):
     assert main(argv + ["--out", str(tmp_path), "--no-progress"]) == 2

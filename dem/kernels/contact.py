@@ -11,8 +11,8 @@ import math
 
 from numba import njit
 
-from .ids import (CDT, EPSD, JKR, MINDLIN, NONE, P_DAMP, P_ESTAR, P_GAMMA, P_GSTAR, P_MUR,
-                  P_MUS, P_ROLL_DAMP, RELATIVE, TSUJI)
+from .ids import (CDT, EPSD, JKR_OVERLAP, JKR_THORNTON, MINDLIN, NONE, P_DAMP, P_ESTAR,
+                  P_GAMMA, P_GSTAR, P_MUR, P_MUS, P_ROLL_DAMP, RELATIVE, TSUJI)
 
 #: Newton iterations allowed for the JKR contact radius (converges in ~5 from the start used)
 _JKR_MAX_ITER = 60
@@ -134,9 +134,9 @@ def contact_law(nx, ny, nz, delta, rstar, mstar, irot, vx, vy, vz, wx, wy, wz,
     # history columns: Mindlin 0:3, then the JKR warm start (1), then EPSD (3); a history
     # without the JKR column (a checkpoint of an older layout) runs without warm starts
     oj = 3 if tangential_model == MINDLIN else 0
-    warm = cohesion_model == JKR and hist.shape[1] >= oj + (4 if rolling_model == EPSD else 1)
+    warm = cohesion_model != NONE and hist.shape[1] >= oj + (4 if rolling_model == EPSD else 1)
     # --- normal: Hertz (eq. 7) or JKR (eq. 18); a is the contact radius (eq. 6)
-    if cohesion_model == JKR:
+    if cohesion_model != NONE:
         gamma = prm[P_GAMMA]
         if warm:
             xa = jkr_sqrt_radius(delta, rstar, estar, gamma, hist[k, oj])
@@ -157,9 +157,16 @@ def contact_law(nx, ny, nz, delta, rstar, mstar, irot, vx, vy, vz, wx, wy, wz,
     fx = fn * nx
     fy = fn * ny
     fz = fn * nz
-    # load of the sliding and rolling limits: the elastic normal force, for JKR the net
-    # JKR force (eq. 16 as printed; see docs/dem_engine.md for the alternative F_n + 2 F_c)
-    fn_abs = abs(fne)
+    # load of the sliding and rolling limits: the elastic normal force; for JKR the net
+    # JKR force (eq. 16 as printed), for JKR_THORNTON |F_n + 2 F_c| with the pull-off force
+    # F_c = 3 pi gamma r*, so that a contact held by adhesion alone still resists sliding
+    # and rolling (docs/dem_engine.md compares the two)
+    if cohesion_model == JKR_THORNTON:
+        fn_abs = abs(fne + 6.0 * math.pi * prm[P_GAMMA] * rstar)
+    elif cohesion_model == JKR_OVERLAP:
+        fn_abs = 4.0 / 3.0 * estar * math.sqrt(rstar) * delta ** 1.5 if delta > 0.0 else 0.0
+    else:
+        fn_abs = abs(fne)
     cx = 0.0
     cy = 0.0
     cz = 0.0
@@ -280,7 +287,7 @@ def pair_params(params, a, b):
 def in_contact(delta, was_active, rstar, prm, cohesion_model):
     """Whether a contact is active: touching (delta > 0), or for JKR touching once and still
     above the critical (negative) overlap delta_c."""
-    if cohesion_model == JKR:
+    if cohesion_model != NONE:
         if delta >= 0.0:
             return True
         if was_active:

@@ -17,8 +17,15 @@ HERTZ = 1
 TSUJI = 1
 #: tangential: Mindlin no-slip spring with history and Coulomb cap (eq. 13-16)
 MINDLIN = 1
-#: cohesion: JKR (eq. 18) with hysteresis down to delta_c
+#: cohesion: JKR (eq. 18) with hysteresis down to delta_c; the sliding and rolling limits
+#: load the net JKR force (eq. 16 as printed)
 JKR = 1
+#: cohesion: the same JKR force; the limits load |F_n + 2 F_c|, F_c = 3 pi gamma r* the
+#: pull-off force (Thornton & Yin 1991, as LAMMPS's JKR)
+JKR_THORNTON = 2
+#: cohesion: the same JKR force; the limits load the Hertz force of the overlap,
+#: 4/3 E* sqrt(r*) delta^(3/2) for delta > 0 and nothing in tension
+JKR_OVERLAP = 3
 #: rolling: constant directional torque, the paper's model 1 (eq. 20)
 CDT = 1
 #: rolling: against the pair's relative angular velocity, the paper's model 2 (eq. 21)

@@ -2,8 +2,8 @@
 
 A cup of diameter 1.95 mm and height 2.3 mm (6.5 % of the 25 cm^3 ISO 3923-1 cup) is filled
 from above by a feeder over its opening until it overflows (``overfill`` times the mass the
-cup would hold at random close packing has been fed); what spills over the rim falls out of
-the scene. After settling, the cup is struck off at the rim: particles whose centres lie above
+cup would hold at random close packing has been fed, or the pile over the cup has grown into
+the feeder); what spills over the rim falls out of the scene. After settling, the cup is struck off at the rim: particles whose centres lie above
 the rim plane are deleted, and rho_s = (solid mass below the rim plane, counting the cut
 spheres as caps) / cup volume (:func:`dem.scenes.measure.cup_density`).
 
@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..units import check_range
 from ..walls import Cylinder, Disc
 from .common import Feeder, Scene, SceneConfig
 from .measure import cup_density
@@ -42,6 +43,12 @@ class BulkDensityConfig(SceneConfig):
     feed_rate: float = 2e-4
     overfill: float = 1.3
 
+    def validate(self):
+        super().validate()
+        for name in ("cup_diameter", "cup_height", "pour_height", "feed_rate"):
+            check_range(getattr(self, name), name, 0.0, low_open=True)
+        check_range(self.overfill, "overfill", 1.0, low_open=True)
+        return self
 
 
 class BulkDensity(Scene):
@@ -73,6 +80,9 @@ class BulkDensity(Scene):
         hi = (side, side, self.feeder.z1 + 4 * dmax)
         return self.empty_simulation(lo, hi)
 
+    def measured(self, sim):
+        return self.in_cup(sim)
+
     def in_cup(self, sim):
         p = sim.p
         return (np.hypot(p.x[:, 0], p.x[:, 1]) < self.cup_radius) & (p.x[:, 2] > 0.0)
@@ -93,8 +103,14 @@ class BulkDensity(Scene):
         self.remove_spilled(sim)
         c = self.config
         fed = self.feed(sim, state, rng, self.feed_mass - state.get("fed_mass", 0.0))
-        left = self.feed_mass - fed
-        return "settle" if left < Feeder.mean_particle_mass(sim, c.psd) else "pour"
+        if self.feed_mass - fed < Feeder.mean_particle_mass(sim, c.psd):
+            state["feed_stop_reason"] = "fed mass reached"
+        elif self.feeder_blocked(sim, state):
+            # the pile over the cup reached the feeder: the cup has overflowed
+            state["feed_stop_reason"] = "pile reached the feeder"
+        else:
+            return "pour"
+        return "settle"
 
     def estimate_end_time(self, state):
         c = self.config
@@ -115,6 +131,7 @@ class BulkDensity(Scene):
                     solid_fraction=res["solid_fraction"],
                     particles_in_cup=res["particles_in_cup"], struck_off=state["struck_off"],
                     fed_mass_kg=float(state.get("fed_mass", 0.0)),
+                    feed_stop_reason=state.get("feed_stop_reason"),
                     settled_max_speed=state.get("settled_speed"),
                     method="solid volume below the rim plane (caps for cut spheres) of the "
                            "particles inside the cup, over pi R^2 H; spread: std over four "

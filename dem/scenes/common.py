@@ -19,11 +19,13 @@ import time
 from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 
+import numba
 import numpy as np
 
 from .. import __version__
 from ..errors import DemInputError
 from ..materials import Interaction, Material, MaterialSet
+from ..models import ContactModel
 from ..particles import Particles, insert_random
 from ..psd import LogNormalPSD
 from ..simulation import Simulation
@@ -105,6 +107,10 @@ class SceneConfig:
         Simulated seconds between VTK snapshots (None: only the final state).
     seed : int
         Seed of every random choice (PSD draws, insertion).
+    cohesion : str
+        The cohesion model of :class:`dem.ContactModel`: ``"jkr"`` (sliding and rolling
+        limits load the net JKR force, eq. 16 as printed) or ``"jkr-thornton"`` (they load
+        |F_n + 2 F_c|, as LAMMPS). See ``docs/dem_engine.md``.
     """
 
     powder: PowderSpec = field(default_factory=alsi10mg)
@@ -120,8 +126,10 @@ class SceneConfig:
     checkpoint_every: float = 300.0
     vtk_every: float = None
     seed: int = 0
+    cohesion: str = "jkr-thornton"
 
     def validate(self):
+        self.contact_model()
         check_range(self.mu_r, "mu_r", 0.0)
         check_range(self.w_jkr, "w_jkr [J/m^2]", 0.0)
         check_range(self.e_scale, "e_scale", 0.0, 1.0, low_open=True)
@@ -146,6 +154,10 @@ class SceneConfig:
         return self.powder.materials(self.mu_r, self.w_jkr * self.coarse_graining ** 2,
                                      self.e_scale)
 
+    def contact_model(self):
+        """The paper's contact model with this scene's cohesion model."""
+        return ContactModel(cohesion=self.cohesion)
+
     def time_step(self):
         return time_step(self.dt_fraction, self.psd.d_min / 2, self.materials().materials)
 
@@ -166,7 +178,10 @@ class Feeder:
     """Inserts particles from a PSD into a vertical cylinder region at a mass rate.
 
     centre : (x, y) of the region's axis [m]; radius [m]; z0, z1 : its height range [m];
-    rate : mass per simulated second [kg/s]; speed : initial downward speed [m/s].
+    rate : mass per simulated second [kg/s]; speed : least initial downward speed [m/s];
+    fill : solid fraction of the stream leaving the region. The particles start at
+    :meth:`exit_speed`, fast enough for ``rate`` to pass the region's cross-section at
+    ``fill`` (random insertion reaches about 0.3), so the region never clogs.
     """
 
     centre: tuple
@@ -175,6 +190,11 @@ class Feeder:
     z1: float
     rate: float
     speed: float = 0.0
+    fill: float = 0.2
+
+    def exit_speed(self, density):
+        """Initial downward speed [m/s] of the inserted particles (solid ``density`` kg/m^3)."""
+        return max(self.speed, self.rate / (self.fill * density * math.pi * self.radius ** 2))
 
     @staticmethod
     def mean_particle_mass(sim, psd, mat_id=0):
@@ -200,7 +220,7 @@ class Feeder:
                              max_tries=200, require_all=False)
         if len(r):
             v = np.zeros((len(r), 3))
-            v[:, 2] = -self.speed
+            v[:, 2] = -self.exit_speed(rho)
             sim.add(Particles.spheres(x, r, mat_id, sim.materials, v=v))
         mass = float(np.sum(rho * 4.0 / 3.0 * math.pi * r ** 3))
         state["feed_deficit"] = max(want - mass, 0.0)
@@ -262,7 +282,7 @@ class Scene:
         ms = c.materials()
         empty = Particles.spheres(np.zeros((0, 3)), np.zeros(0), 0, ms)
         return Simulation(empty, ms, c.time_step(), (lo, hi), self.walls,
-                          skin=0.2 * c.psd.d_min / 2)
+                          model=c.contact_model(), skin=0.2 * c.psd.d_min / 2)
 
     # --- shared phase steps
     def feed(self, sim, state, rng, budget):
@@ -275,11 +295,23 @@ class Scene:
         state["fed_mass"] = fed
         return fed
 
+    def feeder_blocked(self, sim, state):
+        """Whether the powder has piled up into the feeder: what it could not insert has
+        grown beyond five chunks of its rate and twenty mean particles."""
+        c = self.config
+        stuck = max(5 * self.feeder.rate * c.chunk * sim.dt,
+                    20 * Feeder.mean_particle_mass(sim, c.psd))
+        return state.get("feed_deficit", 0.0) > stuck
+
+    def measured(self, sim):
+        """Mask of the particles the measurement uses (all, unless a scene says less)."""
+        return np.ones(sim.p.n, dtype=bool)
+
     def phase_settle(self, sim, state, rng):
-        """Settled when every particle still in the scene (what falls past the table or over
-        the rim leaves it) is slower than ``settle_speed``."""
-        p = sim.p
-        speed = float(np.sqrt((p.v ** 2).sum(axis=1)).max()) if p.n else 0.0
+        """Settled when every particle the measurement uses (:meth:`measured`: on the table,
+        inside the cup) is slower than ``settle_speed``."""
+        v = sim.p.v[self.measured(sim)]
+        speed = float(np.sqrt((v ** 2).sum(axis=1)).max()) if len(v) else 0.0
         if speed < self.config.settle_speed:
             state["settled_speed"] = speed
             return "done"
@@ -312,6 +344,7 @@ class Scene:
         chunks_now = 0
         try:
             while state["phase"] != "done":
+                state["particle_steps"] = state.get("particle_steps", 0) + sim.p.n * cfg.chunk
                 sim.run(cfg.chunk, chunk=cfg.chunk)
                 state["chunks"] += 1
                 chunks_now += 1
@@ -359,8 +392,10 @@ class Scene:
         return dict(scene=self.name, inputs=self.config.to_record(), result=result,
                     particles_inserted=int(state["inserted"]),
                     particles_left=int(sim.p.n), particles_removed=int(sim.removed),
-                    steps=int(sim.steps), simulated_time_s=float(sim.time),
+                    steps=int(sim.steps), particle_steps=int(state.get("particle_steps", 0)),
+                    simulated_time_s=float(sim.time),
                     time_step_s=float(sim.dt), wall_time_s=float(state["wall_s"]),
+                    numba_threads=int(numba.get_num_threads()),
                     phase_end_times_s=state["phase_times"], engine=f"dem {__version__}",
                     contact_model=sim.model.to_dict(), seed=self.config.seed,
                     host=socket.gethostname())

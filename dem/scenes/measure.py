@@ -98,8 +98,8 @@ def plot_heap_profile(path, x, r, centre, table_radius, table_z, profile):
     ax.set_title(f"angle of repose {profile['mean_deg']:.1f}° ± {profile['std_deg']:.1f}° "
                  f"({profile['sectors_used']} sectors)")
     ax.set_xlim(0, table_radius * 1e3 * 1.05)
-    ax.set_ylim(bottom=0)
-    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_ylim(0, max(float(top[on].max()) if on.any() else 0.0, 0.5 * table_radius) * 1.1e3)
+    ax.set_aspect("equal", adjustable="box")
     ax.legend(loc="upper right", fontsize=8)
     fig.tight_layout()
     fig.savefig(path)

@@ -16,7 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..walls import Cone, Disc
+from ..units import check_range
+from ..walls import Cone, Cylinder, Disc
 from .common import Feeder, Scene, SceneConfig
 from .measure import heap_profile, plot_heap_profile
 
@@ -41,6 +42,11 @@ class ReposeConfig(SceneConfig):
         the last ``growth_window`` [s] of simulated time.
     max_feed_mass_factor : float
         Stop feeding after this many times the mass of a 75 degree cone on the table.
+    rim_height : float
+        Height of a lip round the table's edge, in largest particle diameters (0: none). It
+        stands in for the roughness that holds the first layer of grains on a real table: on
+        a smooth disc the first particles of a weakly cohesive powder roll off, and no heap
+        can start.
     """
 
     table_diameter: float = 2e-3
@@ -52,7 +58,17 @@ class ReposeConfig(SceneConfig):
     growth_window: float = 0.02
     growth_tol: float = 0.01
     max_feed_mass_factor: float = 2.0
+    rim_height: float = 0.5
 
+    def validate(self):
+        super().validate()
+        for name in ("table_diameter", "orifice_diameter", "orifice_height",
+                     "funnel_top_diameter", "feed_rate", "growth_window", "growth_tol",
+                     "max_feed_mass_factor"):
+            check_range(getattr(self, name), name, 0.0, low_open=True)
+        check_range(self.funnel_height, "funnel_height", 0.0)
+        check_range(self.rim_height, "rim_height", 0.0)
+        return self
 
 
 class Repose(Scene):
@@ -71,11 +87,16 @@ class Repose(Scene):
         self.funnel_top_radius = 0.5 * c.funnel_top_diameter * s
         self.funnel_height = c.funnel_height * s
         dmax = c.psd.d_max
-        # a small scene keeps the orifice at least 5 of the largest particles wide, so the
-        # powder still flows (recorded as orifice_diameter_used)
-        self.orifice_radius = max(self.orifice_radius, 2.5 * dmax)
+        # a small scene keeps the orifice at least 5 of the largest particles wide under a
+        # funnel, so the powder still flows, and 3 wide without one, so the feeder still has
+        # room to create it (recorded as orifice_diameter_used)
+        self.orifice_radius = max(self.orifice_radius,
+                                  (2.5 if self.funnel_height > 0 else 1.5) * dmax)
         self.funnel_top_radius = max(self.funnel_top_radius, 2 * self.orifice_radius)
         self.walls = (Disc((0.0, 0.0, 0.0), self.table_radius, "wall"),)
+        if c.rim_height > 0:
+            self.walls += (Cylinder((0.0, 0.0, 0.0), self.table_radius, c.rim_height * dmax,
+                                    "wall"),)
         if self.funnel_height > 0:
             self.walls += (Cone((0.0, 0.0, self.orifice_z), self.orifice_radius,
                                 self.funnel_top_radius, self.funnel_height, "wall"),)
@@ -99,6 +120,9 @@ class Repose(Scene):
         hi = (max(hi[0], self.table_radius + 4 * dmax),) * 2 + hi[2:]
         return self.empty_simulation(lo, hi)
 
+    def measured(self, sim):
+        return self.on_table(sim)
+
     def on_table(self, sim):
         p = sim.p
         return (np.hypot(p.x[:, 0], p.x[:, 1]) <= self.table_radius) & (p.x[:, 2] > 0.0) & (
@@ -119,10 +143,15 @@ class Repose(Scene):
         if len(samples) >= 3 and samples[-1][1] > 0:
             grew = samples[-1][1] - samples[-2][1]
             stalled = grew < c.growth_tol * samples[-1][1]
-        if stalled or self.max_feed_mass - fed < Feeder.mean_particle_mass(sim, c.psd):
-            state["feed_stop_reason"] = "heap stopped growing" if stalled else "max_feed_mass"
-            return "settle"
-        return "feed"
+        if stalled:
+            state["feed_stop_reason"] = "heap stopped growing"
+        elif self.max_feed_mass - fed < Feeder.mean_particle_mass(sim, c.psd):
+            state["feed_stop_reason"] = "max_feed_mass"
+        elif self.feeder_blocked(sim, state):
+            state["feed_stop_reason"] = "heap reached the orifice"
+        else:
+            return "feed"
+        return "settle"
 
     def estimate_end_time(self, state):
         c = self.config
