@@ -68,7 +68,9 @@ def _run(args):
     print(f"  {'particles (inserted/left)':<28} {record['particles_inserted']}/"
           f"{record['particles_left']}")
     print(f"  {'steps, simulated time':<28} {record['steps']}, {record['simulated_time_s']:.4g} s")
-    print(f"  {'wall time':<28} {record['wall_time_s']:.1f} s")
+    rate = record["particle_steps"] / max(record["wall_time_s"], 1e-9)
+    print(f"  {'wall time':<28} {record['wall_time_s']:.1f} s "
+          f"({record['particle_steps']:.3g} particle-steps, {rate:.3g} per s)")
     print(f"  record: {out / 'result.json'}")
     if args.json:
         print(json.dumps(record))

@@ -123,3 +123,29 @@ def test_cli_bad_parameters_are_one_line_errors(argv, message, capsys, tmp_path)
     assert main(argv + ["--out", str(tmp_path), "--no-progress"]) == 2
     err = capsys.readouterr().err
     assert message in err and err.count("\n") == 1
+
+
+def test_feeder_speed_passes_its_rate_and_a_blocked_feeder_stops_the_pour():
+    """The feeder starts its particles fast enough for the rate to pass its cross-section at
+    its fill fraction; once the pile fills the feeder region the pour ends, saying why."""
+    from dem import Particles, insert_random
+
+    scene = BulkDensity(BulkDensityConfig(mu_r=0.0, w_jkr=0.0, **TINY_CUP))
+    f = scene.feeder
+    rho = 2670.0
+    speed = f.exit_speed(rho)
+    assert speed * f.fill * rho * math.pi * f.radius ** 2 == pytest.approx(f.rate, rel=1e-12)
+    sim = scene.build()
+    psd = scene.config.psd
+    # jam the feeder region full of resting powder, as a pile grown into it would
+    lo = (-f.radius, -f.radius, f.z0 - psd.d_max)
+    hi = (f.radius, f.radius, f.z1 + psd.d_max)
+    x, r = insert_random(lo, hi, np.full(4000, psd.d_min), np.random.default_rng(0),
+                         cylinder=True, max_tries=20000, require_all=False)
+    sim.add(Particles.spheres(x, r, 0, sim.materials))
+    state = dict(phase="pour", inserted=0)
+    rng = np.random.default_rng(1)
+    phases = [scene.phase_pour(sim, state, rng) for _ in range(40)]
+    assert phases[-1] == "settle"
+    assert state["feed_stop_reason"] == "pile reached the feeder"
+    assert state["fed_mass"] < 0.1 * scene.feed_mass

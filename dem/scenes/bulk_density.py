@@ -3,8 +3,8 @@
 A cup of diameter 1.95 mm and height 2.3 mm (6.5 % of the 25 cm^3 ISO 3923-1 cup) is filled
 from above by a feeder over its opening until it overflows (``overfill`` times the mass the
 cup would hold at random close packing has been fed, or the pile over the cup has grown into
-the feeder); what spills over the rim falls out of the scene. After settling, the cup is struck off at the rim: particles whose centres lie above
-the rim plane are deleted, and rho_s = (solid mass below the rim plane, counting the cut
+the feeder); what spills over the rim falls out of the scene. After settling, the cup is
+struck off at the rim: particles whose centres lie above the rim plane are deleted, and rho_s = (solid mass below the rim plane, counting the cut
 spheres as caps) / cup volume (:func:`dem.scenes.measure.cup_density`).
 
 Phases: ``pour`` -> ``settle`` -> ``done`` (strike-off and measurement at the end).
@@ -101,15 +101,13 @@ class BulkDensity(Scene):
 
     def phase_pour(self, sim, state, rng):
         self.remove_spilled(sim)
-        c = self.config
         fed = self.feed(sim, state, rng, self.feed_mass - state.get("fed_mass", 0.0))
-        if self.feed_mass - fed < Feeder.mean_particle_mass(sim, c.psd):
-            state["feed_stop_reason"] = "fed mass reached"
-        elif self.feeder_blocked(sim, state):
-            # the pile over the cup reached the feeder: the cup has overflowed
-            state["feed_stop_reason"] = "pile reached the feeder"
-        else:
+        # a pile grown from the cup into the feeder: the cup has overflowed
+        reason = self.feed_stop_reason(sim, state, self.feed_mass - fed,
+                                       "pile reached the feeder")
+        if reason is None:
             return "pour"
+        state["feed_stop_reason"] = reason
         return "settle"
 
     def estimate_end_time(self, state):

@@ -295,13 +295,19 @@ class Scene:
         state["fed_mass"] = fed
         return fed
 
-    def feeder_blocked(self, sim, state):
-        """Whether the powder has piled up into the feeder: what it could not insert has
-        grown beyond five chunks of its rate and twenty mean particles."""
+    def feed_stop_reason(self, sim, state, left, blocked):
+        """Why the feeding ends now, or None: ``left`` [kg] of the budget is less than a
+        particle ("fed mass reached"), or the powder has piled up into the feeder (what it
+        could not insert has grown beyond five chunks of its rate and twenty mean
+        particles; the reason given is ``blocked``)."""
         c = self.config
-        stuck = max(5 * self.feeder.rate * c.chunk * sim.dt,
-                    20 * Feeder.mean_particle_mass(sim, c.psd))
-        return state.get("feed_deficit", 0.0) > stuck
+        mean = Feeder.mean_particle_mass(sim, c.psd)
+        if left < mean:
+            return "fed mass reached"
+        if state.get("feed_deficit", 0.0) > max(5 * self.feeder.rate * c.chunk * sim.dt,
+                                                  20 * mean):
+            return blocked
+        return None
 
     def measured(self, sim):
         """Mask of the particles the measurement uses (all, unless a scene says less)."""

@@ -143,14 +143,11 @@ class Repose(Scene):
         if len(samples) >= 3 and samples[-1][1] > 0:
             grew = samples[-1][1] - samples[-2][1]
             stalled = grew < c.growth_tol * samples[-1][1]
-        if stalled:
-            state["feed_stop_reason"] = "heap stopped growing"
-        elif self.max_feed_mass - fed < Feeder.mean_particle_mass(sim, c.psd):
-            state["feed_stop_reason"] = "max_feed_mass"
-        elif self.feeder_blocked(sim, state):
-            state["feed_stop_reason"] = "heap reached the orifice"
-        else:
+        reason = "heap stopped growing" if stalled else self.feed_stop_reason(
+            sim, state, self.max_feed_mass - fed, "heap reached the orifice")
+        if reason is None:
             return "feed"
+        state["feed_stop_reason"] = reason
         return "settle"
 
     def estimate_end_time(self, state):
