@@ -99,6 +99,16 @@ def test_cup_density_of_cohesionless_spheres_in_packing_band(tmp_path):
     assert res["bulk_density_kg_m3"] == pytest.approx(res["solid_fraction"] * 2670.0, rel=1e-9)
 
 
+def test_cup_density_falls_with_cohesion(tmp_path):
+    """More surface energy, looser powder (the trend of the paper's Fig. 8)."""
+    frac = {}
+    for w in (1e-4, 1e-3):
+        cfg = BulkDensityConfig(mu_r=0.15, w_jkr=w, seed=2, **SMALL_CUP)
+        frac[w] = BulkDensity(cfg).run(tmp_path / f"w{w:g}", progress=False)["result"][
+            "solid_fraction"]
+    assert frac[1e-3] < frac[1e-4] - 0.05
+
+
 def test_killed_run_resumes_to_the_same_result(tmp_path):
     cfg = BulkDensityConfig(mu_r=0.05, w_jkr=5e-4, seed=3, **TINY_CUP)
     full = BulkDensity(cfg).run(tmp_path / "full", progress=False)

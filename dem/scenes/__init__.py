@@ -9,12 +9,13 @@ SCENES = {"repose": (Repose, ReposeConfig), "bulk-density": (BulkDensity, BulkDe
 
 #: smoke-test sizes (``dem run ... --quick`` and the tests): radii x 2 (w_jkr x 4); a 1.4 mm
 #: table (~20 particles wide) under an orifice of 0.35 mm (the paper's ratio to the table)
-#: 2.4 mm up, fed at 5 mg/s; a cup of 0.3 x the paper's size
+#: 2.4 mm up, fed at 5 mg/s; a cup of 0.3 x the paper's size fed 2.5 x faster than the
+#: default
 QUICK = {
     "repose": dict(table_diameter=1.4e-3, orifice_diameter=0.35e-3, orifice_height=2.4e-3,
                    coarse_graining=2.0, feed_rate=5e-6, growth_window=0.005, max_time=0.8,
                    chunk=500, settle_speed=0.01),
-    "bulk-density": dict(scale=0.3, coarse_graining=2.0, feed_rate=2e-3, max_time=0.3,
+    "bulk-density": dict(scale=0.3, coarse_graining=2.0, feed_rate=5e-4, max_time=0.3,
                          chunk=500, settle_speed=0.01),
 }
 
