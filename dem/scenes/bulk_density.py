@@ -2,8 +2,8 @@
 
 A cup of diameter 1.95 mm and height 2.3 mm (6.5 % of the 25 cm^3 ISO 3923-1 cup) is filled
 from above by a feeder over its opening until it overflows (``overfill`` times the mass the
-cup would hold at random close packing has been fed, or the pile over the cup has grown into
-the feeder); what spills over the rim falls out of the scene. After settling, the cup is
+cup would hold at random close packing has been fed, the mass below the rim has stopped
+growing, or the pile over the cup has grown into the feeder); what spills over the rim falls out of the scene. After settling, the cup is
 struck off at the rim: particles whose centres lie above the rim plane are deleted, and rho_s = (solid mass below the rim plane, counting the cut
 spheres as caps) / cup volume (:func:`dem.scenes.measure.cup_density`).
 
@@ -34,7 +34,11 @@ class BulkDensityConfig(SceneConfig):
     feed_rate : float
         Feeder mass rate [kg/s] at scale 1 (scaled by scale^2.5).
     overfill : float
-        Fed mass / (cup volume x 0.64 x solid density), > 1 to overflow.
+        Fed mass / (cup volume x 0.64 x solid density), > 1 to overflow: the most that is
+        fed.
+    growth_window, growth_tol : float
+        The cup is full when the solid mass below its rim grew by less than ``growth_tol``
+        over the last ``growth_window`` [s] of simulated time; the pour then stops.
     """
 
     cup_diameter: float = 1.95e-3
@@ -42,10 +46,13 @@ class BulkDensityConfig(SceneConfig):
     pour_height: float = 0.5e-3
     feed_rate: float = 2e-4
     overfill: float = 1.3
+    growth_window: float = 0.005
+    growth_tol: float = 0.01
 
     def validate(self):
         super().validate()
-        for name in ("cup_diameter", "cup_height", "pour_height", "feed_rate"):
+        for name in ("cup_diameter", "cup_height", "pour_height", "feed_rate", "growth_window",
+                     "growth_tol"):
             check_range(getattr(self, name), name, 0.0, low_open=True)
         check_range(self.overfill, "overfill", 1.0, low_open=True)
         return self
@@ -80,6 +87,11 @@ class BulkDensity(Scene):
         hi = (side, side, self.feeder.z1 + 4 * dmax)
         return self.empty_simulation(lo, hi)
 
+    def mass_below_rim(self, sim):
+        """Solid mass [kg] inside the cup and below its rim (whole spheres by centre)."""
+        p = sim.p
+        return float(p.m[self.in_cup(sim) & (p.x[:, 2] < self.rim_z)].sum())
+
     def measured(self, sim):
         return self.in_cup(sim)
 
@@ -105,6 +117,8 @@ class BulkDensity(Scene):
         # a pile grown from the cup into the feeder: the cup has overflowed
         reason = self.feed_stop_reason(sim, state, self.feed_mass - fed,
                                        "pile reached the feeder")
+        if reason is None and self.stopped_growing(sim, state, lambda: self.mass_below_rim(sim)):
+            reason = "cup full"
         if reason is None:
             return "pour"
         state["feed_stop_reason"] = reason

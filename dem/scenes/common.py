@@ -295,6 +295,16 @@ class Scene:
         state["fed_mass"] = fed
         return fed
 
+    def stopped_growing(self, sim, state, mass):
+        """Sample ``mass()`` [kg] once per ``growth_window`` of simulated time; True once it
+        grew by less than ``growth_tol`` (relative) over the last window."""
+        c = self.config
+        if sim.time >= state.get("next_sample", 0.0):
+            state.setdefault("growth_samples", []).append([sim.time, mass()])
+            state["next_sample"] = sim.time + c.growth_window
+        s = state.get("growth_samples", [])
+        return len(s) >= 3 and s[-1][1] > 0 and s[-1][1] - s[-2][1] < c.growth_tol * s[-1][1]
+
     def feed_stop_reason(self, sim, state, left, blocked):
         """Why the feeding ends now, or None: ``left`` [kg] of the budget is less than a
         particle ("fed mass reached"), or the powder has piled up into the feeder (what it

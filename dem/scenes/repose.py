@@ -132,17 +132,8 @@ class Repose(Scene):
         return float(sim.p.m[self.on_table(sim)].sum())
 
     def phase_feed(self, sim, state, rng):
-        c = self.config
         fed = self.feed(sim, state, rng, self.max_feed_mass - state.get("fed_mass", 0.0))
-        # heap growth, sampled once per growth window
-        if sim.time >= state.get("next_sample", 0.0):
-            state.setdefault("heap_samples", []).append([sim.time, self.heap_mass(sim)])
-            state["next_sample"] = sim.time + c.growth_window
-        samples = state.get("heap_samples", [])
-        stalled = False
-        if len(samples) >= 3 and samples[-1][1] > 0:
-            grew = samples[-1][1] - samples[-2][1]
-            stalled = grew < c.growth_tol * samples[-1][1]
+        stalled = self.stopped_growing(sim, state, lambda: self.heap_mass(sim))
         reason = "heap stopped growing" if stalled else self.feed_stop_reason(
             sim, state, self.max_feed_mass - fed, "heap reached the orifice")
         if reason is None:
