@@ -159,3 +159,22 @@ def test_feeder_speed_passes_its_rate_and_a_blocked_feeder_stops_the_pour():
     assert phases[-1] == "settle"
     assert state["feed_stop_reason"] == "pile reached the feeder"
     assert state["fed_mass"] < 0.1 * scene.feed_mass
+
+
+def test_feeder_keeps_the_psd_when_its_region_is_crowded():
+    """A region with room for only a few particles per call: the sizes inserted still follow
+    the PSD (what finds no room waits, instead of the large ones being favoured)."""
+    from dataclasses import replace
+
+    scene = BulkDensity(BulkDensityConfig(mu_r=0.0, w_jkr=0.0, **TINY_CUP))
+    psd = scene.config.psd
+    feeder = replace(scene.feeder, radius=1.6 * psd.d_max, z1=scene.feeder.z0 + 3.2 * psd.d_max,
+                     rate=1e3)
+    sim = scene.build()
+    state, rng, d = {}, np.random.default_rng(4), []
+    for _ in range(300):
+        feeder.feed(sim, state, rng, psd, 1e-9)
+        d += list(2 * sim.p.r)
+        sim.remove(np.ones(sim.p.n, dtype=bool))  # they fall away
+    assert len(state["feed_pending"]) > 0  # the region was crowded
+    assert np.mean(np.array(d) ** 3) * np.pi / 6 == pytest.approx(psd.mean_volume(), rel=0.04)

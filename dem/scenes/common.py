@@ -108,9 +108,10 @@ class SceneConfig:
     seed : int
         Seed of every random choice (PSD draws, insertion).
     cohesion : str
-        The cohesion model of :class:`dem.ContactModel`: ``"jkr"`` (sliding and rolling
-        limits load the net JKR force, eq. 16 as printed) or ``"jkr-thornton"`` (they load
-        |F_n + 2 F_c|, as LAMMPS). See ``docs/dem_engine.md``.
+        The cohesion model of :class:`dem.ContactModel`, which sets the load of the sliding
+        and rolling limits of a JKR contact: ``"jkr-thornton"`` (|F_n + 2 F_c|, as LAMMPS;
+        the default), ``"jkr"`` (the net JKR force, eq. 16 as printed: no heap forms) or
+        ``"jkr-overlap"`` (the Hertz force of the overlap). See ``docs/dem_engine.md``.
     """
 
     powder: PowderSpec = field(default_factory=alsi10mg)
@@ -202,16 +203,24 @@ class Feeder:
         return sim.materials.materials[mat_id].density * psd.mean_volume()
 
     def feed(self, sim, state, rng, psd, dt_feed, mat_id=0, budget=np.inf):
-        """Insert about ``rate * dt_feed`` kg (plus what did not fit before, at most
-        ``budget`` kg) where there is room; returns the mass inserted [kg]."""
+        """Insert about ``rate * dt_feed`` kg where there is room, at most ``budget`` kg in
+        all (counting what waits); returns the mass inserted [kg].
+
+        Diameters are drawn from the PSD into a queue (``state["feed_pending"]``); those that
+        find no room wait for the next call. The inserted sizes thus follow the PSD however
+        crowded the region is: keeping only what fits of each draw would favour the large
+        particles, which random insertion places first."""
         rho = sim.materials.materials[mat_id].density
-        want = min(self.rate * dt_feed + state.get("feed_deficit", 0.0), budget)
         mean_mass = rho * psd.mean_volume()
-        n = int(want / mean_mass)
-        if n <= 0:
-            state["feed_deficit"] = want
+        pending = np.asarray(state.get("feed_pending", []), dtype=float)
+        credit = state.get("feed_credit", 0.0) + self.rate * dt_feed
+        room = budget - rho * math.pi / 6.0 * float(np.sum(pending ** 3))
+        n = max(0, int(min(credit, room) / mean_mass))
+        state["feed_credit"] = min(credit - n * mean_mass, mean_mass)
+        d = np.sort(np.concatenate([pending, psd.sample(n, rng)]))[::-1]
+        if d.size == 0:
+            state["feed_pending"] = []
             return 0.0
-        d = psd.sample(n, rng)
         lo = (self.centre[0] - self.radius, self.centre[1] - self.radius, self.z0)
         hi = (self.centre[0] + self.radius, self.centre[1] + self.radius, self.z1)
         near = (np.abs(sim.p.x[:, 2] - 0.5 * (self.z0 + self.z1)) < 0.5 * (self.z1 - self.z0)
@@ -222,9 +231,15 @@ class Feeder:
             v = np.zeros((len(r), 3))
             v[:, 2] = -self.exit_speed(rho)
             sim.add(Particles.spheres(x, r, mat_id, sim.materials, v=v))
-        mass = float(np.sum(rho * 4.0 / 3.0 * math.pi * r ** 3))
-        state["feed_deficit"] = max(want - mass, 0.0)
-        return mass
+        # insert_random places the largest first and stops at the first that finds no room
+        state["feed_pending"] = d[len(r):].tolist()
+        return float(np.sum(rho * 4.0 / 3.0 * math.pi * r ** 3))
+
+    @staticmethod
+    def pending_mass(sim, state, mat_id=0):
+        """Mass [kg] of the drawn particles still waiting for room."""
+        rho = sim.materials.materials[mat_id].density
+        return rho * math.pi / 6.0 * float(np.sum(np.asarray(state.get("feed_pending", [])) ** 3))
 
 
 def write_json_atomic(path, data):
@@ -314,8 +329,8 @@ class Scene:
         mean = Feeder.mean_particle_mass(sim, c.psd)
         if left < mean:
             return "fed mass reached"
-        if state.get("feed_deficit", 0.0) > max(5 * self.feeder.rate * c.chunk * sim.dt,
-                                                  20 * mean):
+        if Feeder.pending_mass(sim, state) > max(5 * self.feeder.rate * c.chunk * sim.dt,
+                                                 20 * mean):
             return blocked
         return None
 

@@ -36,7 +36,11 @@ class ReposeConfig(SceneConfig):
         as a DEM "particle factory" (cohesive powder arches in a 0.5 mm funnel and stops
         the feed).
     feed_rate : float
-        Mass rate of the feeder [kg/s] at scale 1 (see :meth:`SceneConfig.scaled_feed_rate`).
+        Mass rate of the feeder [kg/s] at scale 1 (see :meth:`SceneConfig.scaled_feed_rate`):
+        1e-5, what Beverloo's law gives for a 0.5 mm orifice and this powder
+        (0.58 rho_b sqrt(g) (D - 1.5 d)^2.5 with rho_b = 1330 kg/m^3). The feeder's exit speed
+        follows from it (about 0.12 m/s at scale 1); a faster feed throws the particles onto
+        the heap hard enough to flatten its top.
     growth_window, growth_tol : float
         The heap has stopped growing when its mass grew by less than ``growth_tol`` over
         the last ``growth_window`` [s] of simulated time.
@@ -54,7 +58,7 @@ class ReposeConfig(SceneConfig):
     orifice_height: float = 4e-3
     funnel_top_diameter: float = 1.5e-3
     funnel_height: float = 0.0
-    feed_rate: float = 4e-5
+    feed_rate: float = 1e-5
     growth_window: float = 0.02
     growth_tol: float = 0.01
     max_feed_mass_factor: float = 2.0
