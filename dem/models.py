@@ -49,7 +49,7 @@ SLOTS = ("normal", "damping", "tangential", "cohesion", "rolling")
 class ContactModel:
     """A choice of sub-model per slot. The default is the paper's model: Hertz-Mindlin with
     Tsuji damping, JKR cohesion and the CDT rolling friction (model 1). The sliding and
-    rolling limits of an adhesive contact load |F_n + 2F_c| (``jkr-thornton``, as LAMMPS):
+    rolling limits of an adhesive contact load ``|F_n + 2 F_c|`` (``jkr-thornton``, as LAMMPS):
     with the net JKR force (``jkr``, eq. 16 read literally) a contact held by adhesion alone
     is frictionless, and no heap can form (``docs/dem_engine.md``)."""
 

@@ -53,8 +53,10 @@ def test_heap_profile_recovers_a_built_cone():
 @pytest.fixture(scope="module")
 def heaps(tmp_path_factory):
     out = {}
+    # the rolling effect is compared at the cohesive w: at w = 1e-4 the angle has already
+    # saturated in mu_r between 0.15 and 0.25 (31-39 degrees, within the sector spread)
     for key, (mu_r, w) in {"base": (0.15, 1e-4), "cohesive": (0.15, 2.5e-4),
-                           "rolling": (0.25, 1e-4)}.items():
+                           "less_rolling": (0.05, 2.5e-4)}.items():
         cfg = ReposeConfig(mu_r=mu_r, w_jkr=w, seed=1, **SMALL_REPOSE)
         out[key] = Repose(cfg).run(tmp_path_factory.mktemp(key), progress=False)
     return out
@@ -72,7 +74,7 @@ def test_heap_forms_with_plausible_angle(heaps):
 def test_heap_is_steeper_with_more_cohesion_and_rolling_friction(heaps):
     a = {k: v["result"]["angle_of_repose_deg"] for k, v in heaps.items()}
     assert a["cohesive"] > a["base"]
-    assert a["rolling"] > a["base"]
+    assert a["cohesive"] > a["less_rolling"]
 
 
 @pytest.mark.slow

@@ -109,7 +109,7 @@ class SceneConfig:
         Seed of every random choice (PSD draws, insertion).
     cohesion : str
         The cohesion model of :class:`dem.ContactModel`, which sets the load of the sliding
-        and rolling limits of a JKR contact: ``"jkr-thornton"`` (|F_n + 2 F_c|, as LAMMPS;
+        and rolling limits of a JKR contact: ``"jkr-thornton"`` (``|F_n + 2 F_c|``, as LAMMPS;
         the default), ``"jkr"`` (the net JKR force, eq. 16 as printed: no heap forms) or
         ``"jkr-overlap"`` (the Hertz force of the overlap). See ``docs/dem_engine.md``.
     """
