@@ -1,11 +1,12 @@
 """The bulk-density virtual experiment (SPEC section 5; paper section 3.2).
 
 A cup of diameter 1.95 mm and height 2.3 mm (6.5 % of the 25 cm^3 ISO 3923-1 cup) is filled
-from above by a feeder over its opening until it overflows (``overfill`` times the mass the
-cup would hold at random close packing has been fed, the mass below the rim has stopped
-growing, or the pile over the cup has grown into the feeder); what spills over the rim falls out of the scene. After settling, the cup is
-struck off at the rim: particles whose centres lie above the rim plane are deleted, and rho_s = (solid mass below the rim plane, counting the cut
-spheres as caps) / cup volume (:func:`dem.scenes.measure.cup_density`).
+from above by a feeder over its opening until it overflows: until ``overfill`` times the mass
+the cup would hold at random close packing has been fed, the mass below the rim has stopped
+growing, or the pile over the cup has grown into the feeder. What spills over the rim falls
+out of the scene. After settling, the cup is struck off at the rim: particles whose centres
+lie above the rim plane are deleted, and rho_s = (solid mass below the rim plane, counting the
+cut spheres as caps) / cup volume (:func:`dem.scenes.measure.cup_density`).
 
 Phases: ``pour`` -> ``settle`` -> ``done`` (strike-off and measurement at the end).
 """
