@@ -65,15 +65,18 @@ def main(argv=None):
     fit = {}
     if len(rows) >= 2:
         ls = np.log([r["scale"] for r in rows])
-        for key in ("inserted", "steps", "wall_s"):
+        for key in ("inserted", "steps", "particle_steps", "wall_s"):
             fit[key] = float(np.polyfit(ls, np.log([r[key] for r in rows]), 1)[0])
         print("growth exponents (quantity ~ scale^p): "
               + ", ".join(f"{k} p = {v:.2f}" for k, v in fit.items()))
+        # the work extrapolates; the wall time of a shared machine does not, so the
+        # extrapolated work is priced at the largest run's own rate
         big = rows[-1]
-        wall_1 = big["wall_s"] * (1.0 / big["scale"]) ** fit["wall_s"]
-        print(f"extrapolated wall time at scale 1: {wall_1 / 3600:.1f} h "
-              f"(from scale {big['scale']:g}, p = {fit['wall_s']:.2f})")
-        fit["wall_s_at_scale_1"] = wall_1 if math.isfinite(wall_1) else None
+        work_1 = big["particle_steps"] * (1.0 / big["scale"]) ** fit["particle_steps"]
+        rate = big["particle_steps"] / big["wall_s"]
+        print(f"extrapolated to scale 1: {work_1:.3g} particle-steps, {work_1 / rate / 3600:.1f} h "
+              f"at the scale-{big['scale']:g} run's {rate:.3g} particle-steps/s")
+        fit["particle_steps_at_scale_1"] = work_1 if math.isfinite(work_1) else None
     print(json.dumps(dict(scene=args.scene, rows=rows, exponents=fit)))
 
 
