@@ -37,9 +37,9 @@ class BulkDensityConfig(SceneConfig):
     overfill : float
         Fed mass / (cup volume x 0.64 x solid density), > 1 to overflow: the most that is
         fed.
-    growth_window, growth_tol : float
-        The cup is full when the solid mass below its rim grew by less than ``growth_tol``
-        over the last ``growth_window`` [s] of simulated time; the pour then stops.
+    growth_window : float
+        The cup is full, and the pour stops, when the solid mass below its rim grew by less
+        than ``growth_tol`` over this much simulated time [s].
     """
 
     cup_diameter: float = 1.95e-3
@@ -48,13 +48,11 @@ class BulkDensityConfig(SceneConfig):
     feed_rate: float = 2e-4
     overfill: float = 1.3
     growth_window: float = 0.005
-    growth_tol: float = 0.01
+
+    _positive = ("cup_diameter", "cup_height", "pour_height", "feed_rate")
 
     def validate(self):
         super().validate()
-        for name in ("cup_diameter", "cup_height", "pour_height", "feed_rate", "growth_window",
-                     "growth_tol"):
-            check_range(getattr(self, name), name, 0.0, low_open=True)
         check_range(self.overfill, "overfill", 1.0, low_open=True)
         return self
 

@@ -112,6 +112,10 @@ class SceneConfig:
         and rolling limits of a JKR contact: ``"jkr-thornton"`` (``|F_n + 2 F_c|``, as LAMMPS;
         the default), ``"jkr"`` (the net JKR force, eq. 16 as printed: no heap forms) or
         ``"jkr-overlap"`` (the Hertz force of the overlap). See ``docs/dem_engine.md``.
+    growth_window, growth_tol : float
+        Feeding stops once the scene's measured mass (the heap; the cup below its rim) grew
+        by less than ``growth_tol`` (relative) over the last ``growth_window`` [s] of
+        simulated time.
     """
 
     powder: PowderSpec = field(default_factory=alsi10mg)
@@ -128,9 +132,16 @@ class SceneConfig:
     vtk_every: float = None
     seed: int = 0
     cohesion: str = "jkr-thornton"
+    growth_window: float = 0.02
+    growth_tol: float = 0.01
+
+    #: a scene's own settings that must be > 0 (checked by :meth:`validate`)
+    _positive = ()
 
     def validate(self):
         self.contact_model()
+        for name in self._positive + ("growth_window", "growth_tol"):
+            check_range(getattr(self, name), name, 0.0, low_open=True)
         check_range(self.mu_r, "mu_r", 0.0)
         check_range(self.w_jkr, "w_jkr [J/m^2]", 0.0)
         check_range(self.e_scale, "e_scale", 0.0, 1.0, low_open=True)

@@ -39,11 +39,8 @@ class ReposeConfig(SceneConfig):
         Mass rate of the feeder [kg/s] at scale 1 (see :meth:`SceneConfig.scaled_feed_rate`):
         1e-5, what Beverloo's law gives for a 0.5 mm orifice and this powder
         (0.58 rho_b sqrt(g) (D - 1.5 d)^2.5 with rho_b = 1330 kg/m^3). The feeder's exit speed
-        follows from it (about 0.12 m/s at scale 1); a faster feed throws the particles onto
-        the heap hard enough to flatten its top.
-    growth_window, growth_tol : float
-        The heap has stopped growing when its mass grew by less than ``growth_tol`` over
-        the last ``growth_window`` [s] of simulated time.
+        follows from it (about 0.12 m/s at scale 1); a faster feed throws the particles
+        harder onto the heap.
     max_feed_mass_factor : float
         Stop feeding after this many times the mass of a 75 degree cone on the table.
     rim_height : float
@@ -59,17 +56,14 @@ class ReposeConfig(SceneConfig):
     funnel_top_diameter: float = 1.5e-3
     funnel_height: float = 0.0
     feed_rate: float = 1e-5
-    growth_window: float = 0.02
-    growth_tol: float = 0.01
     max_feed_mass_factor: float = 2.0
     rim_height: float = 0.5
 
+    _positive = ("table_diameter", "orifice_diameter", "orifice_height",
+                 "funnel_top_diameter", "feed_rate", "max_feed_mass_factor")
+
     def validate(self):
         super().validate()
-        for name in ("table_diameter", "orifice_diameter", "orifice_height",
-                     "funnel_top_diameter", "feed_rate", "growth_window", "growth_tol",
-                     "max_feed_mass_factor"):
-            check_range(getattr(self, name), name, 0.0, low_open=True)
         check_range(self.funnel_height, "funnel_height", 0.0)
         check_range(self.rim_height, "rim_height", 0.0)
         return self
