@@ -7,6 +7,7 @@ again with the same folder.
 """
 
 import argparse
+import math
 import sys
 
 from . import __version__
@@ -25,8 +26,18 @@ def _models(_args):
 
 
 def _timestep(args):
-    mat = Material("material", args.youngs_modulus * args.e_scale, args.poisson_ratio,
-                   args.density)
+    values = dict(youngs_modulus=75e9, poisson_ratio=0.33, density=2670.0, r_min=10e-6)
+    if args.material:
+        from .powders import powder
+
+        pw = powder(args.material)
+        values.update(youngs_modulus=pw.material.youngs_modulus,
+                      poisson_ratio=pw.material.poisson_ratio, density=pw.material.density,
+                      r_min=pw.psd.d_min / 2)
+    values.update({k: getattr(args, k) for k in values if getattr(args, k) is not None})
+    mat = Material(args.material or "material", values["youngs_modulus"] * args.e_scale,
+                   values["poisson_ratio"], values["density"])
+    args.r_min = values["r_min"]
     tr = rayleigh_time(args.r_min, mat)
     dt = time_step(args.dt_fraction, args.r_min, mat, force=args.force)
     print(f"E_sim = {mat.youngs_modulus:.4g} Pa, r_min = {args.r_min:.4g} m")
@@ -35,34 +46,85 @@ def _timestep(args):
     return 0
 
 
+#: the scene settings that have a flag of their own (others: --set NAME=VALUE)
+RUN_FLAGS = {
+    "mu_r": (float, "rolling friction [-]"),
+    "w_jkr": (float, "JKR surface energy [J/m^2]"),
+    "e_scale": (float, "E_sim / E_real [-]"),
+    "dt_fraction": (float, "f = T_sim / T_r [-]"),
+    "scale": (float, "scene scale factor on every geometric size [-]"),
+    "coarse_graining": (float, "k: radii x k, w_jkr x k^2 [-]"),
+    "settle_speed": (float, "settled when the fastest measured particle is slower [m/s]"),
+    "max_time": (float, "simulated time cap [s]"),
+    "checkpoint_every": (float, "wall-clock seconds between checkpoints [s]"),
+    "vtk_every": (float, "simulated seconds between VTK snapshots [s] (default: final only)"),
+    "seed": (int, "seed of every random choice"),
+}
+
+
+def _finite(kind):
+    """An argparse type: a finite number of ``kind`` (``inf`` and ``nan`` are refused)."""
+    def convert(text):
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a {kind.__name__}") from None
+        if not math.isfinite(value):
+            raise argparse.ArgumentTypeError(f"{text!r} is not finite")
+        return value
+    convert.__name__ = kind.__name__
+    return convert
+
+
+def scene_options(scene, quick=False, given=None, settings=()):
+    """The config fields of a run: the config's defaults, then the ``QUICK`` sizes when
+    ``quick``, then what the user gave (flags in ``given``, ``--set`` items in
+    ``settings``), which always win. A field given twice is refused."""
+    from .scenes import QUICK, SCENES
+
+    config_cls = SCENES[scene][1]
+    opts = dict(QUICK[scene]) if quick else {}
+    given = {k: v for k, v in (given or {}).items() if v is not None}
+    extra = _settings(config_cls, settings)
+    both = sorted(set(given) & set(extra))
+    if both:
+        raise DemInputError(f"--set {both[0]}: also given as --{both[0].replace('_', '-')}; "
+                            "give it once")
+    opts.update(given)
+    opts.update(extra)
+    return opts
+
+
 def _run(args):
     import json
     from pathlib import Path
 
-    from .scenes import QUICK, SCENES
+    from .scenes import SCENES
     from .scenes.common import powder_spec
 
     scene_cls, config_cls = SCENES[args.scene]
-    opts = dict(mu_r=args.mu_r, w_jkr=args.w_jkr, e_scale=args.e_scale,
-                dt_fraction=args.dt_fraction, scale=args.scale,
-                coarse_graining=args.coarse_graining, seed=args.seed,
-                settle_speed=args.settle_speed, max_time=args.max_time,
-                checkpoint_every=args.checkpoint_every, vtk_every=args.vtk_every,
-                cohesion=args.cohesion)
-    if args.quick:
-        opts.update(QUICK[args.scene])
-    opts.update(_settings(config_cls, args.set))
+    given = {name: getattr(args, name, None) for name in RUN_FLAGS}
+    given.update(cohesion=args.cohesion, rolling=args.rolling)
+    opts = scene_options(args.scene, args.quick, given, args.set)
     config = config_cls(powder=powder_spec(args.material), **opts)
     scene = scene_cls(config)
-    out = Path(args.out or f"runs/{args.scene}-{args.material}-mur{args.mu_r:g}-w{args.w_jkr:g}"
-                           f"-s{config.scale:g}-k{config.coarse_graining:g}-seed{args.seed}")
+    out = Path(args.out or f"runs/{args.scene}-{args.material}-{scene.key()}")
+    c = scene.config
+    print(f"{args.scene}: {args.material}, mu_r = {c.mu_r:g}, w_jkr = {c.w_jkr:g} J/m^2, "
+          f"scale {c.scale:g}, k {c.coarse_graining:g}, seed {c.seed}, key {scene.key()}")
+    print(f"  folder: {out}", flush=True)
     record = scene.run(out, resume=not args.fresh, progress=not args.no_progress)
     res = record["result"]
-    print(f"{args.scene}: {args.material}, mu_r = {args.mu_r:g}, w_jkr = {args.w_jkr:g} J/m^2, "
-          f"scale {config.scale:g}, k {config.coarse_graining:g}")
+    status = record.get("status", "ok")
+    if status != "ok":
+        print(f"  STATUS {status}: {record.get('status_reason', '')} (the number below is "
+              "not a valid measurement)")
     for key, value in res.items():
+        if key in ("status", "status_reason"):
+            continue
         if isinstance(value, float):
-            print(f"  {key:<28} {value:.6g}")
+            print(f"  {key:<28} {value:.6g}" + (f"   [{status}]" if status != "ok" and
+                                               key in _MAIN_RESULTS else ""))
         elif not isinstance(value, (list, dict)):
             print(f"  {key:<28} {value}")
     print(f"  {'particles (inserted/left)':<28} {record['particles_inserted']}/"
@@ -77,6 +139,9 @@ def _run(args):
     return 0
 
 
+_MAIN_RESULTS = ("angle_of_repose_deg", "bulk_density_kg_m3", "bulk_density_g_cm3")
+
+
 def _settings(config_cls, items):
     """``--set name=value`` pairs as config fields, each converted like its default."""
     from dataclasses import fields
@@ -89,67 +154,134 @@ def _settings(config_cls, items):
         if not sep or name not in known:
             raise DemInputError(f"--set {item!r}: expected name=value with name one of "
                                 f"{sorted(known)}")
+        if name in out:
+            raise DemInputError(f"--set {name}: given twice")
         default = getattr(config_cls, name, None)
         kind = type(default) if default is not None else float
         try:
-            out[name] = kind(text)
+            value = kind(text.strip())
         except ValueError:
             raise DemInputError(f"--set {name}: {text!r} is not a {kind.__name__}") from None
+        if kind is float and not math.isfinite(value):
+            raise DemInputError(f"--set {name}: {text!r} is not finite")
+        out[name] = value
     return out
 
 
-def build_parser():
-    p = argparse.ArgumentParser(prog="dem", description="numba DEM engine for spheres")
-    p.add_argument("--version", action="version", version=f"dem {__version__}")
-    sub = p.add_subparsers(dest="command", required=True)
-    sub.add_parser("models", help="list the contact sub-models per slot").set_defaults(
-        func=_models)
-    t = sub.add_parser("timestep", help="Rayleigh time and the time step f T_r")
-    t.add_argument("--youngs-modulus", type=float, default=75e9, help="E_real [Pa]")
-    t.add_argument("--e-scale", type=float, default=1e-3, help="E_sim / E_real")
-    t.add_argument("--poisson-ratio", type=float, default=0.33)
-    t.add_argument("--density", type=float, default=2670.0, help="[kg/m^3]")
-    t.add_argument("--r-min", type=float, default=10e-6, help="smallest radius [m]")
-    t.add_argument("--dt-fraction", type=float, default=0.4, help="f = T_sim/T_r")
-    t.add_argument("--force", action="store_true", help="allow f > 1")
-    t.set_defaults(func=_timestep)
-    r = sub.add_parser("run", help="run a virtual experiment")
+def _run_parser(sub):
+    from .models import REGISTRY
+    from .scenes import QUICK, SceneConfig
+
+    quick = "; ".join(f"{scene}: " + ", ".join(f"{k}={v:g}" if isinstance(v, float) else
+                                                f"{k}={v}" for k, v in q.items())
+                      for scene, q in QUICK.items())
+    r = sub.add_parser(
+        "run", help="run a virtual experiment",
+        description="Run the angle-of-repose or bulk-density virtual experiment. A run "
+                    "writes into its folder (default: runs/<scene>-<material>-<key>, the key "
+                    "a hash of every input) and resumes from it when started again with the "
+                    "same inputs; a folder holding other inputs is refused.",
+        epilog=f"--quick sets these defaults (explicit flags win): {quick}")
     r.add_argument("scene", choices=["repose", "bulk-density"])
-    r.add_argument("--material", default="AlSi10Mg", help="powder from datasets/powders")
-    r.add_argument("--mu-r", type=float, default=0.05, help="rolling friction [-]")
-    r.add_argument("--w-jkr", type=float, default=1e-3, help="JKR surface energy [J/m^2]")
-    r.add_argument("--e-scale", type=float, default=1e-3, help="E_sim / E_real")
-    r.add_argument("--dt-fraction", type=float, default=0.4, help="f = T_sim / T_r")
-    r.add_argument("--scale", type=float, default=1.0, help="scene scale factor")
-    r.add_argument("--coarse-graining", type=float, default=1.0, help="k: radii x k")
-    r.add_argument("--settle-speed", type=float, default=5e-3, help="[m/s]")
-    r.add_argument("--max-time", type=float, default=2.0, help="simulated time cap [s]")
-    r.add_argument("--checkpoint-every", type=float, default=300.0, help="wall seconds")
-    r.add_argument("--vtk-every", type=float, default=None, help="simulated seconds")
-    r.add_argument("--seed", type=int, default=0)
-    r.add_argument("--cohesion", default="jkr-thornton",
-                   choices=["jkr-thornton", "jkr", "jkr-overlap", "none"],
-                   help="load of the sliding/rolling limits of a JKR contact: |F_n + 2F_c| "
-                        "(Thornton, as LAMMPS; default), the net force (eq. 16 as printed) "
-                        "or the Hertz force of the overlap")
+    r.add_argument("--material", default="AlSi10Mg",
+                   help="powder from datasets/powders (default: %(default)s)")
+    for name, (kind, text) in RUN_FLAGS.items():
+        default = getattr(SceneConfig, name)
+        r.add_argument("--" + name.replace("_", "-"), type=_finite(kind), default=None,
+                       help=f"{text}" + ("" if default is None else f" (default: {default:g})"))
+    choices = lambda slot: sorted(k for s, k in REGISTRY if s == slot)  # noqa: E731
+    r.add_argument("--cohesion", default=None, choices=choices("cohesion"),
+                   help="JKR model, which sets the load of the sliding/rolling limits of an "
+                        "adhesive contact: |F_n + 2F_c| (jkr-thornton, as LAMMPS; default), "
+                        "the net force (jkr, eq. 16 as printed) or the Hertz force of the "
+                        "overlap (jkr-overlap)")
+    r.add_argument("--rolling", default=None, choices=choices("rolling"),
+                   help="rolling-friction model (default: cdt, the paper's model 1)")
     r.add_argument("--set", action="append", metavar="NAME=VALUE",
                    help="any other scene setting, e.g. --set table_diameter=3e-3")
-    r.add_argument("--out", default=None, help="output folder (default under runs/)")
-    r.add_argument("--quick", action="store_true", help="small smoke scene")
-    r.add_argument("--fresh", action="store_true", help="ignore an existing checkpoint")
+    r.add_argument("--out", default=None, help="output folder")
+    r.add_argument("--quick", action="store_true",
+                   help="small smoke scene (sizes in the epilog); explicit flags win")
+    r.add_argument("--fresh", action="store_true",
+                   help="start over, replacing the folder's checkpoint and result")
     r.add_argument("--no-progress", action="store_true")
     r.add_argument("--json", action="store_true", help="also print the record as JSON")
     r.set_defaults(func=_run)
+    return r
+
+
+class _UsageError(Exception):
+    pass
+
+
+class _Parser(argparse.ArgumentParser):
+    """Usage errors as one line (``dem: error: ...``) instead of usage + message."""
+
+    def error(self, message):
+        raise _UsageError(message)
+
+
+def build_parser():
+    p = _Parser(prog="dem", description="numba DEM engine for spheres",
+                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--version", action="version", version=f"dem {__version__}")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    sub.add_parser("models", help="list the contact sub-models per slot").set_defaults(
+        func=_models)
+    t = sub.add_parser("timestep", help="Rayleigh time and the time step f T_r")
+    t.add_argument("--material", default=None,
+                   help="take E_real, nu, density and r_min (= c_low / 2) from this powder "
+                        "of datasets/powders; the flags below override")
+    t.add_argument("--youngs-modulus", type=_finite(float), default=None,
+                   help="E_real [Pa] (default: 75e9, AlSi10Mg)")
+    t.add_argument("--e-scale", type=_finite(float), default=1e-3,
+                   help="E_sim / E_real (default: %(default)g)")
+    t.add_argument("--poisson-ratio", type=_finite(float), default=None,
+                   help="nu (default: 0.33)")
+    t.add_argument("--density", type=_finite(float), default=None,
+                   help="[kg/m^3] (default: 2670)")
+    t.add_argument("--r-min", type=_finite(float), default=None,
+                   help="smallest radius [m] (default: 10e-6)")
+    t.add_argument("--dt-fraction", type=_finite(float), default=0.4,
+                   help="f = T_sim/T_r (default: %(default)g)")
+    t.add_argument("--force", action="store_true", help="allow f > 1")
+    t.set_defaults(func=_timestep)
+    _run_parser(sub)
+    from .sweep_cli import add_sweep_parser
+
+    add_sweep_parser(sub)
     return p
 
 
 def main(argv=None):
-    args = build_parser().parse_args(argv)
+    """Run the ``dem`` command; returns the exit status. Every failure is one line on stderr:
+    2 for bad input, 3 for an unstable run, 130/143 for SIGINT/SIGTERM (checkpoint
+    written)."""
+    from .errors import InstabilityError
+    from .scenes.common import Interrupted
+
     try:
+        args = build_parser().parse_args(argv)
         return args.func(args)
-    except DemInputError as exc:
+    except _UsageError as exc:
         print(f"dem: error: {exc}", file=sys.stderr)
         return 2
+    except DemInputError as exc:
+        print(f"dem: error: {_one_line(exc)}", file=sys.stderr)
+        return 2
+    except InstabilityError as exc:
+        print(f"dem: unstable: {_one_line(exc)}", file=sys.stderr)
+        return 3
+    except Interrupted as exc:
+        print(f"dem: interrupted: {_one_line(exc)}", file=sys.stderr)
+        return 143 if exc.signal == "SIGTERM" else 130
+    except KeyboardInterrupt:
+        print("dem: aborted (no checkpoint beyond the last one)", file=sys.stderr)
+        return 130
+
+
+def _one_line(exc):
+    return " ".join(str(exc).split())
 
 
 if __name__ == "__main__":

@@ -19,7 +19,7 @@ import numpy as np
 from ..units import check_range
 from ..walls import Cylinder, Disc
 from .common import Feeder, Scene, SceneConfig
-from .measure import cup_density
+from .measure import cup_density, cup_status
 
 
 @dataclass
@@ -136,7 +136,8 @@ class BulkDensity(Scene):
         state["struck_off"] = int(above.sum())
         dens = np.array([sim.materials.materials[k].density for k in sim.p.mat])
         res = cup_density(sim.p.x, sim.p.r, dens, (0.0, 0.0), self.cup_radius, 0.0, self.rim_z)
-        return dict(bulk_density_kg_m3=res["bulk_density"],
+        status, reason = cup_status(state.get("feed_stop_reason"), state["struck_off"])
+        return dict(status=status, status_reason=reason,bulk_density_kg_m3=res["bulk_density"],
                     bulk_density_g_cm3=res["bulk_density"] / 1000.0,
                     bulk_density_spread_kg_m3=res.get("spread"),
                     solid_fraction=res["solid_fraction"],

@@ -13,9 +13,15 @@ result as an uninterrupted one.
 import json
 import math
 import os
+import shutil
+import signal
 import socket
 import tempfile
+import threading
 import time
+import sys
+import zipfile
+from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 
@@ -31,6 +37,7 @@ from ..psd import LogNormalPSD
 from ..simulation import Simulation
 from ..timestep import time_step
 from ..units import check_range
+from .inputs import claim_folder, input_key, input_record
 
 
 @dataclass(frozen=True)
@@ -64,9 +71,8 @@ class PowderSpec:
 
 
 def alsi10mg():
-    """The paper's AlSi10Mg powder (SPEC section 4), for defaults and tests."""
-    return PowderSpec("AlSi10Mg", Material("AlSi10Mg", 75e9, 0.33, 2670.0),
-                      LogNormalPSD(33.95e-6, 1.23, 20e-6, 60e-6), mu_s=0.2, c_res=0.54)
+    """The paper's AlSi10Mg powder from the shipped tables, for defaults and tests."""
+    return powder_spec("AlSi10Mg")
 
 
 def powder_spec(name):
@@ -102,7 +108,8 @@ class SceneConfig:
     chunk : int
         Steps between two phase checks.
     checkpoint_every : float
-        Wall-clock seconds between checkpoints.
+        Wall-clock seconds between checkpoints (at most about this much work is lost when a
+        run is killed; SIGINT and SIGTERM checkpoint before they stop it).
     vtk_every : float or None
         Simulated seconds between VTK snapshots (None: only the final state).
     seed : int
@@ -128,10 +135,11 @@ class SceneConfig:
     settle_speed: float = 5e-3
     max_time: float = 2.0
     chunk: int = 2000
-    checkpoint_every: float = 300.0
+    checkpoint_every: float = 60.0
     vtk_every: float = None
     seed: int = 0
     cohesion: str = "jkr-thornton"
+    rolling: str = "cdt"
     growth_window: float = 0.02
     growth_tol: float = 0.01
 
@@ -168,7 +176,7 @@ class SceneConfig:
 
     def contact_model(self):
         """The paper's contact model with this scene's cohesion model."""
-        return ContactModel(cohesion=self.cohesion)
+        return ContactModel(cohesion=self.cohesion, rolling=self.rolling)
 
     def time_step(self):
         return time_step(self.dt_fraction, self.psd.d_min / 2, self.materials().materials)
@@ -275,8 +283,92 @@ def _jsonable(o):
 
 
 class Interrupted(Exception):
-    """Raised by :meth:`Scene.run` when ``stop_after_chunks`` is reached (tests, dry runs);
-    the checkpoint written just before lets the run resume."""
+    """Raised by :meth:`Scene.run` on SIGINT or SIGTERM, or when ``stop_after_chunks`` is
+    reached (tests, dry runs); the checkpoint written just before lets the run resume.
+    ``signal`` names the signal, or is None."""
+
+    def __init__(self, message, signal=None):
+        super().__init__(message)
+        self.signal = signal
+
+
+class StopSignals:
+    """While active (main thread only), SIGINT and SIGTERM set :attr:`received` to the
+    signal's name instead of stopping the process, so that the runner can checkpoint at the
+    next chunk boundary. A second SIGINT aborts at once (KeyboardInterrupt)."""
+
+    SIGNALS = ("SIGINT", "SIGTERM")
+
+    def __init__(self):
+        self.received = None
+        self._old = {}
+
+    def _handle(self, signum, frame):
+        name = signal.Signals(signum).name
+        if self.received == "SIGINT" and name == "SIGINT":
+            raise KeyboardInterrupt
+        self.received = name
+        print(f"\n{name}: stopping at the next chunk boundary with a checkpoint "
+              "(Ctrl-C again aborts without one)", file=sys.stderr, flush=True)
+
+    def __enter__(self):
+        if threading.current_thread() is threading.main_thread():
+            for name in self.SIGNALS:
+                sig = getattr(signal, name)
+                self._old[sig] = signal.signal(sig, self._handle)
+        return self
+
+    def __exit__(self, *exc):
+        for sig, old in self._old.items():
+            signal.signal(sig, old)
+        self._old.clear()
+        return False
+
+
+_COMPILED = set()
+
+
+@contextmanager
+def compile_notice(sim, show):
+    """Say so on stderr when the first chunk of a kind of step in this process loads or
+    compiles its kernels (compiling takes about a minute once; later runs load the cache)."""
+    tag = (sim.specialise, sim.model.ids, tuple(type(w).__name__ for w in sim.walls))
+    if tag in _COMPILED or sim.p.n == 0:
+        yield
+        return
+    t0 = time.perf_counter()
+    if show:
+        print("dem: compiling kernels (first run only, about a minute; cached afterwards) ...",
+              file=sys.stderr, flush=True)
+    yield
+    _COMPILED.add(tag)
+    if show:
+        print(f"dem: kernels ready ({time.perf_counter() - t0:.0f} s)", file=sys.stderr,
+              flush=True)
+
+
+def load_checkpoint(path):
+    """The simulation and scene state of a checkpoint; an unreadable or truncated file
+    raises :class:`DemInputError` that says to start again with ``--fresh``."""
+    try:
+        sim = Simulation.load(path)
+        state = sim.extra["state"]
+        state["rng"]
+    except (DemInputError, zipfile.BadZipFile, EOFError, OSError, ValueError, KeyError,
+            TypeError) as exc:
+        why = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise DemInputError(f"{path}: unreadable checkpoint ({why}); use --fresh to start "
+                            "the run again") from None
+    return sim, state
+
+
+def read_result(path):
+    """A finished run's record (``result.json``)."""
+    try:
+        return json.loads(Path(path).read_text())
+    except (OSError, ValueError) as exc:
+        raise DemInputError(f"{path}: unreadable result ({exc}); use --fresh to run again") \
+            from None
 
 
 class Scene:
@@ -360,67 +452,102 @@ class Scene:
         return "settle"
 
     # --- the runner
+    def input_record(self):
+        """The full input record of this run (:func:`dem.scenes.inputs.input_record`)."""
+        return input_record(self.name, self.config)
+
+    def key(self):
+        """Short hash of the input record: names the default run folder, keys sweep rows."""
+        return input_key(self.input_record())
+
     def run(self, out_dir, resume=True, progress=True, stop_after_chunks=None):
-        """Run the scene to the end, writing into ``out_dir``: ``checkpoint.npz`` (resumed
-        from when present and ``resume``), VTK files, the PNG of the measurement and
-        ``result.json``. Returns the result record."""
+        """Run the scene to the end, writing into ``out_dir``: ``inputs.json`` (the input
+        record), ``checkpoint.npz``, VTK files, the PNG of the measurement and
+        ``result.json``. Returns the result record.
+
+        With ``resume`` an earlier run in ``out_dir`` continues from its checkpoint, or its
+        result is returned when it finished, but only if its input record equals this run's
+        (:func:`dem.scenes.inputs.claim_folder`); otherwise the run is refused. SIGINT and
+        SIGTERM stop the run at the next chunk boundary with a checkpoint
+        (:class:`Interrupted`)."""
         cfg = self.config
         out = Path(out_dir)
-        out.mkdir(parents=True, exist_ok=True)
+        created = not out.exists()
+        record_in = self.input_record()
+        resumable = claim_folder(out, record_in, fresh=not resume)
         ckpt = out / "checkpoint.npz"
+        if resumable and (out / "result.json").exists():
+            return read_result(out / "result.json")
         rng = np.random.default_rng(cfg.seed)
         wall0 = time.perf_counter()
-        if resume and ckpt.exists():
-            sim = Simulation.load(ckpt)
-            state = sim.extra["state"]
-            rng.bit_generator.state = state.pop("rng")
-        else:
-            sim, state = self.build(), {}
-            state.update(phase=self.phases[0], wall_s=0.0, inserted=0, chunks=0,
-                         vtk_next=0.0, phase_times={})
-        series = self._vtk_series(out, resume=resume and ckpt.exists())
+        try:
+            if resumable and ckpt.exists():
+                sim, state = load_checkpoint(ckpt)
+                rng.bit_generator.state = state.pop("rng")
+            else:
+                sim, state = self.build(), {}
+                state.update(phase=self.phases[0], wall_s=0.0, inserted=0, chunks=0,
+                             vtk_next=0.0, phase_times={})
+        except DemInputError:
+            if created:
+                shutil.rmtree(out, ignore_errors=True)
+            raise
+        series = self._vtk_series(out, resume=resumable and ckpt.exists())
         # snapshots written after the checkpoint are written again by the resumed run
         series.entries = [e for e in series.entries if e[0] <= sim.time]
         bar = self._progress_bar(progress, sim, state)
         last_ckpt = time.perf_counter()
         chunks_now = 0
-        try:
-            while state["phase"] != "done":
-                state["particle_steps"] = state.get("particle_steps", 0) + sim.p.n * cfg.chunk
-                sim.run(cfg.chunk, chunk=cfg.chunk)
-                state["chunks"] += 1
-                chunks_now += 1
-                nxt = getattr(self, "phase_" + state["phase"])(sim, state, rng)
-                if nxt != state["phase"]:
-                    state["phase_times"][state["phase"]] = sim.time
-                    state["phase"] = nxt
-                if cfg.vtk_every and sim.time >= state["vtk_next"]:
-                    series.write(sim)
-                    state["vtk_next"] = sim.time + cfg.vtk_every
+        with StopSignals() as signals:
+            try:
+                while state["phase"] != "done":
+                    state["particle_steps"] = (state.get("particle_steps", 0)
+                                               + sim.p.n * cfg.chunk)
+                    with compile_notice(sim, progress):
+                        sim.run(cfg.chunk, chunk=cfg.chunk)
+                    state["chunks"] += 1
+                    chunks_now += 1
+                    nxt = getattr(self, "phase_" + state["phase"])(sim, state, rng)
+                    if nxt != state["phase"]:
+                        state["phase_times"][state["phase"]] = sim.time
+                        state["phase"] = nxt
+                    if cfg.vtk_every and sim.time >= state["vtk_next"]:
+                        series.write(sim)
+                        state["vtk_next"] = sim.time + cfg.vtk_every
+                    if bar is not None:
+                        self._update_bar(bar, sim, state)
+                    if sim.time > cfg.max_time and state["phase"] != "done":
+                        self._checkpoint(sim, state, rng, ckpt, wall0)  # inspect or resume
+                        raise DemInputError(
+                            f"{self.name}: phase {state['phase']!r} not finished after "
+                            f"max_time = {cfg.max_time} s of simulated time; raise max_time "
+                            f"or settle_speed (now {cfg.settle_speed} m/s)")
+                    now = time.perf_counter()
+                    stop = stop_after_chunks is not None and chunks_now >= stop_after_chunks
+                    if (now - last_ckpt >= cfg.checkpoint_every or stop
+                            or signals.received) and state["phase"] != "done":
+                        self._checkpoint(sim, state, rng, ckpt, wall0)
+                        last_ckpt = now
+                    if signals.received and state["phase"] != "done":
+                        raise Interrupted(
+                            f"{signals.received} at t = {sim.time:.4g} s (simulated), phase "
+                            f"{state['phase']!r}: checkpoint written to {ckpt}; run the same "
+                            "command again to resume", signal=signals.received)
+                    if stop and state["phase"] != "done":
+                        raise Interrupted(f"stopped after {chunks_now} chunks; resume from "
+                                          f"{ckpt}")
                 if bar is not None:
-                    self._update_bar(bar, sim, state)
-                if sim.time > cfg.max_time and state["phase"] != "done":
-                    self._checkpoint(sim, state, rng, ckpt, wall0)  # inspect or resume
-                    raise DemInputError(
-                        f"{self.name}: phase {state['phase']!r} not finished after "
-                        f"max_time = {cfg.max_time} s of simulated time; raise max_time or "
-                        f"settle_speed (now {cfg.settle_speed} m/s)")
-                now = time.perf_counter()
-                stop = stop_after_chunks is not None and chunks_now >= stop_after_chunks
-                if now - last_ckpt >= cfg.checkpoint_every or stop:
-                    self._checkpoint(sim, state, rng, ckpt, wall0)
-                    last_ckpt = now
-                if stop and state["phase"] != "done":
-                    raise Interrupted(f"stopped after {chunks_now} chunks; resume from {ckpt}")
-        finally:
-            if bar is not None:
-                bar.close()
+                    bar.total = bar.n  # the real end: the bar ends full
+                    bar.refresh()
+            finally:
+                if bar is not None:
+                    bar.close()
         state["wall_s"] += time.perf_counter() - wall0
         result = self.measure(sim, state, out)
         record = self._record(sim, state, result)
         series.write(sim)
-        write_json_atomic(out / "result.json", record)
         self._checkpoint(sim, state, rng, ckpt, None)
+        write_json_atomic(out / "result.json", record)
         return record
 
     def _checkpoint(self, sim, state, rng, path, wall0):
@@ -431,7 +558,9 @@ class Scene:
         sim.save(path, extra={"state": s, "scene": self.name})
 
     def _record(self, sim, state, result):
-        return dict(scene=self.name, inputs=self.config.to_record(), result=result,
+        return dict(scene=self.name, key=self.key(), status=result.get("status", "ok"),
+                    status_reason=result.get("status_reason", ""),
+                    inputs=self.config.to_record(), result=result,
                     particles_inserted=int(state["inserted"]),
                     particles_left=int(sim.p.n), particles_removed=int(sim.removed),
                     steps=int(sim.steps), particle_steps=int(state.get("particle_steps", 0)),

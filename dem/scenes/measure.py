@@ -40,7 +40,7 @@ def heap_profile(x, r, centre, table_radius, table_z, sectors=8, bins=12, fit_fr
     phi = np.mod(np.arctan2(dy, dx), 2 * np.pi)
     sec = np.minimum((phi / (2 * np.pi) * sectors).astype(int), sectors - 1)
     edges = np.linspace(fit_from * table_radius, fit_to * table_radius, bins + 1)
-    env_rho, env_z, env_sec, angles = [], [], [], []
+    env_rho, env_z, env_sec, angles, r2 = [], [], [], [], []
     for s in range(sectors):
         sel = on & (sec == s)
         pts_r, pts_z = [], []
@@ -54,17 +54,80 @@ def heap_profile(x, r, centre, table_radius, table_z, sectors=8, bins=12, fit_fr
         env_z += pts_z
         env_sec += [s] * len(pts_r)
         if len(pts_r) >= max(3, bins // 2):
-            slope = np.polyfit(pts_r, pts_z, 1)[0]
-            angles.append(math.degrees(math.atan(-slope)))
+            coef = np.polyfit(pts_r, pts_z, 1)
+            angles.append(math.degrees(math.atan(-coef[0])))
+            resid = np.asarray(pts_z) - np.polyval(coef, pts_r)
+            total = float(np.sum((np.asarray(pts_z) - np.mean(pts_z)) ** 2))
+            r2.append(1.0 - float(np.sum(resid ** 2)) / total if total > 0 else 0.0)
         else:
             angles.append(float("nan"))
+            r2.append(float("nan"))
     a = np.array(angles)
     good = a[np.isfinite(a)]
     return dict(angles_deg=a.tolist(), mean_deg=float(good.mean()) if good.size else float("nan"),
                 std_deg=float(good.std(ddof=1)) if good.size > 1 else float("nan"),
                 sectors_used=int(good.size), particles_on_table=int(on.sum()),
+                r2=r2, top=float(top[on].max()) if on.any() else 0.0,
                 rho=np.array(env_rho), z=np.array(env_z), sector=np.array(env_sec),
                 fit_from=fit_from, fit_to=fit_to)
+
+
+#: the checks a heap must pass to be reported as an angle of repose (:func:`heap_status`)
+HEAP_CHECKS = dict(min_angle_deg=10.0, max_sector_sd_deg=15.0, min_r2=0.5)
+
+
+def heap_status(profile, orifice_z, table_z=0.0, reached_orifice=False,
+                min_angle_deg=HEAP_CHECKS["min_angle_deg"],
+                max_sector_sd_deg=HEAP_CHECKS["max_sector_sd_deg"],
+                min_r2=HEAP_CHECKS["min_r2"]):
+    """Whether a measured heap is a heap, as ``(status, reason)``.
+
+    In this order:
+
+    * ``column``: the powder reaches the orifice (``reached_orifice``: resting particles at
+      its height over the table, or the feed stopped because the heap reached it), or the
+      heap's top (``profile["top"]``, above ``table_z``) stands at or above it;
+    * ``no_heap``: fewer than half of the sectors have enough envelope points for a fit;
+    * ``mesa``: the mean angle is below ``min_angle_deg``: a flat top over the fitted
+      radii, no flank;
+    * ``irregular``: the sectors disagree (standard deviation above ``max_sector_sd_deg``)
+      or the envelope is not a straight flank (median R^2 of the per-sector lines below
+      ``min_r2``);
+    * ``ok`` otherwise (reason empty).
+    """
+    top = profile.get("top", 0.0)
+    if reached_orifice or top >= orifice_z - table_z:
+        return "column", (f"the powder reaches the orifice (top {top * 1e3:.3g} mm, orifice "
+                          f"{(orifice_z - table_z) * 1e3:.3g} mm above the table): a column, "
+                          "not a heap")
+    n = len(profile["angles_deg"])
+    if profile["sectors_used"] < max(1, n // 2):
+        return "no_heap", f"only {profile['sectors_used']} of {n} sectors have a flank to fit"
+    if not profile["mean_deg"] >= min_angle_deg:
+        return "mesa", (f"mean angle {profile['mean_deg']:.1f} deg < {min_angle_deg:g} deg: a "
+                        "flat top over the fitted radii, no flank")
+    sd = profile["std_deg"]
+    if sd == sd and sd > max_sector_sd_deg:
+        return "irregular", (f"the sectors disagree: sd {sd:.1f} deg > "
+                             f"{max_sector_sd_deg:g} deg")
+    r2 = np.asarray(profile.get("r2", []), float)
+    r2 = r2[np.isfinite(r2)]
+    if r2.size and float(np.median(r2)) < min_r2:
+        return "irregular", (f"the envelope is no straight flank: median R^2 of the sector "
+                             f"lines {float(np.median(r2)):.2f} < {min_r2:g}")
+    return "ok", ""
+
+
+def cup_status(feed_stop_reason, struck_off):
+    """Whether a bulk-density cup was filled as the method needs, as ``(status, reason)``:
+    ``feeder_blocked`` when the pile grew into the feeder (the cup may hold a cohesive
+    tower rather than a poured bed), ``not_full`` when nothing stood above the rim to
+    strike off (it never overflowed), ``ok`` otherwise."""
+    if feed_stop_reason == "pile reached the feeder":
+        return "feeder_blocked", "the pile over the cup grew into the feeder"
+    if struck_off <= 0:
+        return "not_full", "nothing stood above the rim: the cup never overflowed"
+    return "ok", ""
 
 
 def plot_heap_profile(path, x, r, centre, table_radius, table_z, profile):

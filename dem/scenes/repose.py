@@ -19,7 +19,7 @@ import numpy as np
 from ..units import check_range
 from ..walls import Cone, Cylinder, Disc
 from .common import Feeder, Scene, SceneConfig
-from .measure import heap_profile, plot_heap_profile
+from .measure import heap_profile, heap_status, plot_heap_profile
 
 
 @dataclass
@@ -126,6 +126,18 @@ class Repose(Scene):
         return (np.hypot(p.x[:, 0], p.x[:, 1]) <= self.table_radius) & (p.x[:, 2] > 0.0) & (
             p.x[:, 2] < self.orifice_z)
 
+    def reaches_orifice(self, sim, state):
+        """True when the powder has piled up to the orifice: the feed stopped for it, or a
+        resting particle over the table stands within a largest diameter of its height."""
+        if state.get("feed_stop_reason") == "heap reached the orifice":
+            return True
+        p = sim.p
+        speed = np.sqrt((p.v ** 2).sum(axis=1))
+        high = ((np.hypot(p.x[:, 0], p.x[:, 1]) <= self.table_radius)
+                & (p.x[:, 2] + p.r >= self.orifice_z - self.config.psd.d_max)
+                & (speed < self.config.settle_speed))
+        return bool(high.any())
+
     def heap_mass(self, sim):
         return float(sim.p.m[self.on_table(sim)].sum())
 
@@ -151,7 +163,10 @@ class Repose(Scene):
         png = out_dir / "repose_profile.png"
         plot_heap_profile(png, p.x, p.r, (0.0, 0.0), self.table_radius, 0.0, prof)
         heap = self.on_table(sim)
+        status, reason = heap_status(prof, self.orifice_z,
+                                     reached_orifice=self.reaches_orifice(sim, state))
         return dict(angle_of_repose_deg=prof["mean_deg"], angle_std_deg=prof["std_deg"],
+                    status=status, status_reason=reason,
                     angle_per_sector_deg=prof["angles_deg"], sectors_used=prof["sectors_used"],
                     heap_particles=int(heap.sum()), heap_mass_kg=float(p.m[heap].sum()),
                     fed_mass_kg=float(state.get("fed_mass", 0.0)),

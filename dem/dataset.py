@@ -1,0 +1,205 @@
+"""The sweep dataset: one CSV table per powder and fidelity, one row per scene run, in SI.
+
+``pandas.read_csv(path)`` reads it as it is; :func:`read_dataset` also checks it: every
+column of :data:`SCHEMA` present, numbers finite and in range where the row needs them,
+text where text is expected. A user's own table may carry a unit in a column's header
+(``w_jkr [mJ/m^2]``, ``rho_s [g/cm^3]``); it is converted to SI with pint, and a unit of the
+wrong dimension is refused with the column named.
+
+Each row is a repose run (``alpha_s_deg`` and ``alpha_s_sd_deg`` set, ``rho_s`` empty) or a
+bulk-density run (the other way round). ``status`` is ``ok`` for a valid measurement, the
+name of a failed validity check (``column``, ``mesa``, ``feeder_blocked``, ...) with its
+``status_reason``, or ``failed`` for a run that stopped with an error.
+"""
+
+import math
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from .errors import DemInputError
+
+_POS = (0.0, math.inf, True)     # > 0
+_NONNEG = (0.0, math.inf, False)  # >= 0
+
+#: column -> (SI unit or "" for dimensionless, range (low, high, low_open) or None for text,
+#: required: "always" or the scene whose ok rows need it)
+SCHEMA = {
+    "material": ("text", None, "always"),
+    "scene": ("text", None, "always"),
+    "mu_s": ("", _NONNEG, "always"),
+    "mu_r": ("", _NONNEG, "always"),
+    "c_res": ("", (0.0, 1.0, True), "always"),
+    "w_jkr": ("J/m^2", _NONNEG, "always"),
+    "e_sim": ("Pa", _POS, "always"),
+    "nu": ("", (-1.0, 0.5, True), "always"),
+    "rho": ("kg/m^3", _POS, "always"),
+    "a_ref": ("m^2", _POS, "always"),
+    "d_ref": ("m", _POS, "always"),
+    "scale": ("", _POS, "always"),
+    "coarse_graining": ("", (1.0, math.inf, False), "always"),
+    "dt_fraction": ("", _POS, "always"),
+    "feed_rate": ("kg/s", _POS, "always"),
+    "seed": ("int", _NONNEG, "always"),
+    "fidelity": ("text", None, "always"),
+    "size_ratio": ("", _POS, "always"),
+    "alpha_s_deg": ("deg", (-90.0, 90.0, False), "repose"),
+    "alpha_s_sd_deg": ("deg", _NONNEG, "optional"),
+    "rho_s": ("kg/m^3", _POS, "bulk-density"),
+    "rho_s_sd": ("kg/m^3", _NONNEG, "optional"),
+    "status": ("text", None, "always"),
+    "particles": ("int", _NONNEG, "always"),
+    "particle_steps": ("int", _NONNEG, "always"),
+    "wall_s": ("s", _NONNEG, "always"),
+    "engine_version": ("text", None, "always"),
+}
+
+#: columns the sweeps add to the schema's minimum
+EXTRA = ("status_reason", "e_scale", "cohesion", "rolling", "key", "point")
+
+COLUMNS = tuple(SCHEMA) + EXTRA
+
+SCENES = ("repose", "bulk-density")
+
+
+class DatasetError(DemInputError):
+    """A dataset file is missing a column, has a wrong unit or a bad value."""
+
+
+def _split_header(name):
+    """``"w_jkr [mJ/m^2]"`` -> ``("w_jkr", "mJ/m^2")``; a plain name -> ``(name, None)``."""
+    name = str(name).strip()
+    if name.endswith("]") and "[" in name:
+        base, unit = name[:-1].split("[", 1)
+        return base.strip(), unit.strip()
+    return name, None
+
+
+def _convert_units(frame, path):
+    """Rename ``name [unit]`` columns to ``name`` with their values in the schema's SI
+    unit."""
+    from .units import ureg
+
+    renames = {}
+    for col in frame.columns:
+        base, unit = _split_header(col)
+        if unit is None:
+            continue
+        si = SCHEMA.get(base, ("",))[0]
+        if si in ("text", "int"):
+            raise DatasetError(f"{path}: column {col!r}: {base} takes no unit")
+        try:
+            factor = ureg.Quantity(1.0, unit).to(si or "dimensionless").magnitude
+        except Exception as exc:  # pint: undefined unit or wrong dimension
+            raise DatasetError(f"{path}: column {col!r}: unit {unit!r} cannot be read as "
+                               f"{si or 'dimensionless'} ({type(exc).__name__})") from None
+        frame[col] = frame[col] * factor
+        renames[col] = base
+    return frame.rename(columns=renames)
+
+
+def check_dataset(frame, path="dataset"):
+    """Check a dataset table; returns it with numeric columns as numbers. Raises
+    :class:`DatasetError` naming the file, the column and the first bad row."""
+    import pandas as pd
+
+    missing = [c for c in SCHEMA if c not in frame.columns]
+    if missing:
+        raise DatasetError(f"{path}: missing column{'s' if len(missing) > 1 else ''} "
+                           f"{', '.join(missing)} (see dem.dataset.SCHEMA)")
+    frame = frame.copy()
+    bad_scene = ~frame["scene"].isin(SCENES)
+    if bad_scene.any():
+        i = int(np.flatnonzero(bad_scene.to_numpy())[0])
+        raise DatasetError(f"{path}: row {i + 2}: scene {frame['scene'].iloc[i]!r} is not one "
+                           f"of {', '.join(SCENES)}")
+    ok = frame["status"].astype(str) == "ok"
+    for col, (unit, rng, need) in SCHEMA.items():
+        if rng is None:
+            frame[col] = frame[col].fillna("").astype(str)
+            continue
+        values = pd.to_numeric(frame[col], errors="coerce")
+        text_bad = values.isna() & frame[col].notna() & (frame[col].astype(str).str.strip() != "")
+        if need == "always":
+            needed = pd.Series(True, index=frame.index)
+        elif need == "optional":
+            needed = pd.Series(False, index=frame.index)
+        else:
+            needed = ok & (frame["scene"] == need)
+        v = values.to_numpy(float)
+        finite = np.isfinite(v)
+        lo, hi, lo_open = rng
+        inside = (v > lo if lo_open else v >= lo) & (v <= hi)
+        bad = text_bad.to_numpy() | (needed.to_numpy() & ~(finite & inside)) | (
+            finite & ~inside)
+        if bad.any():
+            i = int(np.flatnonzero(bad)[0])
+            allowed = f"{'>' if lo_open else '>='} {lo:g}" + ("" if hi == math.inf else
+                                                            f" and <= {hi:g}")
+            raise DatasetError(f"{path}: row {i + 2}, column {col}: {_show(frame[col].iloc[i])} "
+                               f"is not a finite number {allowed}"
+                               + (f" [{unit}]" if unit not in ("", "int") else ""))
+        if unit == "int":
+            if np.any(finite & (v != np.round(v))):
+                i = int(np.flatnonzero(finite & (v != np.round(v)))[0])
+                raise DatasetError(f"{path}: row {i + 2}, column {col}: {v[i]:g} is not an "
+                                   "integer")
+            values = values.astype("int64")
+        frame[col] = values
+    for col in EXTRA:
+        if col not in frame.columns:
+            frame[col] = ""
+    return frame
+
+
+def _show(value):
+    try:
+        return f"{float(value):g}"
+    except (TypeError, ValueError):
+        return repr(value)
+
+
+def read_dataset(path, check=True):
+    """Read a sweep dataset (CSV) into a pandas DataFrame, checked by :func:`check_dataset`
+    unless ``check`` is False. Units in headers are converted to SI."""
+    import pandas as pd
+
+    path = Path(path)
+    if not path.is_file():
+        raise DatasetError(f"{path}: no such dataset file")
+    try:
+        frame = pd.read_csv(path, keep_default_na=True)
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
+        raise DatasetError(f"{path}: not a readable CSV table "
+                           f"({' '.join(str(exc).split())[:120]})") from None
+    frame = _convert_units(frame, path)
+    if not check:
+        for col in COLUMNS:
+            if col not in frame.columns:
+                frame[col] = np.nan if SCHEMA.get(col, ("text",))[0] != "text" else ""
+        return frame
+    return check_dataset(frame, path)
+
+
+def write_dataset(frame, path):
+    """Write a dataset atomically: to a temporary file beside ``path``, then renamed over
+    it, so that a crash leaves the old table or the new one, never half of one. Rows are
+    sorted (material, scene, fidelity, mu_r, w_jkr, seed) so the file diffs well."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    cols = [c for c in COLUMNS if c in frame.columns] + [c for c in frame.columns
+                                                         if c not in COLUMNS]
+    frame = frame[cols].sort_values(["material", "scene", "fidelity", "mu_r", "w_jkr", "seed",
+                                     "key"], kind="stable")
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", newline="") as f:
+            frame.to_csv(f, index=False, float_format="%.10g")
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.remove(tmp)

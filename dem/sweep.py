@@ -1,0 +1,390 @@
+"""Sweeps: many runs of the virtual experiments over a design, one dataset row per run.
+
+A sweep is a list of runs, each a scene with a full set of inputs: the design's values of
+the swept inputs (mu_r, w_jkr, and optionally mu_s, c_res), the fidelity level's settings
+(:data:`FIDELITY`) and any fixed settings the user adds. Each run is keyed by the hash of its
+input record (:meth:`dem.scenes.common.Scene.key`), the same key that names a run folder.
+
+Nothing lost, nothing twice:
+
+* every run works in its own folder ``<dataset>.runs/<key>/``, with the scene's checkpoints,
+  so a run that was killed resumes where its last checkpoint left it;
+* a finished run (or a failed one: an instability guard, the time limit) is added to the
+  dataset CSV at once, by rewriting the CSV to a temporary file and renaming it over the old
+  one, so a crash leaves the old or the new table and never half of one;
+* a rerun of the same sweep skips every key already in the CSV; failed rows are kept with
+  their reason and are rerun only when asked (``retry_failed``).
+
+Runs go to dask.distributed: a ``LocalCluster`` of one single-threaded worker process per core
+by default (numba threads = 1 in each), or an existing cluster by its scheduler address. A
+worker killed mid-run costs only the run it held; dask gives that run to another worker, or
+the next rerun of the sweep picks it up.
+
+This module knows scenes, not Π groups: the dataset holds the inputs and outputs in SI, and
+:mod:`dem.dataset` reads and checks it.
+"""
+
+import math
+import os
+import time
+from dataclasses import dataclass, field
+from itertools import product
+from pathlib import Path
+
+import numpy as np
+
+from . import __version__
+from .dataset import COLUMNS, read_dataset, write_dataset
+from .errors import DemInputError, InstabilityError
+
+#: named fidelity levels: scene settings per scene. ``quick`` is the smoke size of
+#: ``dem run --quick``; ``half`` and ``full`` are the paper's scenes at half and full size
+#: without coarse graining.
+FIDELITY = {
+    "quick": None,  # filled from dem.scenes.QUICK on first use
+    "half": {"repose": dict(scale=0.5), "bulk-density": dict(scale=0.5)},
+    "full": {"repose": dict(scale=1.0), "bulk-density": dict(scale=1.0)},
+}
+
+#: inputs a design may sweep, with the config field each sets
+SWEPT = ("mu_r", "w_jkr", "mu_s", "c_res")
+
+
+def fidelity_settings(level, scene):
+    """The scene settings of a named fidelity level."""
+    if level not in FIDELITY:
+        raise DemInputError(f"fidelity {level!r} is unknown; allowed: {sorted(FIDELITY)}")
+    if level == "quick":
+        from .scenes import QUICK
+
+        return dict(QUICK[scene])
+    return dict(FIDELITY[level][scene])
+
+
+# ----------------------------------------------------------------------------- designs
+@dataclass(frozen=True)
+class Axis:
+    """One swept input: ``name`` between ``low`` and ``high``, log-spaced when ``log``."""
+
+    name: str
+    low: float
+    high: float
+    log: bool = False
+
+    def __post_init__(self):
+        if self.name not in SWEPT:
+            raise DemInputError(f"cannot sweep {self.name!r}; allowed: {', '.join(SWEPT)}")
+        if not (math.isfinite(self.low) and math.isfinite(self.high)):
+            raise DemInputError(f"--{self.name.replace('_', '-')} {self.low}:{self.high}: "
+                                "bounds must be finite")
+        if self.high < self.low:
+            raise DemInputError(f"--{self.name.replace('_', '-')} {self.low}:{self.high}: "
+                                "low must not exceed high")
+        if self.log and self.low <= 0:
+            raise DemInputError(f"--{self.name.replace('_', '-')} {self.low}:{self.high}:log: "
+                                "a log axis needs low > 0")
+
+    @classmethod
+    def parse(cls, name, text):
+        """``"0.02:0.3"``, ``"5e-5:3e-3:log"`` or a single value ``"0.15"``."""
+        parts = [t.strip() for t in str(text).split(":")]
+        log = len(parts) == 3 and parts[2] == "log"
+        if len(parts) not in (1, 2) and not log:
+            raise DemInputError(f"--{name.replace('_', '-')} {text!r}: expected LOW:HIGH, "
+                                "LOW:HIGH:log or one value")
+        try:
+            lo = float(parts[0])
+            hi = float(parts[1]) if len(parts) > 1 else lo
+        except ValueError:
+            raise DemInputError(f"--{name.replace('_', '-')} {text!r}: not numbers") from None
+        return cls(name, lo, hi, log)
+
+    def values(self, u):
+        """Map unit-interval coordinates ``u`` to this axis."""
+        u = np.asarray(u, float)
+        if self.log:
+            return np.exp(np.log(self.low) + u * (np.log(self.high) - np.log(self.low)))
+        return self.low + u * (self.high - self.low)
+
+
+def design(axes, kind="lhs", n=10, seed=0):
+    """Design points over ``axes`` as a list of dicts.
+
+    ``kind="lhs"``: ``n`` points of a Latin hypercube (:class:`scipy.stats.qmc.LatinHypercube`,
+    centred in its cells, ``seed``); ``kind="grid"``: ``n`` values per axis (a single-valued
+    axis counts once), all combinations. Values are rounded to 6 significant digits so that
+    the same design typed again gives the same keys."""
+    axes = list(axes)
+    if not axes:
+        raise DemInputError("a design needs at least one axis (e.g. --mu-r 0.02:0.3)")
+    if int(n) != n or n < 1:
+        raise DemInputError(f"--n {n!r} must be an integer >= 1")
+    n = int(n)
+    if kind == "lhs":
+        from scipy.stats import qmc
+
+        u = qmc.LatinHypercube(d=len(axes), scramble=False, seed=seed).random(n)
+        cols = [ax.values(u[:, i]) for i, ax in enumerate(axes)]
+        points = [{ax.name: float(f"{c[j]:.6g}") for ax, c in zip(axes, cols)} for j in range(n)]
+    elif kind == "grid":
+        grids = [ax.values(np.linspace(0, 1, n if ax.high > ax.low else 1)) for ax in axes]
+        points = [{ax.name: float(f"{v:.6g}") for ax, v in zip(axes, combo)}
+                  for combo in product(*grids)]
+    else:
+        raise DemInputError(f"--design {kind!r} is unknown; allowed: lhs, grid")
+    return points
+
+
+# ----------------------------------------------------------------------------- runs
+@dataclass(frozen=True)
+class RunSpec:
+    """One run of a sweep: a scene, a powder, its full settings and its fidelity level."""
+
+    scene: str
+    material: str
+    settings: dict
+    fidelity: str = "custom"
+
+    def build(self):
+        """The scene object of this run (validates every input)."""
+        from .scenes import SCENES
+        from .scenes.common import powder_spec
+
+        scene_cls, config_cls = SCENES[self.scene]
+        settings = dict(self.settings)
+        spec = powder_spec(self.material)
+        if "mu_s" in settings or "c_res" in settings:
+            from dataclasses import replace
+
+            spec = replace(spec, mu_s=settings.pop("mu_s", spec.mu_s),
+                           c_res=settings.pop("c_res", spec.c_res))
+        return scene_cls(config_cls(powder=spec, **settings))
+
+    @property
+    def key(self):
+        return self.build().key()
+
+
+def sweep_runs(material, scenes, points, fidelity="quick", fixed=None, seeds=(0,),
+               replicate=0, replicate_seeds=(1, 2)):
+    """The runs of a sweep: every scene at every design point, each with ``seeds``; the
+    first ``replicate`` points also with ``replicate_seeds`` (to measure the seed spread).
+    ``fixed`` holds settings applied to every run after the fidelity level's."""
+    runs = []
+    for i, point in enumerate(points):
+        point_seeds = tuple(seeds) + (tuple(replicate_seeds) if i < replicate else ())
+        for scene, seed in product(scenes, dict.fromkeys(point_seeds)):
+            settings = fidelity_settings(fidelity, scene)
+            settings.update(fixed or {})
+            settings.update(point)
+            settings["seed"] = int(seed)
+            runs.append(RunSpec(scene, material, settings, fidelity))
+    return runs
+
+
+def run_one(spec, runs_dir):
+    """Run one sweep run in ``runs_dir/<key>`` and return its dataset row (a dict). A run
+    stopped by an instability guard or its time limit gives a row with status ``failed``
+    and the reason; it is not an exception. Made to be sent to a dask worker."""
+    import numba
+
+    numba.set_num_threads(1)
+    scene = spec.build()
+    key = scene.key()
+    t0 = time.perf_counter()
+    try:
+        record = scene.run(Path(runs_dir) / key, progress=False)
+    except (InstabilityError, DemInputError) as exc:
+        return failed_row(spec, scene, key, f"{type(exc).__name__}: {' '.join(str(exc).split())}",
+                          time.perf_counter() - t0)
+    return dataset_row(spec, scene, record)
+
+
+def _material_columns(spec, scene):
+    from .powders import powder
+
+    pw = powder(spec.material)
+    c = scene.config
+    a_ref = pw.A_refN
+    return dict(material=spec.material, scene=spec.scene, mu_s=c.powder.mu_s, mu_r=c.mu_r,
+                c_res=c.powder.c_res, w_jkr=c.w_jkr,
+                e_sim=c.powder.material.youngs_modulus * c.e_scale, e_scale=c.e_scale,
+                nu=c.powder.material.poisson_ratio, rho=c.powder.material.density,
+                a_ref=a_ref, d_ref=math.sqrt(a_ref / math.pi), scale=c.scale,
+                coarse_graining=c.coarse_graining, dt_fraction=c.dt_fraction,
+                feed_rate=c.feed_rate, seed=c.seed, fidelity=spec.fidelity,
+                size_ratio=scene_diameter(scene) / (math.sqrt(a_ref / math.pi)
+                                                    * c.coarse_graining),
+                cohesion=c.cohesion, rolling=c.rolling)
+
+
+def scene_diameter(scene):
+    """The scene's size [m]: the table's diameter (repose) or the cup's (bulk density)."""
+    c = scene.config
+    d = getattr(c, "table_diameter", None) or getattr(c, "cup_diameter")
+    return d * c.scale
+
+
+def point_key(row):
+    """A key shared by the runs of one design point and seed across scenes (pairs the
+    repose and bulk-density rows of the same inputs)."""
+    import hashlib
+
+    names = ("material", "mu_s", "mu_r", "c_res", "w_jkr", "e_sim", "coarse_graining",
+             "dt_fraction", "fidelity", "seed", "cohesion", "rolling")
+    text = "|".join(f"{n}={row[n]!r}" for n in names)
+    return hashlib.sha256(text.encode()).hexdigest()[:12]
+
+
+def dataset_row(spec, scene, record):
+    """The dataset row of a finished run's record."""
+    row = _material_columns(spec, scene)
+    res = record["result"]
+    nan = float("nan")
+    if spec.scene == "repose":
+        outputs = dict(alpha_s_deg=res["angle_of_repose_deg"],
+                       alpha_s_sd_deg=res["angle_std_deg"], rho_s=nan, rho_s_sd=nan)
+    else:
+        outputs = dict(alpha_s_deg=nan, alpha_s_sd_deg=nan, rho_s=res["bulk_density_kg_m3"],
+                       rho_s_sd=res.get("bulk_density_spread_kg_m3", nan))
+    row.update({k: (nan if v is None else float(v)) for k, v in outputs.items()})
+    row.update(status=record.get("status", "ok"), status_reason=record.get("status_reason", ""),
+               particles=int(record["particles_inserted"]),
+               particle_steps=int(record["particle_steps"]),
+               wall_s=float(record["wall_time_s"]), engine_version=record["engine"],
+               key=record["key"])
+    row["point"] = point_key(row)
+    return row
+
+
+def failed_row(spec, scene, key, reason, wall_s):
+    """The dataset row of a run that stopped with an error."""
+    row = _material_columns(spec, scene)
+    nan = float("nan")
+    row.update(alpha_s_deg=nan, alpha_s_sd_deg=nan, rho_s=nan, rho_s_sd=nan, status="failed",
+               status_reason=reason, particles=0, particle_steps=0, wall_s=float(wall_s),
+               engine_version=f"dem {__version__}", key=key)
+    row["point"] = point_key(row)
+    return row
+
+
+# ----------------------------------------------------------------------------- the sweep
+@dataclass
+class Sweep:
+    """A sweep writing into the dataset ``out`` (CSV), its runs in ``out.runs/``."""
+
+    runs: list
+    out: Path
+    runs_dir: Path = None
+    log: list = field(default_factory=list)
+
+    def __post_init__(self):
+        self.out = Path(self.out)
+        if self.out.exists() and self.out.is_dir():
+            raise DemInputError(f"--out {self.out}: is a folder; name a CSV file")
+        if self.runs_dir is None:
+            self.runs_dir = self.out.with_suffix(".runs")
+        self.runs_dir = Path(self.runs_dir)
+        seen, unique = set(), []
+        self.keys = []
+        for spec in self.runs:
+            k = spec.key  # validates every run's inputs before anything starts
+            if k not in seen:
+                seen.add(k)
+                unique.append(spec)
+                self.keys.append(k)
+        self.runs = unique
+
+    def table(self):
+        """The dataset so far (a DataFrame with the schema's columns; empty if none)."""
+        import pandas as pd
+
+        if self.out.exists():
+            return read_dataset(self.out, check=False)
+        return pd.DataFrame(columns=COLUMNS)
+
+    def pending(self, retry_failed=False):
+        """The runs not yet in the dataset (and the failed ones, with ``retry_failed``)."""
+        t = self.table()
+        done = set(t["key"]) if not retry_failed else set(t.loc[t["status"] != "failed", "key"])
+        return [(k, s) for k, s in zip(self.keys, self.runs) if k not in done]
+
+    def _append(self, row):
+        import pandas as pd
+
+        t = self.table()
+        t = t[t["key"] != row["key"]]
+        t = pd.concat([t, pd.DataFrame([row])], ignore_index=True) if len(t) else \
+            pd.DataFrame([row])
+        write_dataset(t, self.out)
+
+    def run(self, scheduler=None, workers=None, retry_failed=False, progress=True,
+            serial=False):
+        """Run what is pending; returns a summary dict (done, failed, lost, skipped).
+
+        ``serial`` runs in this process, one after another (no dask). Otherwise the runs go
+        to the dask scheduler at ``scheduler``, or to a new ``LocalCluster`` of ``workers``
+        single-threaded processes (default: one per core)."""
+        todo = self.pending(retry_failed)
+        summary = dict(total=len(self.runs), skipped=len(self.runs) - len(todo), done=0,
+                       failed=0, lost=0)
+        if not todo:
+            return summary
+        self.out.parent.mkdir(parents=True, exist_ok=True)
+        self.runs_dir.mkdir(parents=True, exist_ok=True)
+        bar = _bar(len(todo), progress)
+        try:
+            if serial:
+                for key, spec in todo:
+                    self._finish(run_one(spec, self.runs_dir), summary, bar)
+            else:
+                self._run_dask(todo, scheduler, workers, summary, bar)
+        finally:
+            if bar is not None:
+                bar.close()
+        return summary
+
+    def _finish(self, row, summary, bar):
+        self._append(row)
+        summary["failed" if row["status"] == "failed" else "done"] += 1
+        if bar is not None:
+            bar.set_postfix_str(f"{summary['done']} done, {summary['failed']} failed, "
+                                f"last {row['scene']} {row['status']}")
+            bar.update(1)
+
+    def _run_dask(self, todo, scheduler, workers, summary, bar):
+        from distributed import Client, LocalCluster, as_completed
+
+        cluster = None
+        if scheduler is None:
+            n = workers or os.cpu_count() or 1
+            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                   dashboard_address=None,
+                                   env={"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"})
+        client = Client(cluster if cluster is not None else scheduler)
+        try:
+            futures = {client.submit(run_one, spec, str(self.runs_dir.resolve()), key=f"run-{k}",
+                                     pure=False, retries=0): k for k, spec in todo}
+            for fut in as_completed(futures):
+                try:
+                    row = fut.result()
+                except Exception as exc:  # a worker died, or an unexpected error
+                    summary["lost"] += 1
+                    self.log.append(f"{futures[fut]}: {type(exc).__name__}: "
+                                    f"{' '.join(str(exc).split())[:300]}")
+                    if bar is not None:
+                        bar.update(1)
+                    continue
+                self._finish(row, summary, bar)
+        finally:
+            client.close()
+            if cluster is not None:
+                cluster.close()
+
+
+def _bar(total, show):
+    if not show:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, unit="run", desc="sweep", dynamic_ncols=True)
