@@ -12,7 +12,8 @@ in a fixed order, so results are bitwise identical for any number of threads.
 import math
 
 import numpy as np
-from numba import literally, njit, prange
+from numba import literally, njit, prange, typeof
+from numba.core import types
 
 from .contact import clear_history, contact_law, in_contact, pair_params
 from .ids import (PARALLEL, CDT, EPSD, NONFINITE, OK, OVERLAP, RELATIVE, SHIFT_COHESION, SHIFT_DAMPING,
@@ -327,3 +328,21 @@ def advance_specialised(n_steps, x, v, w, r, m, inertia, mat, params, walls, whi
                    row, pj, pi, rev_row, rev, hist, active, x_ref,
                    gravity, dt, reach, trigger2, lo, cell, dims, max_overlap, nchunks,
                    literally(code), force_rebuild)
+
+
+def call_specialised(*args):
+    """Call :func:`advance_specialised` with the arguments of :func:`advance`, without its
+    per-call dispatch cost.
+
+    numba resolves ``literally(code)`` on every call by re-interpreting the function's
+    bytecode until the literal argument is found, about 0.08 s per call: a third of a small
+    scene's wall time at 500 steps a chunk (measured with cProfile on the quick cup). The
+    compiled overload for the literal code is looked up here by its exact argument types
+    and its entry point called directly; the first call of a new combination goes through
+    the dispatcher, which compiles it or loads it from the disk cache."""
+    key = tuple(typeof(a) for a in args)
+    key = key[:-2] + (types.literal(args[-2]),) + key[-1:]
+    compiled = advance_specialised.overloads.get(key)
+    if compiled is None:
+        return advance_specialised(*args)
+    return compiled.entry_point(*args)
