@@ -37,6 +37,8 @@ class Material:
     density: float
 
     def __post_init__(self):
+        if not isinstance(self.name, str) or not self.name.strip():
+            raise DemInputError(f"Material.name = {self.name!r} must be a non-empty string")
         e = to_si(self.youngs_modulus, "Pa", f"{self.name}.youngs_modulus")
         rho = to_si(self.density, "kg/m^3", f"{self.name}.density")
         nu = to_si(self.poisson_ratio, "", f"{self.name}.poisson_ratio")
@@ -81,6 +83,9 @@ class Interaction:
     def __post_init__(self):
         w = to_si(self.w_jkr, "J/m^2", "w_jkr")
         object.__setattr__(self, "w_jkr", w)
+        for name in ("mu_s", "mu_r", "c_res", "rolling_damping"):
+            object.__setattr__(self, name, to_si(getattr(self, name), "", name))
+        # every coefficient finite (check_range refuses +-inf and NaN)
         check_range(self.mu_s, "mu_s", 0.0)
         check_range(self.mu_r, "mu_r", 0.0)
         check_range(self.c_res, "c_res", 0.0, 1.0, low_open=True)
@@ -120,17 +125,45 @@ class MaterialSet:
     interactions: dict = field(default_factory=dict)
 
     def __post_init__(self):
+        if isinstance(self.materials, Material) or not isinstance(self.materials, (list, tuple)):
+            raise DemInputError(f"materials must be a list of dem.Material, got "
+                                f"{type(self.materials).__name__}")
+        if not self.materials:
+            raise DemInputError("materials: the list is empty; give at least one dem.Material")
+        bad = [i for i, m in enumerate(self.materials) if not isinstance(m, Material)]
+        if bad:
+            raise DemInputError(f"materials[{bad[0]}] = {self.materials[bad[0]]!r} is not a "
+                                "dem.Material")
+        if not isinstance(self.interactions, dict):
+            raise DemInputError("interactions must be a dict {(name_a, name_b): Interaction}")
         names = [m.name for m in self.materials]
         if len(set(names)) != len(names):
             raise DemInputError(f"materials: duplicate names in {names}")
         self._pairs = {}
         for key, inter in self.interactions.items():
-            if len(key) != 2 or any(k not in names for k in key):
+            if not isinstance(key, (tuple, list)) or len(key) != 2 or any(
+                    k not in names for k in key):
                 raise DemInputError(
                     f"interactions: {key!r} must be a pair of material names from {names}")
             if not isinstance(inter, Interaction):
                 raise DemInputError(f"interactions[{key!r}] must be an Interaction")
             self._pairs[frozenset(key)] = inter
+
+    def check_ids(self, ids, what="particle material id"):
+        """Raise :class:`DemInputError` unless every id in ``ids`` names a material
+        (0 <= id < number of materials); the message names the first bad id and its index."""
+        ids = np.asarray(ids)
+        n = len(self.materials)
+        if ids.size == 0:
+            return
+        if not np.issubdtype(ids.dtype, np.integer):
+            raise DemInputError(f"{what}s must be integers, got dtype {ids.dtype}")
+        bad = np.flatnonzero((ids < 0) | (ids >= n))
+        if bad.size:
+            k = int(bad[0])
+            raise DemInputError(
+                f"{what} {int(ids.flat[k])} (at index {k}) is out of range: allowed 0 <= id "
+                f"<= {n - 1} (materials {[m.name for m in self.materials]})")
 
     def index(self, name):
         """Integer id of a material by name."""

@@ -36,22 +36,53 @@ class Particles:
     @classmethod
     def spheres(cls, x, r, mat, materials, v=None, w=None, ids=None):
         """Build solid spheres of radii ``r`` [m] at ``x`` [m] with material ids ``mat``;
-        masses and inertias follow from each material's density."""
-        x = np.ascontiguousarray(x, dtype=float).reshape(-1, 3)
+        masses and inertias follow from each material's density.
+
+        Every array is checked (:meth:`check`): shapes, finite values, radii > 0 and material
+        ids in range; a failure raises :class:`DemInputError` naming the array and the first
+        bad index."""
+        from .materials import MaterialSet
+
+        if not isinstance(materials, MaterialSet):
+            raise DemInputError("materials must be a dem.MaterialSet")
+        x = _array(x, "x", (-1, 3))
         n = x.shape[0]
-        r = np.ascontiguousarray(r, dtype=float).reshape(n)
-        if n and not np.all(r > 0):
-            raise DemInputError("radii must be > 0 [m]; got min(r) = %r" % float(r.min()))
-        if not (np.all(np.isfinite(x)) and np.all(np.isfinite(r))):
-            raise DemInputError("particle positions and radii must be finite")
-        mat = np.broadcast_to(np.asarray(mat, dtype=np.int64), (n,)).copy()
+        r = _array(r, "r", (n,))
+        mat = _ids(mat, "mat", n)
+        v = np.zeros((n, 3)) if v is None else _array(v, "v", (n, 3))
+        w = np.zeros((n, 3)) if w is None else _array(w, "w", (n, 3))
+        ids = np.arange(n, dtype=np.int64) if ids is None else _ids(ids, "ids", n, False)
+        for name, arr in (("x", x), ("r", r), ("v", v), ("w", w)):
+            _check_finite(arr, name)
+        _check_positive(r, "r", "radii must be > 0 [m]")
+        materials.check_ids(mat)
         rho = np.array([materials.materials[k].density for k in mat]) if n else np.zeros(0)
         m = rho * 4.0 / 3.0 * np.pi * r ** 3
         inertia = 0.4 * m * r ** 2
-        v = np.zeros((n, 3)) if v is None else np.ascontiguousarray(v, dtype=float).reshape(n, 3)
-        w = np.zeros((n, 3)) if w is None else np.ascontiguousarray(w, dtype=float).reshape(n, 3)
-        ids = np.arange(n, dtype=np.int64) if ids is None else np.asarray(ids, dtype=np.int64)
         return cls(x, v.copy(), w.copy(), r, m, inertia, mat, ids)
+
+    def check(self, materials=None):
+        """Raise :class:`DemInputError` unless the state is usable: consistent shapes,
+        finite positions, velocities, angular velocities, radii, masses and inertias,
+        positive radii, masses and inertias, and (with ``materials``) material ids in
+        range. The message names the array and the first bad index."""
+        n = np.shape(self.x)[0] if np.ndim(self.x) == 2 else -1
+        if n < 0 or np.shape(self.x) != (n, 3):
+            raise DemInputError(f"particles: x must have shape (N, 3), got {np.shape(self.x)}")
+        for name in FIELDS:
+            arr = getattr(self, name)
+            want = (n, 3) if name in ("x", "v", "w") else (n,)
+            if np.shape(arr) != want:
+                raise DemInputError(f"particles: {name} has shape {np.shape(arr)}, expected "
+                                    f"{want} for {n} particles")
+        for name in ("x", "v", "w", "r", "m", "inertia"):
+            _check_finite(getattr(self, name), name)
+        _check_positive(self.r, "r", "radii must be > 0 [m]")
+        _check_positive(self.m, "m", "masses must be > 0 [kg]")
+        _check_positive(self.inertia, "inertia", "moments of inertia must be > 0 [kg m^2]")
+        if materials is not None:
+            materials.check_ids(self.mat)
+        return self
 
     @property
     def n(self):
@@ -74,6 +105,60 @@ class Particles:
 
 
 FIELDS = ("x", "v", "w", "r", "m", "inertia", "mat", "ids")
+
+_UNITS = {"x": "m", "v": "m/s", "w": "rad/s", "r": "m", "m": "kg", "inertia": "kg m^2"}
+
+
+def _array(value, name, shape):
+    """``value`` as a contiguous float array of ``shape`` (-1: any length), or a
+    :class:`DemInputError` naming ``name``."""
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise DemInputError(f"particles: {name} must be numbers, got {value!r:.60}") from None
+    try:
+        arr = arr.reshape(shape)
+    except ValueError:
+        want = "(N, 3)" if shape == (-1, 3) else str(shape)
+        raise DemInputError(f"particles: {name} has shape {np.shape(value)}, expected "
+                            f"{want}") from None
+    return np.ascontiguousarray(arr)
+
+
+def _ids(value, name, n, broadcast=True):
+    """Integer ids of length ``n`` (a scalar is broadcast); refuses non-integral values."""
+    arr = np.asarray(value)
+    if arr.dtype == bool or not (np.issubdtype(arr.dtype, np.integer)
+                                 or np.issubdtype(arr.dtype, np.floating)):
+        raise DemInputError(f"particles: {name} must be integers, got {value!r:.60}")
+    if np.issubdtype(arr.dtype, np.floating):
+        bad = np.flatnonzero(~np.isfinite(arr) | (arr != np.round(arr)))
+        if bad.size:
+            raise DemInputError(f"particles: {name}[{int(bad[0])}] = {float(arr.flat[bad[0]])!r} "
+                                "is not an integer")
+    try:
+        arr = np.broadcast_to(arr, (n,)) if broadcast else arr.reshape(n)
+    except ValueError:
+        raise DemInputError(f"particles: {name} has shape {arr.shape}, expected ({n},)") from None
+    return np.ascontiguousarray(arr, dtype=np.int64).copy()
+
+
+def _check_finite(arr, name):
+    bad = ~np.isfinite(arr)
+    if bad.any():
+        k = int(np.argwhere(bad)[0][0])
+        value = arr[k].tolist()
+        raise DemInputError(
+            f"particles: {name}[{k}] = {value} [{_UNITS.get(name, '')}] is not finite (first bad "
+            f"index {k}); every particle's {name} must be finite")
+
+
+def _check_positive(arr, name, rule):
+    bad = ~(arr > 0)
+    if bad.any():
+        k = int(np.flatnonzero(bad)[0])
+        raise DemInputError(f"particles: {name}[{k}] = {float(arr[k])!r} is out of range: "
+                            f"{rule}")
 
 
 @njit(cache=True)

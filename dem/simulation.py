@@ -18,12 +18,13 @@ from .kernels import ids
 from .kernels.contact import jkr_critical_overlap
 from .kernels.energy import potential_and_forces
 from .kernels.neighbours import remap_pairs
-from .kernels.step import advance, advance_specialised
+from .kernels.step import advance, call_specialised
 from .materials import MaterialSet
 from .models import ContactModel
 from .particles import FIELDS, Particles
 from .timestep import hertz_contact_time, rayleigh_time
-from .walls import wall_from_dict, wall_table, wall_to_dict
+from .units import check_range, to_si
+from .walls import Cone, Cylinder, Disc, Plane, wall_from_dict, wall_table, wall_to_dict
 
 #: format tag of checkpoint files
 CHECKPOINT_FORMAT = "dem-checkpoint-1"
@@ -33,6 +34,30 @@ CHECKPOINT_FORMAT = "dem-checkpoint-1"
 #: False runs one generic step that branches on the model ids at run time (one compilation
 #: for all combinations; the test suite uses it to keep compile time down).
 SPECIALISE = True
+
+#: Most cells the neighbour grid may have (cells per axis multiplied); a larger domain is
+#: refused before any kernel runs.
+MAX_CELLS = 5e7
+
+#: Two centres closer than this fraction of the smaller radius are "coincident".
+COINCIDENT = 1e-6
+
+
+def _vector(value, name, unit):
+    """A finite float 3-vector, or a :class:`DemInputError` naming ``name``."""
+    try:
+        a = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise DemInputError(f"{name} must be a 3-vector of numbers [{unit}], got "
+                            f"{value!r:.60}") from None
+    if a.size != 3:
+        raise DemInputError(f"{name} must be a 3-vector [{unit}], got shape {a.shape}")
+    a = a.reshape(3)
+    if not np.all(np.isfinite(a)):
+        k = int(np.flatnonzero(~np.isfinite(a))[0])
+        raise DemInputError(f"{name} = {a.tolist()} [{unit}] is not finite (component {k}): "
+                            "give finite numbers")
+    return a
 
 
 class Simulation:
@@ -66,29 +91,62 @@ class Simulation:
         Relative tolerance of the energy-growth guard, active while the system has no energy
         source (no JKR, no insertion): total mechanical energy may not rise above its running
         minimum by more than this fraction of the energy scale. ``None`` disables it.
+    check_start : bool
+        Check the initial state (default True): every particle inside the domain, no two
+        particles coincident or overlapping by more than ``max_overlap`` of the smaller
+        radius. :meth:`load` skips it (a checkpoint holds the engine's own state).
+
+    Every input is validated here (and particles again in :meth:`add`): finite numbers,
+    ranges, shapes, material ids; a failure raises :class:`DemInputError` naming the
+    parameter, so that a bad input is never reported later as an instability.
     """
 
     def __init__(self, particles, materials, dt, domain, walls=(), model=None,
                  gravity=(0.0, 0.0, -9.81), skin=None, max_overlap=0.05, energy_guard=0.05,
-                 force_dt=False, specialise=None):
+                 force_dt=False, specialise=None, check_start=True):
         if not isinstance(materials, MaterialSet):
             raise DemInputError("materials must be a dem.MaterialSet")
+        if not isinstance(particles, Particles):
+            raise DemInputError("particles must be dem.Particles (see Particles.spheres)")
         self.materials = materials
-        self.walls = tuple(walls)
+        try:
+            self.walls = tuple(walls)
+        except TypeError:
+            raise DemInputError(f"walls must be a sequence of walls, got {walls!r:.60}") from None
+        for k, wall in enumerate(self.walls):
+            if not isinstance(wall, (Plane, Disc, Cylinder, Cone)):
+                raise DemInputError(f"walls[{k}] = {wall!r:.60} is not a dem wall (Plane, Disc, "
+                                    "Cylinder or Cone)")
+        if model is not None and not isinstance(model, ContactModel):
+            raise DemInputError(f"model must be a dem.ContactModel, got {type(model).__name__}")
         self.requested_model = model or ContactModel()
-        self.dt = float(dt)
-        if not self.dt > 0:
-            raise DemInputError(f"dt = {dt!r} must be > 0 [s]")
+        self.dt = to_si(dt, "s", "dt")
+        if not (np.isfinite(self.dt) and self.dt > 0):
+            raise DemInputError(f"dt = {self.dt!r} [s] is out of range: dt must be finite and > 0")
         self.force_dt = bool(force_dt)
         self.specialise = SPECIALISE if specialise is None else bool(specialise)
-        self.gravity = np.asarray(gravity, dtype=float).reshape(3)
-        lo, hi = (np.asarray(b, dtype=float).reshape(3) for b in domain)
+        self.gravity = _vector(gravity, "gravity", "m/s^2")
+        try:
+            lo, hi = domain
+        except (TypeError, ValueError):
+            raise DemInputError(f"domain must be a pair (lo, hi) of 3-vectors [m], got "
+                                f"{domain!r:.60}") from None
+        lo, hi = _vector(lo, "domain lo", "m"), _vector(hi, "domain hi", "m")
         if not np.all(hi > lo):
-            raise DemInputError(f"domain must have hi > lo in every axis, got {lo}, {hi}")
+            k = int(np.flatnonzero(~(hi > lo))[0])
+            raise DemInputError(f"domain must have hi > lo in every axis, got {lo}, {hi} "
+                                f"(axis {k}: {hi[k]} <= {lo[k]})")
         self.lo, self.hi = lo, hi
-        self.max_overlap = float(max_overlap)
+        self.max_overlap = float(check_range(to_si(max_overlap, "", "max_overlap"),
+                                             "max_overlap", 0.0, low_open=True, finite=False))
+        if energy_guard is not None:
+            check_range(to_si(energy_guard, "", "energy_guard"), "energy_guard", 0.0,
+                        low_open=True)
         self.energy_guard = energy_guard
+        if skin is not None:
+            check_range(to_si(skin, "m", "skin"), "skin [m]", 0.0, low_open=True)
         self._skin = skin
+        particles.check(materials)
         self.p = particles
         self.time = 0.0
         self.steps = 0
@@ -98,6 +156,9 @@ class Simulation:
         self._energy_checked = -10 ** 18
         self.extra = None
         self._configure()
+        if check_start:
+            self._check_inside(self.p.x, 0)
+            self._check_overlaps(self.p.x, self.p.r, 0)
         self._new_pair_list()
         self._whist = np.zeros((self.p.n, len(self.walls), self.model.history_size))
         self._wactive = np.zeros((self.p.n, len(self.walls)), dtype=np.uint8)
@@ -134,11 +195,70 @@ class Simulation:
         self.reach = self.skin
         self.trigger = 0.5 * (self.skin - jkr_range)
         self.cell = 2.0 * rmax + self.reach
-        self.dims = np.maximum(1, np.ceil((self.hi - self.lo) / self.cell)).astype(np.int64)
-        if float(np.prod(self.dims.astype(float))) > 5e7:
+        # count in floats: the product of the cells per axis can overflow int64
+        per_axis = np.maximum(1.0, np.ceil((self.hi - self.lo) / self.cell))
+        total = float(np.prod(per_axis))
+        if not np.isfinite(total) or total > MAX_CELLS:
+            size = " x ".join(f"{s:.3g}" for s in self.hi - self.lo)
+            cells = " x ".join(f"{c:.3g}" for c in per_axis)
             raise DemInputError(
-                f"domain {self.lo}..{self.hi} [m] needs {int(np.prod(self.dims))} cells of "
-                f"{self.cell:.3g} m; shrink the domain")
+                f"domain {size} m is too large for the neighbour grid: {cells} = {total:.3g} "
+                f"cells of {self.cell:.3g} m (2 x largest radius {rmax:.3g} m + skin "
+                f"{self.reach:.3g} m), more than {MAX_CELLS:.3g}; shrink the domain to where "
+                "the particles can go, or use larger particles")
+        self.dims = per_axis.astype(np.int64)
+
+    def _check_inside(self, x, first):
+        """Every particle of positions ``x`` (indices from ``first`` on) must start inside
+        the domain (one outside would be deleted silently at the first chunk)."""
+        out = np.flatnonzero(~np.all((x >= self.lo) & (x <= self.hi), axis=1))
+        if out.size:
+            k = first + int(out[0])
+            raise DemInputError(
+                f"particle {k} at {x[int(out[0])].tolist()} [m] is outside the domain "
+                f"{self.lo.tolist()}..{self.hi.tolist()} [m] ({out.size} particle(s) outside): "
+                "it would be deleted at once; move it inside or enlarge the domain")
+
+    def _check_overlaps(self, x, r, first):
+        """No two particles of positions ``x`` and radii ``r`` (at least one of index >=
+        ``first``) may start coincident or overlapping by more than ``max_overlap`` of the
+        smaller radius: the guards would stop the run and blame the time step."""
+        n = len(r)
+        if n < 2 or first >= n:
+            return
+        from scipy.spatial import cKDTree
+
+        reach = 2.0 * float(r.max())
+        if first == 0:
+            pairs = cKDTree(x).query_pairs(reach, output_type="ndarray")
+            i, j = pairs[:, 0], pairs[:, 1]
+        else:
+            near = cKDTree(x).query_ball_point(x[first:], reach, return_sorted=True)
+            i = np.repeat(np.arange(first, n), [len(q) for q in near]).astype(np.int64)
+            j = np.fromiter((q for qs in near for q in qs), dtype=np.int64, count=i.size)
+            keep = (j != i) & ((j < first) | (j > i))  # each pair once
+            i, j = i[keep], j[keep]
+        if i.size == 0:
+            return
+        i, j = np.minimum(i, j), np.maximum(i, j)
+        d = np.sqrt(np.sum((x[i] - x[j]) ** 2, axis=1))
+        rmin = np.minimum(r[i], r[j])
+        when = "at the start" if first == 0 else (
+            f"on insertion (particles {first}..{n - 1} were just added)")
+        same = np.flatnonzero(d < COINCIDENT * rmin)
+        if same.size:
+            k = same[np.lexsort((j[same], i[same]))[0]]
+            raise DemInputError(
+                f"particles {i[k]} and {j[k]} are coincident {when} (centres "
+                f"{d[k]:.3g} m apart, radii {r[i[k]]:.3g} and {r[j[k]]:.3g} m); "
+                "separate them")
+        over = (r[i] + r[j] - d) / rmin
+        k = int(np.argmax(over))
+        if over[k] > self.max_overlap:
+            raise DemInputError(
+                f"particles {i[k]} and {j[k]} overlap by {over[k]:.3g} of the smaller radius "
+                f"{when}, beyond max_overlap = {self.max_overlap}; separate them "
+                "(or raise max_overlap)")
 
     def _check_dt(self):
         if self.p.n == 0 or self.force_dt:
@@ -205,7 +325,7 @@ class Simulation:
             return n
         nl = self._nl
         p = self.p
-        step = advance_specialised if self.specialise else advance
+        step = call_specialised if self.specialise else advance
         with self._threads() as use:
             out = step(
                 n, p.x, p.v, p.w, p.r, p.m, p.inertia, p.mat, self.params, self.wall_table,
@@ -278,8 +398,16 @@ class Simulation:
 
     def add(self, particles):
         """Append particles (e.g. fed through an orifice). Existing contacts keep their
-        history."""
+        history. The new particles are validated as in the constructor: finite values,
+        material ids in range, inside the domain, not coincident with or overlapping any
+        particle by more than ``max_overlap``."""
+        if not isinstance(particles, Particles):
+            raise DemInputError("add: particles must be dem.Particles (see Particles.spheres)")
+        particles.check(self.materials)
         old_n = self.p.n
+        self._check_inside(particles.x, old_n)
+        self._check_overlaps(np.concatenate([self.p.x, particles.x]),
+                             np.concatenate([self.p.r, particles.r]), old_n)
         particles.ids = particles.ids + (int(self.p.ids.max()) + 1 if old_n else 0)
         self.p = self.p.concat(particles)
         nw, h = len(self.walls), self.model.history_size
@@ -392,7 +520,8 @@ class Simulation:
         sim = cls(p, MaterialSet.from_dict(config["materials"]), config["dt"],
                   (config["lo"], config["hi"]), [wall_from_dict(w) for w in config["walls"]],
                   ContactModel(**config["model"]), config["gravity"], config["skin"],
-                  config["max_overlap"], config["energy_guard"], config["force_dt"])
+                  config["max_overlap"], config["energy_guard"], config["force_dt"],
+                  check_start=False)
         sim._nl = {k: z[f"nl_{k}"] for k in ("row", "pj", "pi", "rev_row", "rev", "hist",
                                              "active")}
         sim._whist = z["whist"]

@@ -12,6 +12,8 @@ def rayleigh_time(r_min, material):
     ``r_min`` [m] is the smallest radius in the scene (the PSD's lower cap / 2).
     """
     check_range(r_min, "r_min [m]", 0.0, low_open=True)
+    if not all(hasattr(material, a) for a in ("poisson_ratio", "density", "shear_modulus")):
+        raise DemInputError(f"material must be a dem.Material, got {type(material).__name__}")
     nu = material.poisson_ratio
     return math.pi * r_min * math.sqrt(material.density / material.shear_modulus) / (
         0.163 * nu + 0.8766)
@@ -38,6 +40,9 @@ def time_step(fraction, r_min, materials, force=False):
     if fraction > 1.0 and not force:
         raise DemInputError(
             f"dt_fraction f = T_sim/T_r = {fraction} > 1 is refused: allowed 0 < f <= 1 "
-            "(the paper uses 0.4); pass force=True to run above the Rayleigh time anyway")
-    mats = materials if isinstance(materials, (list, tuple)) else [materials]
+            "(the paper uses 0.4); pass force=True (CLI: --force) to run above the Rayleigh "
+            "time anyway")
+    mats = list(materials) if isinstance(materials, (list, tuple)) else [materials]
+    if not mats:
+        raise DemInputError("materials: give at least one dem.Material for the time step")
     return fraction * min(rayleigh_time(r_min, m) for m in mats)

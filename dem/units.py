@@ -1,5 +1,7 @@
 """Unit handling at the engine's boundary: SI floats or pint quantities in, SI floats out."""
 
+import math
+
 import pint
 
 from .errors import DemInputError
@@ -11,30 +13,54 @@ def to_si(value, unit, name):
     """Return ``value`` in the SI unit ``unit`` (e.g. ``"Pa"``) as a float.
 
     Plain numbers are taken as already in SI. A pint quantity is converted; one with the wrong
-    dimension raises :class:`DemInputError` naming the parameter.
+    dimension raises :class:`DemInputError` naming the parameter. Booleans, strings and other
+    non-numbers are refused.
     """
     if isinstance(value, pint.Quantity):
         try:
             return float(value.to(unit).magnitude)
         except pint.DimensionalityError:
             raise DemInputError(
-                f"{name}: expected a quantity in {unit} ({ureg.Unit(unit).dimensionality}), "
-                f"got {value.units} ({value.dimensionality})") from None
+                f"{name}: expected a quantity in {unit or 'dimensionless'} "
+                f"({ureg.Unit(unit).dimensionality}), got {value.units} "
+                f"({value.dimensionality})") from None
+        except (TypeError, ValueError):
+            raise DemInputError(f"{name}: expected a single number in {unit or 'dimensionless'}, "
+                                f"got {value!r}") from None
+    if isinstance(value, (bool, str, bytes)) or value is None:
+        raise DemInputError(f"{name}: expected a number in {unit or 'dimensionless'}, "
+                            f"got {value!r}")
     try:
         return float(value)
     except (TypeError, ValueError):
-        raise DemInputError(f"{name}: expected a number in {unit}, got {value!r}") from None
+        raise DemInputError(f"{name}: expected a number in {unit or 'dimensionless'}, "
+                            f"got {value!r}") from None
 
 
-def check_range(value, name, low=None, high=None, low_open=False, high_open=False):
-    """Raise :class:`DemInputError` unless ``low (<|<=) value (<|<=) high``; return value."""
-    ok = value == value  # NaN fails
+def check_range(value, name, low=None, high=None, low_open=False, high_open=False,
+                finite=True):
+    """Raise :class:`DemInputError` unless ``low (<|<=) value (<|<=) high``; return value.
+
+    NaN always fails. With ``finite`` (the default) so do +-inf, even where a bound is
+    ``None``; pass ``finite=False`` where infinity is a meaningful value (e.g. "no limit").
+    Non-numbers (strings, booleans, None) fail with a message naming ``name``.
+    """
+    if isinstance(value, (bool, str, bytes)) or value is None:
+        raise DemInputError(f"{name} = {value!r} is not a number")
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise DemInputError(f"{name} = {value!r} is not a number") from None
+    shown = repr(value) if type(value) in (int, float) else repr(x)
+    if finite and not math.isfinite(x):
+        raise DemInputError(f"{name} = {shown} is not finite: give a finite number")
+    ok = x == x  # NaN fails
     if low is not None:
-        ok = ok and (value > low if low_open else value >= low)
+        ok = ok and (x > low if low_open else x >= low)
     if high is not None:
-        ok = ok and (value < high if high_open else value <= high)
+        ok = ok and (x < high if high_open else x <= high)
     if not ok:
         lo = "" if low is None else f"{low} {'<' if low_open else '<='} "
         hi = "" if high is None else f" {'<' if high_open else '<='} {high}"
-        raise DemInputError(f"{name} = {value!r} is out of range: allowed {lo}{name}{hi}")
+        raise DemInputError(f"{name} = {shown} is out of range: allowed {lo}{name}{hi}")
     return value

@@ -13,17 +13,41 @@ from .kernels import ids
 
 
 def _unit(v, name):
-    v = np.asarray(v, dtype=float)
-    n = np.linalg.norm(v)
-    if v.shape != (3,) or not np.isfinite(n) or n == 0.0:
-        raise DemInputError(f"{name} must be a non-zero 3-vector, got {v!r}")
-    return v / n
+    try:
+        a = np.asarray(v, dtype=float)
+    except (TypeError, ValueError):
+        a = np.full(1, np.nan)
+    n = np.linalg.norm(a) if a.shape == (3,) else np.nan
+    if not np.isfinite(n) or n == 0.0:
+        raise DemInputError(f"{name} must be a finite non-zero 3-vector, got {v!r}")
+    return a / n
 
 
 def _positive(value, name):
-    if not value > 0.0:
-        raise DemInputError(f"{name} = {value!r} must be > 0 [m]")
+    if isinstance(value, (bool, str)) or not _finite_number(value) or not value > 0.0:
+        raise DemInputError(f"{name} = {value!r} must be a finite number > 0 [m]")
     return float(value)
+
+
+def _finite_number(value):
+    try:
+        return bool(np.isfinite(float(value)))
+    except (TypeError, ValueError):
+        return False
+
+
+def _point(v, name):
+    try:
+        a = np.asarray(v, dtype=float)
+    except (TypeError, ValueError):
+        a = None
+    if a is None or a.shape != (3,) or not np.all(np.isfinite(a)):
+        raise DemInputError(f"{name} must be a finite 3-vector [m], got {v!r}")
+
+
+def _material(m, name):
+    if not isinstance(m, str) or not m:
+        raise DemInputError(f"{name}.material = {m!r} must be a material name (a string)")
 
 
 @dataclass(frozen=True)
@@ -36,6 +60,11 @@ class Plane:
     material: str
 
     kind = ids.WALL_PLANE
+
+    def __post_init__(self):
+        _point(self.point, "Plane.point")
+        _unit(self.normal, "Plane.normal")
+        _material(self.material, "Plane")
 
     def row(self, mat_id):
         r = np.zeros(ids.NWALL)
@@ -76,6 +105,12 @@ class Disc(_Revolved):
     material: str
     axis: tuple = (0.0, 0.0, 1.0)
 
+    def __post_init__(self):
+        _point(self.centre, "Disc.centre")
+        _unit(self.axis, "Disc.axis")
+        _material(self.material, "Disc")
+        self.segment()
+
     def segment(self):
         return 0.0, 0.0, 0.0, _positive(self.radius, "Disc.radius")
 
@@ -90,6 +125,12 @@ class Cylinder(_Revolved):
     height: float
     material: str
     axis: tuple = (0.0, 0.0, 1.0)
+
+    def __post_init__(self):
+        _point(self.centre, "Cylinder.centre")
+        _unit(self.axis, "Cylinder.axis")
+        _material(self.material, "Cylinder")
+        self.segment()
 
     def segment(self):
         r = _positive(self.radius, "Cylinder.radius")
@@ -108,10 +149,20 @@ class Cone(_Revolved):
     material: str
     axis: tuple = (0.0, 0.0, 1.0)
 
+    def __post_init__(self):
+        _point(self.centre, "Cone.centre")
+        _unit(self.axis, "Cone.axis")
+        _material(self.material, "Cone")
+        self.segment()
+
     def segment(self):
-        if self.bottom_radius < 0 or self.top_radius < 0 or (
-                self.bottom_radius == self.top_radius == 0):
-            raise DemInputError("Cone radii must be >= 0 and not both 0")
+        for name in ("bottom_radius", "top_radius"):
+            value = getattr(self, name)
+            if isinstance(value, (bool, str)) or not _finite_number(value) or value < 0:
+                raise DemInputError(f"Cone.{name} = {value!r} must be a finite number >= 0 [m]")
+        if self.bottom_radius == self.top_radius == 0:
+            raise DemInputError("Cone radii must be >= 0 and not both 0: bottom_radius = "
+                                "top_radius = 0 is a line, not a cone")
         return 0.0, float(self.bottom_radius), _positive(self.height, "Cone.height"), float(
             self.top_radius)
 
@@ -130,7 +181,10 @@ def wall_from_dict(d):
     """Rebuild a wall from ``{"type": name, **fields}`` (checkpoints)."""
     kinds = {"Plane": Plane, "Disc": Disc, "Cylinder": Cylinder, "Cone": Cone}
     d = dict(d)
-    cls = kinds[d.pop("type")]
+    kind = d.pop("type", None)
+    if kind not in kinds:
+        raise DemInputError(f"wall type {kind!r} is unknown; known: {', '.join(kinds)}")
+    cls = kinds[kind]
     return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in d.items()})
 
 

@@ -2,7 +2,8 @@
 
 Exit codes: 0 success; 1 ``check`` found a product that is not
 dimensionless; 2 bad input (unknown unit, malformed ``name=unit``, invalid
-repeating set, unknown symbol), reported as one line on stderr.
+repeating set, unknown symbol, non-finite or oversized expression, bad option
+value), reported as one line on stderr.
 """
 
 from __future__ import annotations
@@ -25,6 +26,17 @@ class _UsageError(Exception):
     pass
 
 
+def _positive_int(text):
+    """argparse type: an integer >= 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {value}")
+    return value
+
+
 class _Parser(argparse.ArgumentParser):
     def error(self, message):  # one line instead of usage + message
         raise _UsageError(message)
@@ -40,7 +52,8 @@ def _build_parser() -> argparse.ArgumentParser:
     g.add_argument("--repeating", help="comma-separated repeating variables, e.g. E,rho,A")
     g.add_argument("--isolate", help="comma-separated variables that must appear in one group only")
     g.add_argument("--all", action="store_true", help="list every valid repeating set and its groups")
-    g.add_argument("--limit", type=int, default=None, help="with --all: at most this many sets")
+    g.add_argument("--limit", type=_positive_int, default=None, metavar="N",
+                   help="with --all: list at most N sets (an integer >= 1; default: all)")
     g.add_argument("--integer", action="store_true", help="show integer-cleared exponents")
     g.add_argument("--paper", action="store_true", help="print the paper's Π analysis instead")
 
@@ -63,8 +76,19 @@ def _variables(specs):
 
 def _cmd_groups(args, out) -> int:
     if args.paper:
+        given = [f for f, v in (("variables", args.variables), ("--repeating", args.repeating),
+                                ("--isolate", args.isolate), ("--all", args.all),
+                                ("--limit", args.limit)) if v]
+        if given:
+            raise _UsageError(f"--paper prints the paper's fixed analysis; it takes no "
+                              f"{', '.join(given)}")
         print(paper_report(), file=out)
         return 0
+    if args.limit is not None and not args.all:
+        raise _UsageError("argument --limit: only applies with --all")
+    if args.all and args.repeating is not None:
+        raise _UsageError("argument --repeating: not allowed with --all (which lists every "
+                          "repeating set)")
     variables = _variables(args.variables)
     dm = DimensionalMatrix(variables)
     print(f"{len(variables)} variables, rank {dm.rank}: {dm.n_groups} Π groups", file=out)
@@ -117,11 +141,20 @@ def main(argv=None) -> int:
     except SystemExit as exc:  # --help
         return int(exc.code or 0)
     except _UsageError as exc:
-        print(f"pidim: error: {exc} (see pidim --help)", file=err)
+        print(f"pidim: error: {_one_line(exc)} (see pidim --help)", file=err)
         return 2
-    except PidimError as exc:
-        print(f"pidim: error: {exc}", file=err)
+    except ValueError as exc:  # PidimError and the plain ValueErrors of number parsing
+        print(f"pidim: error: {_one_line(exc)}", file=err)
         return 2
+    except (RecursionError, MemoryError) as exc:
+        print(f"pidim: error: input too complex to process ({type(exc).__name__}); "
+              "simplify the expression or give fewer variables", file=err)
+        return 2
+
+
+def _one_line(exc) -> str:
+    """The message of ``exc`` on one line (whitespace runs, newlines included, become a space)."""
+    return " ".join(str(exc).split()) or type(exc).__name__
 
 
 def _print_paper(out) -> int:

@@ -13,6 +13,7 @@ from __future__ import annotations
 import itertools
 from collections.abc import Iterable, Mapping
 from math import lcm
+from numbers import Integral
 
 import numpy as np
 import sympy
@@ -58,7 +59,10 @@ class PiGroup:
             key = key.name if isinstance(key, (Variable, sympy.Symbol)) else str(key)
             if key not in pool:
                 raise PidimError(f"group uses unknown variable {key!r}")
-            e = to_rational(value)
+            try:
+                e = to_rational(value)
+            except ValueError as exc:
+                raise PidimError(f"exponent of {key!r}: {exc}") from None
             if e != 0:
                 exps[key] = exps.get(key, sympy.Integer(0)) + e
         self._exponents = {k: e for k, e in exps.items() if e != 0}
@@ -182,16 +186,23 @@ class PiGroup:
             named after the group when ``data`` is a ``DataFrame``.
 
         Raises:
-            PidimError: when a variable is missing; DimensionError when a
-                quantity has the wrong dimension.
+            PidimError: when a variable is missing, or when a value would give a
+                result that is not a real number (a negative value to a
+                fractional power); DimensionError
+                when a quantity has the wrong dimension.
         """
         result = np.asarray(1.0)
         for n, e in self._exponents.items():
             try:
                 raw = data[n]
-            except (KeyError, IndexError):
-                raise PidimError(f"no data for variable {n!r}") from None
+            except (KeyError, IndexError, TypeError):
+                keys = [str(k) for k in data.keys()] if hasattr(data, "keys") else None
+                extra = ""
+                if keys is not None:
+                    extra = f" (data has {', '.join(keys[:10])}{', ...' if len(keys) > 10 else ''})"
+                raise PidimError(f"no data for variable {n!r}{extra}") from None
             value = to_si(raw, self._variables[n])
+            _check_power_domain(value, n, e)
             result = result * (value ** int(e) if e.q == 1 else np.power(value, float(e)))
         if hasattr(data, "columns") and hasattr(data, "index"):
             import pandas as pd
@@ -199,6 +210,17 @@ class PiGroup:
             return pd.Series(np.broadcast_to(result, (len(data.index),)).copy(),
                              index=data.index, name=self.name)
         return result
+
+
+def _check_power_domain(value, name, e):
+    """Refuse negative values under a fractional power (numpy would give a silent NaN)."""
+    flat = np.ravel(value)
+    if e.q != 1:
+        bad = np.flatnonzero(flat < 0)
+        if bad.size:
+            raise PidimError(
+                f"data for {name!r} has a negative value ({flat[bad[0]]!r} at position "
+                f"{int(bad[0])}) but its exponent {e} is fractional: the group is not real")
 
 
 # --- choosing repeating variables -------------------------------------------
@@ -357,7 +379,13 @@ def repeating_sets(variables, *, isolate=(), limit: int | None = None) -> list[t
     Returns:
         list of tuples of names, each sorted canonically; the first equals
         :func:`default_repeating`.
+
+    Raises:
+        PidimError: if ``limit`` is not ``None`` or an integer >= 1.
     """
+    if limit is not None and (isinstance(limit, bool) or not isinstance(limit, Integral)
+                              or limit < 1):
+        raise PidimError(f"limit = {limit!r} must be None or an integer >= 1")
     a = _Analysis(variables)
     iso = _names(isolate)
     a.check_names(iso, "isolate")

@@ -2,8 +2,12 @@
 
 from __future__ import annotations
 
+import io
 import keyword
+import math
+import tokenize
 from collections.abc import Iterable, Mapping
+from fractions import Fraction
 
 import pint
 import sympy
@@ -20,6 +24,61 @@ def _check_name(name) -> str:
             f"invalid variable name {name!r}: use a Python identifier such as 'rho_s'"
         )
     return name
+
+
+#: Longest unit text accepted (characters).
+MAX_UNIT_LENGTH = 200
+#: Largest magnitude of an exponent in a unit text.
+MAX_UNIT_EXPONENT = 1000
+
+
+def _check_unit_text(text: str, where: str) -> None:
+    """Refuse unit texts that pint would take very long to evaluate (``m**(9**9**9)``):
+    every exponent must be a plain number (``2``, ``-1``, ``0.5``, ``(1/2)``, ``(-5/2)``)
+    of magnitude at most :data:`MAX_UNIT_EXPONENT`."""
+    if len(text) > MAX_UNIT_LENGTH:
+        raise VariableError(f"unit text{where} is {len(text)} characters long: at most "
+                            f"{MAX_UNIT_LENGTH} are accepted")
+    try:
+        toks = [t for t in tokenize.generate_tokens(io.StringIO(text).readline)
+                if t.type not in (tokenize.NEWLINE, tokenize.NL, tokenize.ENDMARKER,
+                                  tokenize.INDENT, tokenize.DEDENT)]
+    except (tokenize.TokenError, SyntaxError):
+        return  # pint reports malformed text itself
+    strings = [t.string for t in toks]
+
+    def number(k):
+        sign = 1
+        if k < len(strings) and strings[k] in "+-" and strings[k]:
+            sign = -1 if strings[k] == "-" else 1
+            k += 1
+        if k < len(toks) and toks[k].type == tokenize.NUMBER:
+            try:
+                return sign * Fraction(strings[k]), k + 1
+            except (ValueError, ZeroDivisionError, OverflowError):
+                return None, k
+        return None, k
+
+    for i, t in enumerate(strings):
+        if t not in ("**", "^"):
+            continue
+        k = i + 1
+        paren = k < len(strings) and strings[k] == "("
+        k += paren
+        value, k = number(k)
+        if value is not None and paren and k < len(strings) and strings[k] == "/":
+            den, k = number(k + 1)
+            value = None if not den else value / den
+        if value is not None and paren:
+            value = value if k < len(strings) and strings[k] == ")" else None
+        if value is None:
+            raise VariableError(
+                f"unit {text!r}{where}: an exponent must be a plain number such as 2, -1, "
+                "0.5 or (1/2)")
+        if abs(value) > MAX_UNIT_EXPONENT:
+            shown = value if len(str(value)) <= 20 else "of " + str(len(str(int(abs(value))))) + " digits"
+            raise VariableError(f"unit {text!r}{where}: exponent {shown} is too "
+                                f"large (allowed |exponent| <= {MAX_UNIT_EXPONENT})")
 
 
 def parse_unit(unit, name: str | None = None):
@@ -41,20 +100,24 @@ def parse_unit(unit, name: str | None = None):
         text = unit.strip()
         if text in ("", "1", "-"):
             return ureg.dimensionless, None
+        _check_unit_text(text, where)
         try:
             parsed = ureg.parse_expression(text)
         except pint.errors.UndefinedUnitError as exc:
-            raise VariableError(f"unknown unit {text!r}{where}: {exc}") from None
+            raise VariableError(f"unknown unit {text!r}{where}: {_one_line(exc)}") from None
         except Exception as exc:  # pint raises assorted parser errors
-            raise VariableError(f"malformed unit {text!r}{where}: {exc}") from None
+            raise VariableError(f"malformed unit {text!r}{where}: {_one_line(exc)}") from None
         if not hasattr(parsed, "units"):
+            _check_magnitude(parsed, text, where)
             return ureg.dimensionless, None
+        _check_magnitude(parsed.magnitude, text, where)
         quantity = parsed if parsed.magnitude != 1 else None
         return parsed.units, quantity
     if isinstance(unit, (int, float)) and not isinstance(unit, bool):
         return ureg.dimensionless, None
     if hasattr(unit, "units") and hasattr(unit, "magnitude"):
         units, quantity = unit.units, unit
+        _check_magnitude(unit.magnitude, str(unit), where)
     elif hasattr(unit, "dimensionality"):
         units, quantity = unit, None
     else:
@@ -65,6 +128,19 @@ def parse_unit(unit, name: str | None = None):
         except Exception:  # keep foreign units; only their dimensionality is used
             pass
     return units, quantity
+
+
+def _one_line(exc) -> str:
+    return " ".join(str(exc).split()) or type(exc).__name__
+
+
+def _check_magnitude(value, text, where):
+    try:
+        finite = math.isfinite(float(value))
+    except (TypeError, ValueError):
+        return  # an array magnitude or a non-number: kept as given
+    if not finite:
+        raise VariableError(f"unit {text!r}{where} has a non-finite magnitude {value!r}")
 
 
 class Variable:
@@ -92,7 +168,10 @@ class Variable:
         self.name = _check_name(name)
         self.units, self.quantity = parse_unit(unit, name)
         self.description = str(description)
-        self.dimension = Dimension.from_pint(self.units.dimensionality)
+        try:
+            self.dimension = Dimension.from_pint(self.units.dimensionality)
+        except ValueError as exc:  # a non-finite exponent of a unit built elsewhere
+            raise VariableError(f"unit {self.units} of variable '{name}': {exc}") from None
 
     @property
     def is_dimensionless(self) -> bool:
@@ -135,7 +214,8 @@ def parse_variable_spec(spec: str) -> Variable:
     """Parse ``"name=unit"`` (as on the command line) into a :class:`Variable`.
 
     Raises:
-        VariableError: when the text has no ``=``, an invalid name or an
+        VariableError: when the text has no ``=``, nothing after it (write
+            ``name=1`` for a dimensionless variable), an invalid name or an
             unknown unit; the message quotes the offending argument.
     """
     name, sep, unit = spec.partition("=")
@@ -146,6 +226,10 @@ def parse_variable_spec(spec: str) -> Variable:
         _check_name(name)
     except VariableError:
         raise VariableError(f"invalid variable name {name!r} in {spec!r}") from None
+    if not unit.strip():
+        raise VariableError(
+            f"variable {spec!r} has no unit after '=': write e.g. {name}=m/s, or "
+            f"{name}=1 for a dimensionless variable")
     return Variable(name, unit)
 
 
