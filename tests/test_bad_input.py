@@ -454,3 +454,52 @@ def test_dem_timestep_cli_subprocess_names_the_flag():
                          capture_output=True, text=True, timeout=300)
     assert res.returncode == 2
     assert_one_line_error(res.returncode, res.stderr, "--force")
+
+
+# ------------------------------------------------------------------ dem CLI (run)
+# each of these is refused before any step runs (no kernel compiles), and leaves no folder
+
+@pytest.mark.parametrize("argv, culprit", [
+    (["--scale", "inf"], "--scale: 'inf' is not finite"),
+    (["--scale", "nan"], "--scale: 'nan' is not finite"),
+    (["--mu-r", "inf"], "--mu-r: 'inf' is not finite"),
+    (["--w-jkr=-1e-3"], "w_jkr [J/m^2] = -0.001 is out of range"),
+    (["--quick", "--scale", "-1"], "scale = -1.0 is out of range"),
+    (["--quick", "--coarse-graining", "0.5"], "coarse_graining = 0.5 is out of range"),
+    (["--seed", "1.5"], "--seed: '1.5' is not a int"),
+    (["--set", "mu_r=inf"], "--set mu_r: 'inf' is not finite"),
+    (["--set", "mu_r=0.1", "--mu-r", "0.2"], "give it once"),
+    (["--set", "chunk=0"], "chunk = 0 must be >= 1"),
+    (["--set", "max_time=-1"], "max_time [s] = -1.0 is out of range"),
+    (["--set", "growth_tol=0"], "growth_tol = 0.0 is out of range"),
+    (["--cohesion", "glue"], "--cohesion: invalid choice: 'glue'"),
+    (["--rolling", "sticky"], "--rolling: invalid choice: 'sticky'"),
+    (["--e-scale", "2"], "e_scale = 2.0 is out of range"),
+    (["--settle-speed", "0"], "settle_speed [m/s] = 0.0 is out of range"),
+    (["--material", "Unobtainium"], "Unobtainium"),
+])
+def test_dem_run_cli_bad_input(capsys, tmp_path, argv, culprit):
+    from dem.cli import main as dem_main
+
+    out = tmp_path / "run"
+    code = dem_main(["run", "bulk-density", "--out", str(out), "--no-progress", *argv])
+    _, err = capsys.readouterr()
+    assert code == 2
+    assert_one_line_error(code, err, culprit)
+    assert not out.exists()
+
+
+def test_dem_run_cli_subprocess_has_no_traceback(tmp_path):
+    res = subprocess.run([sys.executable, "-m", "dem.cli", "run", "repose", "--scale", "inf",
+                          "--out", str(tmp_path / "r")], capture_output=True, text=True,
+                         timeout=300)
+    assert res.returncode == 2
+    assert_one_line_error(res.returncode, res.stderr, "--scale")
+
+
+def test_dem_usage_errors_are_one_line(capsys):
+    from dem.cli import main as dem_main
+
+    code = dem_main(["run"])
+    _, err = capsys.readouterr()
+    assert_one_line_error(code, err, "scene")
