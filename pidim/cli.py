@@ -1,4 +1,6 @@
-"""Command line interface: ``pidim groups``, ``pidim check``, ``pidim matrix``, ``pidim paper``.
+"""Command line interface: ``pidim groups``, ``pidim check``, ``pidim matrix``, ``pidim paper``,
+and the subcommands that installed applications register (entry-point group
+``pidim.commands``; this project's ``calibration`` package adds ``pidim calibrate``).
 
 Exit codes: 0 success; 1 ``check`` found a product that is not
 dimensionless; 2 bad input (unknown unit, malformed ``name=unit``, invalid
@@ -65,7 +67,21 @@ def _build_parser() -> argparse.ArgumentParser:
     m.add_argument("variables", nargs="+", help=var_help)
 
     sub.add_parser("paper", help="print the Π analysis of Girnth et al. (2024)")
+    for ep in _plugins():
+        ep.load()(sub)
     return p
+
+
+#: entry-point group through which applications add subcommands to ``pidim``; each entry
+#: point is a function ``register(subparsers)`` that adds its parser and sets ``handler``
+#: (``handler(args, out) -> exit code``) as its default. pidim itself knows none of them.
+PLUGIN_GROUP = "pidim.commands"
+
+
+def _plugins():
+    from importlib.metadata import entry_points
+
+    return sorted(entry_points(group=PLUGIN_GROUP), key=lambda ep: ep.name)
 
 
 def _variables(specs):
@@ -135,8 +151,9 @@ def main(argv=None) -> int:
     out, err = sys.stdout, sys.stderr
     try:
         args = _build_parser().parse_args(argv)
-        handler = {"groups": _cmd_groups, "check": _cmd_check,
-                   "matrix": _cmd_matrix, "paper": lambda a, o: _print_paper(o)}[args.command]
+        handler = getattr(args, "handler", None) or {
+            "groups": _cmd_groups, "check": _cmd_check, "matrix": _cmd_matrix,
+            "paper": lambda a, o: _print_paper(o)}[args.command]
         return handler(args, out)
     except SystemExit as exc:  # --help
         return int(exc.code or 0)

@@ -1,0 +1,199 @@
+"""A calibration's inputs: the sweep rows of one powder at one fidelity, and its targets.
+
+The rows come from the datasets of :mod:`dem.sweep` (schema: :data:`dem.dataset.SCHEMA`),
+the shipped ones in ``datasets/generated/<material>-<fidelity>.csv`` or a user's own file.
+Only rows whose measurement passed its validity checks (``status == "ok"``) are used. The
+material's constants (mu_s, c_res, E_sim, rho, A_ref) are read from the rows themselves, so
+a user's dataset of another powder works without code changes.
+"""
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from dem.dataset import read_dataset
+
+#: where the shipped sweep datasets live
+GENERATED = Path(__file__).resolve().parent.parent / "datasets" / "generated"
+
+#: fewest valid rows per scene a surrogate is fitted to
+MIN_ROWS = 6
+
+#: the constants a calibration takes from the dataset, each single-valued
+CONSTANTS = ("mu_s", "c_res", "e_sim", "rho", "a_ref", "nu")
+
+
+class CalibrationError(ValueError):
+    """A calibration cannot be made from these inputs (the message says why)."""
+
+
+@dataclass(frozen=True)
+class Target:
+    """The measured angle of repose [deg] and bulk density [kg/m^3], each with the
+    half-width of its ``confidence`` interval (Table 4 gives 95 % intervals)."""
+
+    alpha_s_deg: float
+    alpha_s_pm: float
+    rho_s: float
+    rho_s_pm: float
+    confidence: float = 0.95
+
+    def __post_init__(self):
+        checks = (("alpha_s", self.alpha_s_deg, 0.0, 90.0), ("rho_s", self.rho_s, 0.0, math.inf),
+                  ("alpha_s_pm", self.alpha_s_pm, -1e-300, 90.0),
+                  ("rho_s_pm", self.rho_s_pm, -1e-300, math.inf))
+        for name, value, lo, hi in checks:
+            if not (math.isfinite(value) and lo < value < hi):
+                raise CalibrationError(f"--{name.replace('_', '-')} = {value!r} is out of range: "
+                                       f"allowed {max(lo, 0):g} < {name} < {hi:g}")
+
+    @classmethod
+    def of(cls, material):
+        """Table 4's targets of a shipped powder."""
+        from dem.powders import powder
+
+        p = powder(material)
+        return cls(p.angle_of_repose.value, p.angle_of_repose.u95, p.bulk_density.value,
+                   p.bulk_density.u95, p.angle_of_repose.p)
+
+
+@dataclass
+class CalibrationData:
+    """The valid rows of one powder at one fidelity.
+
+    Attributes:
+        material: powder name.
+        fidelity: the level used (``quick``, ``half``, ...).
+        rows: every row read (all statuses, all fidelities).
+        sources: the files read.
+    """
+
+    material: str
+    fidelity: str
+    rows: pd.DataFrame
+    sources: list = field(default_factory=list)
+
+    @property
+    def used(self):
+        """Valid rows at the chosen fidelity."""
+        r = self.rows
+        return r[(r["status"] == "ok") & (r["fidelity"] == self.fidelity)]
+
+    def scene(self, name):
+        """Valid rows of one scene (``repose`` or ``bulk-density``)."""
+        u = self.used
+        return u[u["scene"] == name]
+
+    @property
+    def repose(self):
+        out = self.scene("repose").copy()
+        out["tan_alpha_s"] = np.tan(np.radians(out["alpha_s_deg"]))
+        return out[out["tan_alpha_s"] > 0]
+
+    @property
+    def cup(self):
+        return self.scene("bulk-density")
+
+    def constants(self):
+        """The powder's constants from the rows (each must have a single value)."""
+        u = self.used
+        out = {}
+        for col in CONSTANTS:
+            values = np.unique(u[col].to_numpy(float))
+            if len(values) != 1 or not np.isclose(values.min(), values.max(), rtol=1e-9):
+                raise CalibrationError(
+                    f"column {col} takes {len(values)} values in the {self.fidelity} rows of "
+                    f"{self.material}; a calibration needs one powder at one {col}")
+            out[col] = float(values[0])
+        return out
+
+    def pairs(self):
+        """Repose and cup rows of the same design point and seed side by side: the table of
+        (mu_r, w_jkr, tan_alpha_s, rho_s) on which the Π groups are evaluated."""
+        a = self.repose[["point", "mu_r", "w_jkr", "tan_alpha_s", "alpha_s_deg"]]
+        b = self.cup[["point", "rho_s", "mu_s", "c_res", "e_sim", "rho", "a_ref"]]
+        return a.merge(b, on="point", how="inner")
+
+    def box(self):
+        """The (mu_r, w_jkr) box the valid rows of both scenes cover."""
+        u = pd.concat([self.repose, self.cup])
+        return ((float(u["mu_r"].min()), float(u["mu_r"].max())),
+                (float(u["w_jkr"].min()), float(u["w_jkr"].max())))
+
+    def counts(self):
+        """Rows per scene and status (a readable table)."""
+        r = self.rows[self.rows["fidelity"] == self.fidelity]
+        return r.groupby(["scene", "status"]).size().rename("rows").reset_index()
+
+    def models(self):
+        """The contact sub-models the rows were run with (one each)."""
+        out = {}
+        for col in ("rolling", "cohesion"):
+            values = sorted(set(self.used[col].astype(str)) - {""})
+            out[col] = ", ".join(values) or "unknown"
+        return out
+
+
+def default_files(material):
+    """The shipped datasets of a powder: ``datasets/generated/<material>-*.csv``."""
+    return sorted(GENERATED.glob(f"{material.lower()}-*.csv"))
+
+
+def load(material=None, data=None, fidelity=None):
+    """Read the rows of a calibration.
+
+    Args:
+        material: powder name; with ``data`` None, its shipped datasets are read.
+        data: a dataset file or a list of files (a user's own, in the sweep schema).
+        fidelity: the level to calibrate at; default the finest level (largest size ratio)
+            that has at least :data:`MIN_ROWS` valid rows in each scene.
+    """
+    files = [Path(f) for f in ([data] if isinstance(data, (str, Path)) else data or [])]
+    if not files:
+        if material is None:
+            raise CalibrationError("name a material or give --data FILE")
+        files = default_files(material)
+        if not files:
+            raise CalibrationError(f"no dataset for {material} in {GENERATED}; run "
+                                   f"`python datasets/regenerate.py {material.lower()}-quick` "
+                                   "or give --data FILE")
+    frames = [read_dataset(f) for f in files]
+    rows = pd.concat(frames, ignore_index=True)
+    materials = sorted(set(rows["material"]))
+    if material is None:
+        if len(materials) != 1:
+            raise CalibrationError(f"the data hold several materials ({', '.join(materials)}); "
+                                   "name one")
+        material = materials[0]
+    rows = rows[rows["material"] == material]
+    if rows.empty:
+        raise CalibrationError(f"no rows of {material} in {', '.join(map(str, files))} "
+                               f"(materials there: {', '.join(materials)})")
+    rows = rows.drop_duplicates("key", keep="last")
+    fidelity = fidelity or _finest(rows)
+    cd = CalibrationData(material, fidelity, rows.reset_index(drop=True), [str(f) for f in files])
+    for scene in ("repose", "bulk-density"):
+        n = len(cd.repose if scene == "repose" else cd.cup)
+        if n < MIN_ROWS:
+            raise CalibrationError(
+                f"{material} has {n} valid {scene} rows at fidelity {fidelity!r} (of "
+                f"{int(((rows['scene'] == scene) & (rows['fidelity'] == fidelity)).sum())} in "
+                f"the data); a surrogate needs at least {MIN_ROWS}: run more of the sweep")
+    return cd
+
+
+def _finest(rows):
+    ok = rows[rows["status"] == "ok"]
+    levels = []
+    for level, g in ok.groupby("fidelity"):
+        n = g.groupby("scene").size()
+        if all(n.get(s, 0) >= MIN_ROWS for s in ("repose", "bulk-density")):
+            levels.append((float(g["size_ratio"].median()), level))
+    if not levels:
+        raise CalibrationError(f"no fidelity level has {MIN_ROWS} valid rows of each scene yet "
+                               f"(rows per level and scene: "
+                               f"{ok.groupby(['fidelity', 'scene']).size().to_dict()})")
+    return max(levels)[1]

@@ -1,0 +1,129 @@
+"""The pictures of a calibration (PNG, matplotlib's Agg backend).
+
+* ``pi_diagram.png``: the paired rows in the paper's groups, Pi_rho_sK against
+  Pi_alpha_sK (log-log, the analogue of the paper's Fig. 12), with the law fitted here and
+  the published one; beside it the dimensionless collapse, measured against predicted
+  rho_s/rho.
+* ``rho_s_vs_w.png``: rho_s against w_jkr at constant mu_r (the analogue of the paper's
+  Fig. 8): the GP's lines at a few mu_r with their 95 % bands, the rows coloured by mu_r,
+  the target band; and the same for the angle of repose.
+* ``confidence_region.png``: the joint 95 % region of (mu_r, w_jkr) with the estimate and
+  the rows the surrogates were fitted to.
+"""
+
+from pathlib import Path
+
+import numpy as np
+
+from pidim import plot_confidence_region
+from pidim.paper import C1, C2
+
+from .fit import dimensionless_columns, paper_columns
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def pi_diagram(path, cd, coll):
+    plt = _plt()
+    pairs = cd.pairs()
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.4), dpi=120)
+    ax = axes[0]
+    if len(pairs):
+        xa, yr, K, _ = paper_columns(pairs)
+        sc = ax.scatter(xa, yr, c=pairs["mu_r"], cmap="viridis", s=18, label="rows (both scenes)")
+        fig.colorbar(sc, ax=ax, label="mu_r")
+        grid = np.geomspace(xa.min(), xa.max(), 50)
+        fitted = next((c for c in coll if c.name == "paper groups, fitted"), None)
+        if fitted is not None:
+            ax.plot(grid, fitted.model.c1_ * grid ** fitted.model.c2_, "k-",
+                    label=f"fitted: {fitted.law}")
+        ax.plot(grid, C1 * grid ** C2, "r--", label=f"published: C1 = {C1}, C2 = {C2}")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+    ax.set_xlabel("Pi_alpha_sK (SI)")
+    ax.set_ylabel("Pi_rho_sK (SI)")
+    ax.set_title(f"{cd.material}, paper's groups (dimensional)")
+    ax.legend(fontsize=7)
+    ax = axes[1]
+    dl = next((c for c in coll if c.name == "dimensionless set"), None)
+    if dl is not None:
+        X, y = dimensionless_columns(pairs)
+        pred = dl.model.predict(X)
+        ax.scatter(pred, y, c=pairs["mu_r"], cmap="viridis", s=18)
+        lim = [min(pred.min(), y.min()) * 0.95, max(pred.max(), y.max()) * 1.05]
+        ax.plot(lim, lim, "k-", lw=1)
+        ax.set_title(dl.law, fontsize=8)
+    ax.set_xlabel("predicted rho_s / rho")
+    ax.set_ylabel("measured rho_s / rho")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def lines_vs_w(path, cd, sur, cal):
+    """rho_s(w) and alpha_s(w) at constant mu_r (the paper's Fig. 8)."""
+    plt = _plt()
+    (m0, m1), (w0, w1) = cd.box()
+    w = np.geomspace(w0, w1, 60)
+    mus = np.unique(np.round(np.quantile(np.r_[m0, m1], [0.1, 0.5, 0.9]), 4))
+    mus = np.unique(np.r_[mus, round(cal.mu_r, 4)])
+    cmap = plt.get_cmap("viridis")
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), dpi=120)
+    for ax, model, frame, col, to_y, label, tval, tpm in (
+            (axes[0], sur.rho, cd.cup, "rho_s", lambda v: v, "rho_s [kg/m^3]",
+             cal.target.rho_s, cal.target.rho_s_pm),
+            (axes[1], sur.alpha, cd.repose, "alpha_s_deg", lambda v: np.degrees(np.arctan(v)),
+             "alpha_s [deg]", cal.target.alpha_s_deg, cal.target.alpha_s_pm)):
+        for mu in mus:
+            c = cmap((mu - m0) / max(m1 - m0, 1e-12))
+            X = np.column_stack([np.full_like(w, mu), w])
+            mean, std = model.predict(X, return_std=True)
+            ax.plot(w, to_y(mean), color=c, label=f"GP, mu_r = {mu:g}")
+            ax.fill_between(w, to_y(mean * np.exp(-1.96 * std)), to_y(mean * np.exp(1.96 * std)),
+                            color=c, alpha=0.15)
+        ax.scatter(frame["w_jkr"], frame[col], c=frame["mu_r"], cmap="viridis", vmin=m0,
+                   vmax=m1, s=16, edgecolors="k", linewidths=0.3, label="DEM rows")
+        ax.axhspan(tval - tpm, tval + tpm, color="r", alpha=0.12, label="target (95 %)")
+        ax.axvline(cal.w_jkr, color="r", lw=0.8, ls=":")
+        ax.set_xscale("log")
+        ax.set_xlabel("w_jkr [J/m^2]")
+        ax.set_ylabel(label)
+        ax.legend(fontsize=7)
+    axes[0].set_title(f"{cd.material} ({cd.fidelity}): bulk density against surface energy")
+    axes[1].set_title("angle of repose against surface energy")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def region_plot(path, cd, region):
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(5.6, 4.4), dpi=120)
+    plot_confidence_region(ax, region, color="C3")
+    u = np.r_[cd.repose["mu_r"], cd.cup["mu_r"]], np.r_[cd.repose["w_jkr"], cd.cup["w_jkr"]]
+    ax.scatter(*u, s=8, color="0.4", label="DEM rows")
+    ax.set_xlabel("mu_r [-]")
+    ax.set_ylabel("w_jkr [J/m^2]")
+    ax.set_title(f"{cd.material}: {region.confidence:.0%} confidence region")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def write_plots(out, cd, sur, coll, region, cal):
+    """Write the three PNGs into ``out``; returns their paths."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = [out / "pi_diagram.png", out / "rho_s_vs_w.png", out / "confidence_region.png"]
+    pi_diagram(paths[0], cd, coll)
+    lines_vs_w(paths[1], cd, sur, cal)
+    region_plot(paths[2], cd, region)
+    return [str(p) for p in paths]

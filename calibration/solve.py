@@ -1,0 +1,258 @@
+"""Calibrate a powder: the (mu_r, w_jkr) that make the surrogates meet the measured angle of
+repose and bulk density, with Monte Carlo intervals, coverage and identifiability.
+
+The inverse is :func:`pidim.solve_inverse` on the two GPs of :mod:`calibration.fit`: the
+targets are tan(alpha_s) and rho_s (Table 4, 95 % intervals, sd = pm / 1.96), the unknowns
+are searched inside the box the valid rows cover, and a target the data do not reach is
+reported as unreachable with the nearest reachable values, never extrapolated. With a
+chosen mu_r (the paper's route, since mu_r is hard to identify), w_jkr alone is solved, by
+the GPs and, in closed form, by the paper's power law fitted to these data.
+"""
+
+import json
+import math
+import time
+from dataclasses import asdict, dataclass, field, fields
+from pathlib import Path
+
+import numpy as np
+
+from pidim import (InverseProblem, Measurement, confidence_region, identifiability,
+                   solve_inverse, solve_power_law)
+from pidim.paper import paper_groups
+
+from .data import CalibrationData, CalibrationError, Target, load
+from .fit import collapses, fit_surrogates
+
+
+@dataclass
+class Calibration:
+    """The outcome of :func:`calibrate` (values in SI; angles in degrees)."""
+
+    material: str
+    fidelity: str
+    target: Target
+    status: str
+    message: str
+    mu_r: float
+    w_jkr: float
+    mu_r_interval: tuple
+    w_jkr_interval: tuple
+    alpha_s_pred: float
+    alpha_s_pred_pm: float
+    rho_s_pred: float
+    rho_s_pred_pm: float
+    identifiability: str
+    condition_number: float
+    fixed_mu_r: dict
+    collapses: list
+    surrogate_quality: dict
+    rows: dict
+    models: dict
+    box: tuple
+    wall_s: float
+    sources: list
+    plots: list = field(default_factory=list)
+    verify: dict = None
+    adaptive: dict = None
+    #: the fitted surrogates, the inverse problem and its result (not serialised)
+    internals: dict = field(default=None, repr=False, compare=False)
+
+    def to_dict(self):
+        d = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "internals"}
+        d["target"] = asdict(self.target)
+        return d
+
+    def table(self):
+        """The readable report."""
+        t = self.target
+        ci = f"{self.target.confidence:.0%}"
+        lines = [f"Calibration of {self.material}: fidelity {self.fidelity!r}, "
+                 f"rolling {self.models['rolling']}, cohesion {self.models['cohesion']} "
+                 f"(values belong to this engine and these sub-models)",
+                 f"  data: {self.rows['repose']} repose + {self.rows['bulk-density']} cup rows "
+                 f"valid (of {self.rows['total']}), mu_r in [{self.box[0][0]:.3g}, "
+                 f"{self.box[0][1]:.3g}], w_jkr in [{self.box[1][0]:.3g}, "
+                 f"{self.box[1][1]:.3g}] J/m^2",
+                 f"  status: {self.status}" + (f": {self.message}" if self.message else ""),
+                 "",
+                 f"  {'parameter':<22}{'estimate':>12}{f'{ci} interval (MC)':>30}",
+                 f"  {'mu_r [-]':<22}{self.mu_r:>12.4g}{_iv(self.mu_r_interval):>30}",
+                 f"  {'w_jkr [J/m^2]':<22}{self.w_jkr:>12.4g}{_iv(self.w_jkr_interval):>30}",
+                 "",
+                 f"  {'quantity':<22}{'target':>18}{'predicted':>18}{'inside':>9}",
+                 f"  {'alpha_s [deg]':<22}{_pm(t.alpha_s_deg, t.alpha_s_pm):>18}"
+                 f"{_pm(self.alpha_s_pred, self.alpha_s_pred_pm):>18}"
+                 f"{_yes(self.alpha_s_pred, t.alpha_s_deg, t.alpha_s_pm):>9}",
+                 f"  {'rho_s [kg/m^3]':<22}{_pm(t.rho_s, t.rho_s_pm, 4):>18}"
+                 f"{_pm(self.rho_s_pred, self.rho_s_pred_pm, 4):>18}"
+                 f"{_yes(self.rho_s_pred, t.rho_s, t.rho_s_pm):>9}",
+                 "",
+                 f"  identifiability: {self.identifiability} (condition number "
+                 f"{self.condition_number:.3g})"]
+        f = self.fixed_mu_r
+        if f:
+            lines.append(f"  at the chosen mu_r = {f['mu_r']:.4g}: w_jkr = {f['w_gp']:.4g} "
+                         f"[{_iv(f['w_gp_interval'])}] (GPs, {f['gp_status']}), "
+                         f"{f['w_power_law']:.4g} (paper's law fitted here, closed form, "
+                         f"{f['power_law_status']})")
+        if self.collapses:
+            lines += ["", f"  {'collapse':<32}{'law':<52}{'R2(log)':>8}{'CV RMSE ln rho_s':>18}"]
+            for c in self.collapses:
+                lines.append(f"  {c['name']:<32}{c['law']:<52}{c['r2_log']:>8.3f}"
+                             f"{c['cv_rmse_ln_rho_s']:>18.3f}")
+        q = self.surrogate_quality
+        lines += ["", f"  surrogates (GP, 5-fold CV RMSE in log space): tan alpha_s "
+                      f"{q['alpha_cv_rmse_log']:.3f}, rho_s {q['rho_cv_rmse_log']:.3f}"]
+        if self.verify:
+            v = self.verify
+            lines += ["", "  verify (DEM at the estimate, same fidelity): "
+                      f"alpha_s = {v['alpha_s_deg']:.4g} deg ({v['repose_status']}), "
+                      f"rho_s = {v['rho_s']:.5g} kg/m^3 ({v['cup_status']}); inside the "
+                      f"target's +-: alpha {_yes(v['alpha_s_deg'], t.alpha_s_deg, t.alpha_s_pm)}"
+                      f", rho {_yes(v['rho_s'], t.rho_s, t.rho_s_pm)}"]
+        for p in self.plots:
+            lines.append(f"  plot: {p}")
+        lines.append(f"  ({self.wall_s:.1f} s)")
+        return "\n".join(lines)
+
+
+def _iv(iv):
+    if iv is None or not all(np.isfinite(iv)):
+        return "n/a"
+    return f"[{iv[0]:.4g}, {iv[1]:.4g}]"
+
+
+def _pm(v, pm, digits=4):
+    return f"{v:.{digits}g} +- {pm:.2g}" if np.isfinite(v) else "n/a"
+
+
+def _yes(v, target, pm):
+    return "yes" if abs(v - target) <= pm else "no"
+
+
+def _problem(sur, target, box, fixed_mu_r=None):
+    """The inverse problem on the two GPs; one unknown (w) when mu_r is fixed."""
+    measured = {"alpha_s": Measurement(target.alpha_s_deg, target.alpha_s_pm, target.confidence),
+                "rho_s": Measurement(target.rho_s, target.rho_s_pm, target.confidence)}
+
+    def targets(values):
+        return [math.tan(math.radians(values["alpha_s"])), values["rho_s"]]
+
+    if fixed_mu_r is None:
+        return InverseProblem([sur.alpha, sur.rho],
+                              lambda p, v: ([p, p], targets(v)), measured, list(box),
+                              names=("mu_r", "w_jkr"), target_names=("tan_alpha_s", "rho_s"),
+                              confidence=target.confidence)
+    row = lambda p: np.array([fixed_mu_r, p[0]])  # noqa: E731
+    return InverseProblem([sur.alpha, sur.rho], lambda p, v: ([row(p), row(p)], targets(v)),
+                          measured, [box[1]], names=("w_jkr",),
+                          target_names=("tan_alpha_s", "rho_s"), confidence=target.confidence)
+
+
+def _predicted(sur, mu_r, w, confidence):
+    """alpha_s [deg] and rho_s [kg/m^3] at (mu_r, w), with their +- from the GP's std."""
+    from scipy.stats import norm
+
+    z = norm.ppf(0.5 + confidence / 2)
+    x = np.array([[mu_r, w]])
+    t, st = sur.alpha.predict(x, return_std=True)
+    r, sr = sur.rho.predict(x, return_std=True)
+    a = math.degrees(math.atan(t[0]))
+    lo, hi = (math.degrees(math.atan(t[0] * math.exp(s * z * st[0]))) for s in (-1, 1))
+    return a, 0.5 * (hi - lo), float(r[0]), float(r[0] * math.sinh(z * sr[0]))
+
+
+def _paper_route(cd, coll, target, mu_r):
+    """w_jkr at a chosen mu_r from the paper's law fitted to these data, in closed form."""
+    law = next((c.model for c in coll if c.name == "paper groups, fitted"), None)
+    if law is None:
+        return float("nan"), "not enough paired rows"
+    k = cd.constants()
+    K = k["c_res"] * k["mu_s"] / mu_r
+    g_rho, g_alpha = paper_groups()
+    data = {"E": k["e_sim"], "rho": k["rho"], "A": k["a_ref"],
+            "tan_alpha_s": Measurement(math.tan(math.radians(target.alpha_s_deg)), 0.0),
+            "rho_s": Measurement(target.rho_s, target.rho_s_pm)}
+    res = solve_power_law(law, [(g_alpha, K)], (g_rho, K), "w", data)
+    return float(res.estimate[0]), res.status + (f" ({res.message})" if res.message else "")
+
+
+def calibrate(material=None, data=None, target=None, mu_r=None, fidelity=None, n_draws=300,
+              out_dir=None, plots=True, random_state=0):
+    """Calibrate ``material`` on its shipped datasets (or on ``data``).
+
+    Args:
+        material: powder name (its Table 4 targets and shipped datasets).
+        data: a dataset file or list of files in the sweep schema (a user's own).
+        target: a :class:`calibration.data.Target` (default: Table 4 of ``material``).
+        mu_r: also solve w_jkr alone at this rolling friction (the paper's route).
+        fidelity: the fidelity level of the rows to use (default: the finest available).
+        n_draws: Monte Carlo draws of the intervals.
+        out_dir: folder of the PNG plots (default ``calibration-<material>``).
+        plots: write the plots.
+    """
+    t0 = time.perf_counter()
+    cd = load(material, data, fidelity)
+    target = target or Target.of(cd.material)
+    sur = fit_surrogates(cd, random_state)
+    box = cd.box()
+    problem = _problem(sur, target, box)
+    res = solve_inverse(problem, n_draws=n_draws, random_state=random_state)
+    ident = identifiability(problem, res)
+    interval = res.interval if res.interval is not None else np.full((2, 2), np.nan)
+    a, apm, r, rpm = _predicted(sur, *res.estimate, target.confidence)
+    coll = collapses(cd)
+    fixed = {}
+    if mu_r is not None:
+        if not box[0][0] <= mu_r <= box[0][1]:
+            raise CalibrationError(f"--mu-r {mu_r:g} is outside the data's mu_r range "
+                                   f"[{box[0][0]:.3g}, {box[0][1]:.3g}]")
+        p1 = _problem(sur, target, box, fixed_mu_r=mu_r)
+        r1 = solve_inverse(p1, n_draws=n_draws, random_state=random_state)
+        w_pl, pl_status = _paper_route(cd, coll, target, mu_r)
+        iv = r1.interval[0] if r1.interval is not None else (np.nan, np.nan)
+        fixed = dict(mu_r=mu_r, w_gp=float(r1.estimate[0]), w_gp_interval=tuple(map(float, iv)),
+                     gp_status=r1.status, gp_message=r1.message, w_power_law=w_pl,
+                     power_law_status=pl_status)
+    counts = cd.rows[cd.rows["fidelity"] == cd.fidelity]
+    cal = Calibration(
+        material=cd.material, fidelity=cd.fidelity, target=target, status=res.status,
+        message=res.message, mu_r=float(res.estimate[0]), w_jkr=float(res.estimate[1]),
+        mu_r_interval=tuple(map(float, interval[0])), w_jkr_interval=tuple(map(float, interval[1])),
+        alpha_s_pred=a, alpha_s_pred_pm=apm, rho_s_pred=r, rho_s_pred_pm=rpm,
+        identifiability=ident.verdict, condition_number=float(ident.condition_number),
+        fixed_mu_r=fixed,
+        collapses=[dict(name=c.name, law=c.law, r2_log=c.r2_log,
+                        cv_rmse_ln_rho_s=c.cv_rmse_ln_rho_s, n=c.n) for c in coll],
+        surrogate_quality=dict(alpha_cv_rmse_log=sur.alpha_cv_rmse_log,
+                               rho_cv_rmse_log=sur.rho_cv_rmse_log),
+        rows={"repose": sur.n_alpha, "bulk-density": sur.n_rho, "total": len(counts)},
+        models=cd.models(), box=box, wall_s=0.0, sources=cd.sources,
+        internals=dict(data=cd, surrogates=sur, problem=problem, result=res))
+    if plots:
+        from .plots import write_plots
+
+        out = Path(out_dir or f"calibration-{cd.material}")
+        region = confidence_region(problem, res, n_grid=41)
+        cal.plots = write_plots(out, cd, sur, coll, region, cal)
+    cal.wall_s = time.perf_counter() - t0
+    return cal
+
+
+def to_json(cal):
+    """The record as JSON text (NaN written as null)."""
+    def clean(o):
+        if isinstance(o, float) and not math.isfinite(o):
+            return None
+        if isinstance(o, dict):
+            return {k: clean(v) for k, v in o.items()}
+        if isinstance(o, (list, tuple)):
+            return [clean(v) for v in o]
+        if isinstance(o, (np.floating, np.integer)):
+            return clean(o.item())
+        return o
+    return json.dumps(clean(cal.to_dict()), indent=2)
+
+
+__all__ = ["Calibration", "CalibrationData", "calibrate", "to_json"]

@@ -1,0 +1,180 @@
+"""The powder calibration end to end on a dataset in the sweep schema whose outputs come from
+a known smooth model (so the right answer is known): the estimate and its interval find the
+true (mu_r, w_jkr), an unreachable target is reported as such, a bad --data file is one
+line, and the record, plots and CLI work."""
+
+import json
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+from scipy.stats import qmc
+
+from calibration import Target, calibrate
+from calibration.data import CalibrationError, load
+from dem.dataset import SCHEMA, write_dataset
+from pidim.cli import main as pidim_main
+
+TRUE = (0.15, 2.5e-4)
+
+
+def alpha_of(mu_r, w):
+    """A made-up but DEM-like angle [deg]: steeper with rolling friction and cohesion."""
+    return 25 + 30 * mu_r / (mu_r + 0.05) + 8 * np.log10(w / 5e-5)
+
+
+def rho_of(mu_r, w):
+    """A made-up bulk density [kg/m^3]: looser with cohesion and rolling friction."""
+    return 2670 * (0.62 - 0.06 * np.log10(w / 5e-5) - 0.15 * mu_r)
+
+
+def synthetic(path, n=40, seed=0, noise=(0.4, 0.003), material="Powderium"):
+    """Rows of both scenes at an LHS of (mu_r, w_jkr), with seed-like scatter."""
+    rng = np.random.default_rng(seed)
+    u = qmc.LatinHypercube(d=2, seed=seed).random(n)
+    mu = 0.02 + 0.28 * u[:, 0]
+    w = np.exp(np.log(5e-5) + u[:, 1] * np.log(3e-3 / 5e-5))
+    rows = []
+    for i, (m, ww) in enumerate(zip(mu, w)):
+        base = dict(material=material, mu_s=0.2, mu_r=m, c_res=0.54, w_jkr=ww, e_sim=7.5e7,
+                    nu=0.33, rho=2670.0, a_ref=3.27e-9, d_ref=math.sqrt(3.27e-9 / math.pi),
+                    scale=1.0, coarse_graining=2.0, dt_fraction=0.4, feed_rate=5e-6, seed=0,
+                    fidelity="quick", particles=1000, particle_steps=10 ** 8, wall_s=60.0,
+                    engine_version="synthetic", status="ok", point=f"p{i}", rolling="cdt",
+                    cohesion="jkr-thornton", e_scale=1e-3)
+        a = alpha_of(m, ww) + rng.normal(0, noise[0])
+        r = rho_of(m, ww) * (1 + rng.normal(0, noise[1]))
+        rows.append({**base, "scene": "repose", "size_ratio": 19.0, "alpha_s_deg": a,
+                     "alpha_s_sd_deg": 3.0, "rho_s": np.nan, "rho_s_sd": np.nan,
+                     "key": f"r{i}"})
+        rows.append({**base, "scene": "bulk-density", "size_ratio": 8.0, "alpha_s_deg": np.nan,
+                     "alpha_s_sd_deg": np.nan, "rho_s": r, "rho_s_sd": 10.0, "key": f"c{i}"})
+    frame = pd.DataFrame(rows)
+    write_dataset(frame, path)
+    return frame
+
+
+@pytest.fixture(scope="module")
+def dataset(tmp_path_factory):
+    path = tmp_path_factory.mktemp("data") / "powderium-quick.csv"
+    synthetic(path)
+    return path
+
+
+def target_at(mu_r, w, pm=(1.0, 5.0)):
+    return Target(float(alpha_of(mu_r, w)), pm[0], float(rho_of(mu_r, w)), pm[1])
+
+
+@pytest.fixture(scope="module")
+def calibrated(dataset, tmp_path_factory):
+    out = tmp_path_factory.mktemp("plots")
+    return calibrate(data=dataset, target=target_at(*TRUE), mu_r=TRUE[0], n_draws=200,
+                     out_dir=out)
+
+
+def test_the_joint_inverse_finds_the_true_parameters(calibrated):
+    cal = calibrated
+    assert cal.status == "ok", cal.message
+    assert cal.mu_r == pytest.approx(TRUE[0], rel=0.15)
+    assert cal.w_jkr == pytest.approx(TRUE[1], rel=0.15)
+    assert cal.mu_r_interval[0] <= TRUE[0] <= cal.mu_r_interval[1]
+    assert cal.w_jkr_interval[0] <= TRUE[1] <= cal.w_jkr_interval[1]
+    t = cal.target
+    assert abs(cal.alpha_s_pred - t.alpha_s_deg) < t.alpha_s_pm
+    assert abs(cal.rho_s_pred - t.rho_s) < t.rho_s_pm
+
+
+def test_both_parameters_are_identified_here(calibrated):
+    # in this model the two outputs depend on (mu_r, w) in different proportions
+    assert "identified" in calibrated.identifiability
+    assert np.isfinite(calibrated.condition_number)
+
+
+def test_fixed_mu_r_routes_find_w(calibrated):
+    f = calibrated.fixed_mu_r
+    assert f["mu_r"] == TRUE[0]
+    assert f["w_gp"] == pytest.approx(TRUE[1], rel=0.15)
+    assert f["w_gp_interval"][0] <= TRUE[1] <= f["w_gp_interval"][1]
+    assert np.isfinite(f["w_power_law"]) and f["w_power_law"] > 0
+
+
+def test_collapses_of_both_conventions_are_reported(calibrated):
+    names = [c["name"] for c in calibrated.collapses]
+    assert names == ["paper groups, fitted", "paper groups, published C1 C2",
+                     "dimensionless set"]
+    for c in calibrated.collapses:
+        assert c["n"] == 40 and np.isfinite(c["cv_rmse_ln_rho_s"])
+
+
+def test_plots_are_pictures(calibrated):
+    import matplotlib.image as mpimg
+
+    assert len(calibrated.plots) == 3
+    for p in calibrated.plots:
+        img = mpimg.imread(p)
+        assert img.shape[0] > 300 and img.shape[1] > 400
+        assert img[..., :3].std() > 0.05  # not a blank canvas
+
+
+def test_a_target_outside_the_data_is_unreachable(dataset, tmp_path):
+    cal = calibrate(data=dataset, target=Target(40.0, 2.0, 290.0, 3.5), n_draws=0,
+                    plots=False)
+    assert cal.status == "unreachable"
+    assert "rho_s" in cal.message or "tan_alpha_s" in cal.message
+    (m0, m1), (w0, w1) = cal.box
+    tol = 1 + 1e-9  # nearest reachable: inside the data's box (to rounding)
+    assert m0 / tol <= cal.mu_r <= m1 * tol and w0 / tol <= cal.w_jkr <= w1 * tol
+
+
+def test_the_record_is_json(calibrated):
+    from calibration.solve import to_json
+
+    d = json.loads(to_json(calibrated))
+    assert d["material"] == "Powderium" and d["status"] == "ok"
+    assert set(d["target"]) >= {"alpha_s_deg", "rho_s"}
+
+
+def test_cli_on_a_users_file(dataset, tmp_path, capsys):
+    t = target_at(*TRUE)
+    code = pidim_main(["calibrate", "--data", str(dataset), "--alpha-s", f"{t.alpha_s_deg}",
+                       "--rho-s", f"{t.rho_s}", "--alpha-s-pm", "1", "--rho-s-pm", "5",
+                       "--draws", "50", "--out", str(tmp_path), "--json"])
+    assert code == 0
+    rec = json.loads(capsys.readouterr().out)
+    assert rec["mu_r"] == pytest.approx(TRUE[0], rel=0.2)
+
+
+@pytest.mark.parametrize("content, message", [
+    ("a,b\n1,2\n", "missing columns"),
+    ("", "not a readable CSV"),
+    (None, "no such dataset file"),
+])
+def test_cli_bad_data_file_is_one_line(tmp_path, capsys, content, message):
+    path = tmp_path / "bad.csv"
+    if content is not None:
+        path.write_text(content)
+    code = pidim_main(["calibrate", "--data", str(path), "--alpha-s", "40", "--rho-s", "1300"])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and message in err and err.count("\n") == 0
+
+
+def test_too_few_valid_rows_say_so(tmp_path):
+    path = tmp_path / "few.csv"
+    frame = synthetic(path, n=10)
+    frame.loc[frame["scene"] == "repose", "status"] = "column"
+    write_dataset(frame, path)
+    with pytest.raises(CalibrationError, match="no fidelity level has 6 valid rows"):
+        load(data=path)
+    with pytest.raises(CalibrationError, match="0 valid repose rows"):
+        load(data=path, fidelity="quick")
+    with pytest.raises(CalibrationError):
+        load(data=path)
+
+
+def test_cli_target_errors(dataset, capsys):
+    assert pidim_main(["calibrate", "--data", str(dataset), "--alpha-s", "40"]) == 2
+    assert "give both --alpha-s and --rho-s" in capsys.readouterr().err
+    assert pidim_main(["calibrate", "--data", str(dataset), "--alpha-s", "95", "--rho-s",
+                       "1300"]) == 2
+    assert "alpha-s" in capsys.readouterr().err
