@@ -11,7 +11,13 @@ Dimensional analysis (Buckingham Π) on top of pint and sympy:
   of any product of powers;
 * :func:`check_complete` / :func:`change_basis` -- completeness and basis change;
 * :class:`PiGroup` -- exponents, sympy expression, LaTeX, ``evaluate`` on data;
-* :mod:`pidim.paper` -- the (dimensional) groups of Girnth et al. (2024).
+* :mod:`pidim.paper` -- the (dimensional) groups of Girnth et al. (2024);
+* :mod:`pidim.surrogates` -- :class:`PowerLaw`, :class:`GPSurrogate` (log space,
+  scikit-learn estimators), :class:`PiSurrogate` on data frames,
+  :func:`collapse_quality`;
+* :mod:`pidim.inverse` -- parameters from measurements with fitted surrogates:
+  closed form (:func:`solve_power_law`), :func:`solve_inverse`, Monte Carlo
+  intervals, coverage, :func:`identifiability`, :func:`confidence_region`.
 
 All units live in one pint registry, :data:`ureg`, which is also pint's
 application registry.
@@ -41,6 +47,32 @@ ureg = _ureg
 
 __version__ = "0.1.0"
 
+# The surrogate and inverse layers need scikit-learn and scipy.optimize, which take
+# seconds to import; they load on first use (PEP 562) so ``import pidim`` and the CLI
+# stay fast.
+_LAZY = {
+    **dict.fromkeys(["PowerLaw", "GPSurrogate", "PiSurrogate", "CollapseQuality",
+                     "collapse_quality", "predict_interval"], "surrogates"),
+    **dict.fromkeys(["Measurement", "InverseProblem", "InverseResult", "invert_power_law",
+                     "solve_power_law", "solve_inverse", "Identifiability", "identifiability",
+                     "ConfidenceRegion", "confidence_region", "plot_confidence_region"],
+                    "inverse"),
+}
+
+
+def __getattr__(name):
+    import importlib
+
+    if name in ("surrogates", "inverse"):
+        return importlib.import_module(f".{name}", __name__)
+    if name in _LAZY:
+        return getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_LAZY) | {"surrogates", "inverse"})
+
 __all__ = [
     "ureg",
     "Variable",
@@ -67,6 +99,23 @@ __all__ = [
     "paper_groups",
     "consistent_groups",
     "paper_report",
+    "PowerLaw",
+    "GPSurrogate",
+    "PiSurrogate",
+    "CollapseQuality",
+    "collapse_quality",
+    "predict_interval",
+    "Measurement",
+    "InverseProblem",
+    "InverseResult",
+    "invert_power_law",
+    "solve_power_law",
+    "solve_inverse",
+    "Identifiability",
+    "identifiability",
+    "ConfidenceRegion",
+    "confidence_region",
+    "plot_confidence_region",
     "PidimError",
     "VariableError",
     "DimensionError",
