@@ -168,18 +168,34 @@ class RunSpec:
 def sweep_runs(material, scenes, points, fidelity="quick", fixed=None, seeds=(0,),
                replicate=0, replicate_seeds=(1, 2)):
     """The runs of a sweep: every scene at every design point, each with ``seeds``; the
-    first ``replicate`` points also with ``replicate_seeds`` (to measure the seed spread).
-    ``fixed`` holds settings applied to every run after the fidelity level's."""
+    ``replicate`` points nearest the design's centre also with ``replicate_seeds`` (to
+    measure the seed spread where it matters most). ``fixed`` holds settings applied to
+    every run after the fidelity level's. The runs come ordered by seed round, so that a
+    sweep stopped early covers the whole design once before it repeats any point."""
+    extra = set(central(points, replicate)) if replicate else set()
+    rounds = [(s, range(len(points))) for s in dict.fromkeys(seeds)]
+    rounds += [(s, sorted(extra)) for s in dict.fromkeys(replicate_seeds) if s not in seeds]
     runs = []
-    for i, point in enumerate(points):
-        point_seeds = tuple(seeds) + (tuple(replicate_seeds) if i < replicate else ())
-        for scene, seed in product(scenes, dict.fromkeys(point_seeds)):
-            settings = fidelity_settings(fidelity, scene)
-            settings.update(fixed or {})
-            settings.update(point)
-            settings["seed"] = int(seed)
-            runs.append(RunSpec(scene, material, settings, fidelity))
+    for seed, indices in rounds:
+        for i in indices:
+            for scene in scenes:
+                settings = fidelity_settings(fidelity, scene)
+                settings.update(fixed or {})
+                settings.update(points[i])
+                settings["seed"] = int(seed)
+                runs.append(RunSpec(scene, material, settings, fidelity))
     return runs
+
+
+def central(points, n):
+    """Indices of the ``n`` points nearest the centre of the design, measured in ranks per
+    axis (so log and linear axes count alike)."""
+    if not points or n <= 0:
+        return []
+    names = sorted(points[0])
+    ranks = np.column_stack([np.argsort(np.argsort([p[k] for p in points])) for k in names])
+    ranks = ranks / max(len(points) - 1, 1) - 0.5
+    return [int(i) for i in np.argsort((ranks ** 2).sum(axis=1), kind="stable")[:n]]
 
 
 def run_one(spec, runs_dir):

@@ -42,7 +42,8 @@ def add_sweep_parser(sub):
     s.add_argument("--seeds", default="0", help="comma-separated seeds of every point "
                                                 "(default: 0)")
     s.add_argument("--replicate", type=int, default=0, metavar="N",
-                   help="the first N points also run with --replicate-seeds (seed spread)")
+                   help="the N points nearest the design's centre also run with "
+                        "--replicate-seeds (seed spread)")
     s.add_argument("--replicate-seeds", default="1,2", help="(default: %(default)s)")
     s.add_argument("--out", required=True, help="dataset CSV (run folders go beside it, in "
                                                 "<out>.runs/)")

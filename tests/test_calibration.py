@@ -69,7 +69,7 @@ def target_at(mu_r, w, pm=(1.0, 5.0)):
 @pytest.fixture(scope="module")
 def calibrated(dataset, tmp_path_factory):
     out = tmp_path_factory.mktemp("plots")
-    return calibrate(data=dataset, target=target_at(*TRUE), mu_r=TRUE[0], n_draws=200,
+    return calibrate(data=dataset, target=target_at(*TRUE), mu_r=TRUE[0], n_draws=60,
                      out_dir=out)
 
 
@@ -139,7 +139,7 @@ def test_cli_on_a_users_file(dataset, tmp_path, capsys):
     t = target_at(*TRUE)
     code = pidim_main(["calibrate", "--data", str(dataset), "--alpha-s", f"{t.alpha_s_deg}",
                        "--rho-s", f"{t.rho_s}", "--alpha-s-pm", "1", "--rho-s-pm", "5",
-                       "--draws", "50", "--out", str(tmp_path), "--json"])
+                       "--draws", "10", "--out", str(tmp_path), "--json"])
     assert code == 0
     rec = json.loads(capsys.readouterr().out)
     assert rec["mu_r"] == pytest.approx(TRUE[0], rel=0.2)

@@ -582,8 +582,8 @@ class Scene:
         from tqdm import tqdm
 
         bar = tqdm(total=round(self.estimate_end_time(state), 6), unit="s(sim)",
-                   bar_format="{l_bar}{bar}| {n:.4f}/{total:.4f} s sim [{elapsed}<{remaining}]"
-                              " {postfix}", dynamic_ncols=True)
+                   bar_format="{l_bar}{bar}| {n:.4f}/~{total:.4f} s sim (end estimated) "
+                              "[{elapsed}<{remaining}] {postfix}", dynamic_ncols=True)
         self._update_bar(bar, sim, state)
         return bar
 
