@@ -63,6 +63,10 @@ def _vector(value, name, unit):
 class Simulation:
     """A DEM simulation of spheres.
 
+    Every input is validated here (and particles again in :meth:`add`): finite numbers,
+    ranges, shapes, material ids; a failure raises :class:`DemInputError` naming the
+    parameter, so that a bad input is never reported later as an instability.
+
     Parameters
     ----------
     particles : Particles
@@ -96,9 +100,6 @@ class Simulation:
         particles coincident or overlapping by more than ``max_overlap`` of the smaller
         radius. :meth:`load` skips it (a checkpoint holds the engine's own state).
 
-    Every input is validated here (and particles again in :meth:`add`): finite numbers,
-    ranges, shapes, material ids; a failure raises :class:`DemInputError` naming the
-    parameter, so that a bad input is never reported later as an instability.
     """
 
     def __init__(self, particles, materials, dt, domain, walls=(), model=None,
