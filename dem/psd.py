@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy import stats
+from scipy.special import ndtr, ndtri
 
 from .errors import DemInputError
 
@@ -38,15 +39,22 @@ class LogNormalPSD:
     def _dist(self):
         return stats.lognorm(s=math.log(self.gsd), scale=self.median)
 
+    def _cdf(self, d):
+        """CDF of the untruncated log-normal at ``d`` [m]: the expression of
+        ``scipy.stats.lognorm.cdf``, without building a distribution object per call (that
+        cost 6 ms a feed, a tenth of a quick heap's wall time)."""
+        return ndtr(np.log(np.asarray(d, float) / self.median) / math.log(self.gsd))
+
     def _bounds(self):
-        d = self._dist
-        return d.cdf(self.d_min), d.cdf(self.d_max)
+        return self._cdf(self.d_min), self._cdf(self.d_max)
 
     def sample(self, n, rng):
-        """``n`` diameters [m] drawn by inverse transform of the truncated CDF."""
+        """``n`` diameters [m] drawn by inverse transform of the truncated CDF (the
+        expression of ``scipy.stats.lognorm.ppf``, bitwise)."""
         lo, hi = self._bounds()
         u = rng.uniform(lo, hi, size=n)
-        return np.clip(self._dist.ppf(u), self.d_min, self.d_max)
+        d = np.exp(math.log(self.gsd) * ndtri(u)) * self.median
+        return np.clip(d, self.d_min, self.d_max)
 
     def pdf(self, d):
         """Number density [1/m] of the truncated distribution at diameters ``d`` [m]."""
