@@ -22,6 +22,9 @@ GENERATED = Path(__file__).resolve().parent.parent / "datasets" / "generated"
 #: fewest valid rows per scene a surrogate is fitted to
 MIN_ROWS = 6
 
+#: fewest valid rows per scene of a finer level that a two-level surrogate corrects with
+MIN_FINE_ROWS = 3
+
 #: the constants a calibration takes from the dataset, each single-valued
 CONSTANTS = ("mu_s", "c_res", "e_sim", "rho", "a_ref", "nu")
 
@@ -66,29 +69,49 @@ class CalibrationData:
 
     Attributes:
         material: powder name.
-        fidelity: the level used (``quick``, ``half``, ...).
+        fidelity: the level the calibration predicts at (``quick``, ``half``, ...).
         rows: every row read (all statuses, all fidelities).
         sources: the files read.
+        cheap: a cheaper level whose many rows a two-level surrogate
+            (:class:`pidim.TwoFidelity`) corrects with the few rows of ``fidelity``, or
+            None for one level.
     """
 
     material: str
     fidelity: str
     rows: pd.DataFrame
     sources: list = field(default_factory=list)
+    cheap: str = None
+
+    def valid(self, level):
+        r = self.rows
+        return r[(r["status"] == "ok") & (r["fidelity"] == level)]
 
     @property
     def used(self):
-        """Valid rows at the chosen fidelity."""
+        """Valid rows at the chosen fidelity (and at the cheap level, for two levels)."""
+        levels = [self.fidelity] + ([self.cheap] if self.cheap else [])
         r = self.rows
-        return r[(r["status"] == "ok") & (r["fidelity"] == self.fidelity)]
+        return r[(r["status"] == "ok") & r["fidelity"].isin(levels)]
 
-    def scene(self, name):
-        """Valid rows of one scene (``repose`` or ``bulk-density``)."""
-        u = self.used
+    @property
+    def base(self):
+        """The level with the most rows: the cheap one when there are two."""
+        return self.cheap or self.fidelity
+
+    def scene(self, name, level=None):
+        """Valid rows of one scene (``repose`` or ``bulk-density``) at ``level`` (default:
+        every level used)."""
+        u = self.used if level is None else self.valid(level)
         return u[u["scene"] == name]
+
+    def level_of(self, frame):
+        """0 for rows of the cheap level, 1 for the calibrated one (two-level surrogates)."""
+        return (frame["fidelity"] == self.fidelity).astype(float).to_numpy()
 
     @property
     def repose(self):
+        """Valid repose rows of every level used, with ``tan_alpha_s``."""
         out = self.scene("repose").copy()
         out["tan_alpha_s"] = np.tan(np.radians(out["alpha_s_deg"]))
         return out[out["tan_alpha_s"] > 0]
@@ -111,15 +134,18 @@ class CalibrationData:
         return out
 
     def pairs(self):
-        """Repose and cup rows of the same design point and seed side by side: the table of
-        (mu_r, w_jkr, tan_alpha_s, rho_s) on which the Π groups are evaluated."""
-        a = self.repose[["point", "mu_r", "w_jkr", "tan_alpha_s", "alpha_s_deg"]]
-        b = self.cup[["point", "rho_s", "mu_s", "c_res", "e_sim", "rho", "a_ref"]]
+        """Repose and cup rows of the same design point and seed side by side, at the base
+        level: the table of (mu_r, w_jkr, tan_alpha_s, rho_s) on which the Π groups are
+        evaluated."""
+        rep = self.repose[self.repose["fidelity"] == self.base]
+        a = rep[["point", "mu_r", "w_jkr", "tan_alpha_s", "alpha_s_deg"]]
+        b = self.scene("bulk-density", self.base)[["point", "rho_s", "mu_s", "c_res", "e_sim",
+                                                   "rho", "a_ref"]]
         return a.merge(b, on="point", how="inner")
 
     def box(self):
-        """The (mu_r, w_jkr) box the valid rows of both scenes cover."""
-        u = pd.concat([self.repose, self.cup])
+        """The (mu_r, w_jkr) box the valid base-level rows of both scenes cover."""
+        u = pd.concat([self.scene("repose", self.base), self.scene("bulk-density", self.base)])
         return ((float(u["mu_r"].min()), float(u["mu_r"].max())),
                 (float(u["w_jkr"].min()), float(u["w_jkr"].max())))
 
@@ -173,10 +199,11 @@ def load(material=None, data=None, fidelity=None):
         raise CalibrationError(f"no rows of {material} in {', '.join(map(str, files))} "
                                f"(materials there: {', '.join(materials)})")
     rows = rows.drop_duplicates("key", keep="last")
-    fidelity = fidelity or _finest(rows)
-    cd = CalibrationData(material, fidelity, rows.reset_index(drop=True), [str(f) for f in files])
+    fidelity, cheap = (fidelity, None) if fidelity else _levels(rows)
+    cd = CalibrationData(material, fidelity, rows.reset_index(drop=True), [str(f) for f in files],
+                         cheap)
     for scene in ("repose", "bulk-density"):
-        n = len(cd.repose if scene == "repose" else cd.cup)
+        n = len(cd.scene(scene, cd.base))
         if n < MIN_ROWS:
             raise CalibrationError(
                 f"{material} has {n} valid {scene} rows at fidelity {fidelity!r} (of "
@@ -185,15 +212,24 @@ def load(material=None, data=None, fidelity=None):
     return cd
 
 
-def _finest(rows):
+def _levels(rows):
+    """``(fidelity, cheap)``: the finest level with :data:`MIN_ROWS` valid rows of each
+    scene; or, when a finer level has at least :data:`MIN_FINE_ROWS` of each, that level
+    corrected from the former (two levels)."""
     ok = rows[rows["status"] == "ok"]
-    levels = []
+    full, fine = [], []
     for level, g in ok.groupby("fidelity"):
         n = g.groupby("scene").size()
-        if all(n.get(s, 0) >= MIN_ROWS for s in ("repose", "bulk-density")):
-            levels.append((float(g["size_ratio"].median()), level))
-    if not levels:
+        least = min(n.get(s, 0) for s in ("repose", "bulk-density"))
+        ratio = float(g["size_ratio"].median())
+        if least >= MIN_ROWS:
+            full.append((ratio, level))
+        if least >= MIN_FINE_ROWS:
+            fine.append((ratio, level))
+    if not full:
         raise CalibrationError(f"no fidelity level has {MIN_ROWS} valid rows of each scene yet "
                                f"(rows per level and scene: "
                                f"{ok.groupby(['fidelity', 'scene']).size().to_dict()})")
-    return max(levels)[1]
+    base = max(full)
+    finer = [f for f in fine if f[0] > base[0]]
+    return (max(finer)[1], base[1]) if finer else (base[1], None)

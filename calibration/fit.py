@@ -24,20 +24,25 @@ from dataclasses import dataclass
 import numpy as np
 from sklearn.model_selection import KFold
 
-from pidim import GPSurrogate, PowerLaw, consistent_groups, paper_groups
+from pidim import (GPSurrogate, PowerLaw, TwoFidelity, consistent_groups, holdout_error,
+                   paper_groups)
 from pidim.paper import C1, C2
 
 
 @dataclass
 class Surrogates:
-    """The fitted GPs and their cross-validated quality (log-space RMSE)."""
+    """The fitted surrogates and their quality (log-space RMSE: 5-fold cross-validated for
+    one level; leave-one-out over the finer level's rows for two, where ``*_cheap_only``
+    is the same error of the cheap level alone)."""
 
-    alpha: GPSurrogate
-    rho: GPSurrogate
+    alpha: object
+    rho: object
     alpha_cv_rmse_log: float
     rho_cv_rmse_log: float
     n_alpha: int
     n_rho: int
+    alpha_cheap_only: float = float("nan")
+    rho_cheap_only: float = float("nan")
 
 
 def _xy(frame, output):
@@ -63,11 +68,25 @@ def _cv_rmse_log(frame, output, folds=5, random_state=0):
 
 
 def fit_surrogates(cd, random_state=0):
-    """Fit both GPs on the valid rows of ``cd`` (:class:`calibration.data.CalibrationData`)."""
+    """Fit both surrogates on the valid rows of ``cd``
+    (:class:`calibration.data.CalibrationData`): GPs for one level, :class:`pidim.TwoFidelity`
+    when ``cd.cheap`` is set."""
     rep, cup = cd.repose, cd.cup
-    return Surrogates(fit_gp(rep, "tan_alpha_s", random_state), fit_gp(cup, "rho_s", random_state),
-                      _cv_rmse_log(rep, "tan_alpha_s"), _cv_rmse_log(cup, "rho_s"),
-                      len(rep), len(cup))
+    if cd.cheap is None:
+        return Surrogates(fit_gp(rep, "tan_alpha_s", random_state),
+                          fit_gp(cup, "rho_s", random_state),
+                          _cv_rmse_log(rep, "tan_alpha_s"), _cv_rmse_log(cup, "rho_s"),
+                          len(rep), len(cup))
+    out = []
+    for frame, col in ((rep, "tan_alpha_s"), (cup, "rho_s")):
+        X = np.column_stack([frame[["mu_r", "w_jkr"]].to_numpy(float), cd.level_of(frame)])
+        y = frame[col].to_numpy(float)
+        model = TwoFidelity(GPSurrogate(n_restarts_optimizer=2, random_state=random_state),
+                            random_state=random_state)
+        two, cheap_only = holdout_error(model, X, y)
+        out.append((model.fit(X, y), _rms([two]), _rms([cheap_only])))
+    (a, ae, ac), (r, re, rc) = out
+    return Surrogates(a, r, ae, re, len(rep), len(cup), ac, rc)
 
 
 # ----------------------------------------------------------------------------- collapses

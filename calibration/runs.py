@@ -26,7 +26,7 @@ KNOBS = {"scale": "scale", "coarse_graining": "coarse_graining", "e_scale": "e_s
 
 def run_settings(cd, scene):
     """The scene settings of the dataset's fidelity, knobs taken from its rows."""
-    rows = cd.scene(scene)
+    rows = cd.scene(scene, cd.fidelity)
     if cd.fidelity not in FIDELITY:
         raise CalibrationError(f"fidelity {cd.fidelity!r} of the data is not one of dem's "
                                f"levels ({', '.join(FIDELITY)}): cannot rerun it")

@@ -31,6 +31,7 @@ class Calibration:
 
     material: str
     fidelity: str
+    cheap: str
     target: Target
     status: str
     message: str
@@ -67,7 +68,10 @@ class Calibration:
         """The readable report."""
         t = self.target
         ci = f"{self.target.confidence:.0%}"
-        lines = [f"Calibration of {self.material}: fidelity {self.fidelity!r}, "
+        level = (f"fidelity {self.fidelity!r}" if not self.cheap else
+                 f"fidelity {self.fidelity!r} (two levels: the {self.cheap!r} rows corrected by "
+                 f"the {self.fidelity!r} ones)")
+        lines = [f"Calibration of {self.material}: {level}, "
                  f"rolling {self.models['rolling']}, cohesion {self.models['cohesion']} "
                  f"(values belong to this engine and these sub-models)",
                  f"  data: {self.rows['repose']} repose + {self.rows['bulk-density']} cup rows "
@@ -102,8 +106,14 @@ class Calibration:
                 lines.append(f"  {c['name']:<32}{c['law']:<52}{c['r2_log']:>8.3f}"
                              f"{c['cv_rmse_ln_rho_s']:>18.3f}")
         q = self.surrogate_quality
-        lines += ["", f"  surrogates (GP, 5-fold CV RMSE in log space): tan alpha_s "
-                      f"{q['alpha_cv_rmse_log']:.3f}, rho_s {q['rho_cv_rmse_log']:.3f}"]
+        if not self.cheap:
+            lines += ["", f"  surrogates (GP, 5-fold CV RMSE in log space): tan alpha_s "
+                          f"{q['alpha_cv_rmse_log']:.3f}, rho_s {q['rho_cv_rmse_log']:.3f}"]
+        else:
+            lines += ["", f"  surrogates (two-level, leave-one-out RMSE in log space over the "
+                          f"{self.fidelity!r} rows): tan alpha_s {q['alpha_cv_rmse_log']:.3f} "
+                          f"(the {self.cheap!r} level alone: {q['alpha_cheap_only']:.3f}), "
+                          f"rho_s {q['rho_cv_rmse_log']:.3f} ({q['rho_cheap_only']:.3f})"]
         if self.verify:
             v = self.verify
             lines += ["", "  verify (DEM at the estimate, same fidelity): "
@@ -215,9 +225,10 @@ def calibrate(material=None, data=None, target=None, mu_r=None, fidelity=None, n
         fixed = dict(mu_r=mu_r, w_gp=float(r1.estimate[0]), w_gp_interval=tuple(map(float, iv)),
                      gp_status=r1.status, gp_message=r1.message, w_power_law=w_pl,
                      power_law_status=pl_status)
-    counts = cd.rows[cd.rows["fidelity"] == cd.fidelity]
+    counts = cd.rows[cd.rows["fidelity"].isin([cd.fidelity, cd.cheap])]
     cal = Calibration(
-        material=cd.material, fidelity=cd.fidelity, target=target, status=res.status,
+        material=cd.material, fidelity=cd.fidelity, cheap=cd.cheap, target=target,
+        status=res.status,
         message=res.message, mu_r=float(res.estimate[0]), w_jkr=float(res.estimate[1]),
         mu_r_interval=tuple(map(float, interval[0])), w_jkr_interval=tuple(map(float, interval[1])),
         alpha_s_pred=a, alpha_s_pred_pm=apm, rho_s_pred=r, rho_s_pred_pm=rpm,
@@ -226,7 +237,9 @@ def calibrate(material=None, data=None, target=None, mu_r=None, fidelity=None, n
         collapses=[dict(name=c.name, law=c.law, r2_log=c.r2_log,
                         cv_rmse_ln_rho_s=c.cv_rmse_ln_rho_s, n=c.n) for c in coll],
         surrogate_quality=dict(alpha_cv_rmse_log=sur.alpha_cv_rmse_log,
-                               rho_cv_rmse_log=sur.rho_cv_rmse_log),
+                               rho_cv_rmse_log=sur.rho_cv_rmse_log,
+                               alpha_cheap_only=sur.alpha_cheap_only,
+                               rho_cheap_only=sur.rho_cheap_only),
         rows={"repose": sur.n_alpha, "bulk-density": sur.n_rho, "total": len(counts)},
         models=cd.models(), box=box, wall_s=0.0, sources=cd.sources,
         internals=dict(data=cd, surrogates=sur, problem=problem, result=res))

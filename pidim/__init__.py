@@ -57,13 +57,14 @@ _LAZY = {
                      "solve_power_law", "solve_inverse", "Identifiability", "identifiability",
                      "ConfidenceRegion", "confidence_region", "plot_confidence_region"],
                     "inverse"),
+    **dict.fromkeys(["TwoFidelity", "holdout_error"], "multifidelity"),
 }
 
 
 def __getattr__(name):
     import importlib
 
-    if name in ("surrogates", "inverse"):
+    if name in ("surrogates", "inverse", "multifidelity"):
         return importlib.import_module(f".{name}", __name__)
     if name in _LAZY:
         return getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
@@ -71,7 +72,7 @@ def __getattr__(name):
 
 
 def __dir__():
-    return sorted(set(globals()) | set(_LAZY) | {"surrogates", "inverse"})
+    return sorted(set(globals()) | set(_LAZY) | {"surrogates", "inverse", "multifidelity"})
 
 __all__ = [
     "ureg",
@@ -116,6 +117,8 @@ __all__ = [
     "ConfidenceRegion",
     "confidence_region",
     "plot_confidence_region",
+    "TwoFidelity",
+    "holdout_error",
     "PidimError",
     "VariableError",
     "DimensionError",

@@ -178,3 +178,27 @@ def test_cli_target_errors(dataset, capsys):
     assert pidim_main(["calibrate", "--data", str(dataset), "--alpha-s", "95", "--rho-s",
                        "1300"]) == 2
     assert "alpha-s" in capsys.readouterr().err
+
+
+def test_two_levels_calibrate_at_the_finer_one(tmp_path):
+    """Many quick rows and five half-size rows whose angle is 4 deg higher and density 3 %
+    higher: the calibration predicts at the half level and finds its true parameters."""
+    path = tmp_path / "two.csv"
+    quick = synthetic(path, n=30)
+    half = synthetic(tmp_path / "h.csv", n=5, seed=3, noise=(0.2, 0.002))
+    half["fidelity"] = "half"
+    half["size_ratio"] = np.where(half["scene"] == "repose", 28.0, 27.0)
+    half["key"] = "h" + half["key"]
+    half["point"] = "h" + half["point"]
+    rep = half["scene"] == "repose"
+    half.loc[rep, "alpha_s_deg"] += 4.0
+    half.loc[~rep, "rho_s"] *= 1.03
+    write_dataset(pd.concat([quick, half]), path)
+    t = Target(float(alpha_of(*TRUE)) + 4.0, 1.0, float(rho_of(*TRUE)) * 1.03, 5.0)
+    cal = calibrate(data=path, target=t, n_draws=0, plots=False)
+    assert (cal.fidelity, cal.cheap) == ("half", "quick")
+    assert cal.w_jkr == pytest.approx(TRUE[1], rel=0.25)
+    assert cal.mu_r == pytest.approx(TRUE[0], rel=0.25)
+    q = cal.surrogate_quality
+    assert q["rho_cv_rmse_log"] < q["rho_cheap_only"]  # the correction earns its keep
+    assert "two levels" in cal.table()
