@@ -94,21 +94,28 @@ def run(args, out=None):
             target = _target(args, name if not args.data or name else None)
             folder = Path(args.out or f"calibration-{name or 'data'}")
 
-            def once(plots=not args.no_plots):
-                return calibrate(name, args.data, target, args.mu_r, args.fidelity,
+            def once(extra=(), plots=not args.no_plots):
+                data = list(args.data or []) + list(extra) or None
+                return calibrate(name, data, target, args.mu_r, args.fidelity,
                                  args.draws, folder, plots)
 
             if args.adaptive:
                 from .runs import adaptive
 
                 cal = once(plots=False)
-                cal, _ = adaptive(once, cal.internals["data"], args.budget, args.workers)
+                cal, _ = adaptive(lambda extra: once(extra), cal.internals["data"], args.budget,
+                                  args.workers)
             else:
                 cal = once()
             if args.verify:
                 from .runs import verify
 
                 cal.verify = verify(cal, folder, workers=args.workers)
+            if cal.adaptive:
+                a = cal.adaptive
+                print(f"adaptive: {a['runs']} DEM runs of a budget of {a['budget']}, "
+                      f"{'converged' if a['converged'] else 'not converged'}; new rows in "
+                      f"{a['dataset']}", file=out)
         except CalibrationError as exc:
             if len(names) == 1:
                 raise

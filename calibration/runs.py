@@ -97,22 +97,30 @@ def converged(cal, fraction=0.5):
 
 
 def adaptive(calibrate_fn, cd, budget, workers=None, serial=False, progress=True,
-             fraction=0.5):
+             fraction=0.5, out=None):
     """Alternate calibration and DEM runs until :func:`converged` or ``budget`` runs (two
-    per point) are spent. The new rows go to ``datasets/generated/<material>-<fidelity>-
-    adaptive.csv``, which later calibrations read with the rest. ``calibrate_fn()`` returns a
-    fresh :class:`calibration.solve.Calibration`. Returns ``(calibration, log)``."""
+    per point) are spent.
+
+    The new rows go to ``out`` (default ``datasets/generated/<material>-<fidelity>-
+    adaptive.csv``, which later calibrations of the shipped data read with the rest).
+    ``calibrate_fn(extra)`` returns a fresh :class:`calibration.solve.Calibration` on the
+    data plus the files in ``extra``. Returns ``(calibration, log)``; the calibration's
+    ``adaptive`` record gives the runs used and whether it converged."""
     from .data import GENERATED
 
-    out = GENERATED / f"{cd.material.lower()}-{cd.fidelity}-adaptive.csv"
+    out = Path(out) if out else GENERATED / f"{cd.material.lower()}-{cd.fidelity}-adaptive.csv"
+
+    def extra():
+        return [out] if out.exists() else []
+
     log, used = [], 0
-    cal = calibrate_fn()
+    cal = calibrate_fn(extra())
     while not converged(cal, fraction) and used + 2 <= budget:
         mu_r, w, score = next_point(cal)
         sweep = Sweep(specs_at(cal.internals["data"], mu_r, w), out)
         sweep.run(workers=workers, serial=serial, progress=progress)
         used += 2
-        cal = calibrate_fn()
+        cal = calibrate_fn(extra())
         log.append(dict(mu_r=mu_r, w_jkr=w, score=score, runs=used, estimate_mu_r=cal.mu_r,
                         estimate_w_jkr=cal.w_jkr, alpha_s_pred=cal.alpha_s_pred,
                         rho_s_pred=cal.rho_s_pred))

@@ -202,3 +202,70 @@ def test_two_levels_calibrate_at_the_finer_one(tmp_path):
     q = cal.surrogate_quality
     assert q["rho_cv_rmse_log"] < q["rho_cheap_only"]  # the correction earns its keep
     assert "two levels" in cal.table()
+
+
+# ------------------------------------------------------------------ verify and adaptive
+def fake_run_one(spec, runs_dir):
+    """Stands in for a DEM run: the row a run would give, outputs from the known model."""
+    from dem.sweep import _material_columns, point_key
+
+    scene = spec.build()
+    row = _material_columns(spec, scene)
+    m, w = spec.settings["mu_r"], spec.settings["w_jkr"]
+    rep = spec.scene == "repose"
+    row.update(alpha_s_deg=float(alpha_of(m, w)) if rep else np.nan, alpha_s_sd_deg=1.0,
+               rho_s=np.nan if rep else float(rho_of(m, w)), rho_s_sd=5.0, status="ok",
+               status_reason="", particles=1, particle_steps=1, wall_s=0.01,
+               engine_version="fake", key=scene.key())
+    row["point"] = point_key(row)
+    return row
+
+
+@pytest.fixture
+def alsi_like(tmp_path):
+    """The synthetic rows under a shipped powder's name, so that its scenes can be built."""
+    path = tmp_path / "alsi10mg-quick.csv"
+    synthetic(path, n=12, material="AlSi10Mg")
+    return path
+
+
+def test_verify_runs_both_scenes_at_the_estimate(alsi_like, tmp_path, monkeypatch):
+    import dem.sweep
+    from calibration.runs import verify
+
+    monkeypatch.setattr(dem.sweep, "run_one", fake_run_one)
+    cal = calibrate(data=alsi_like, target=target_at(*TRUE, pm=(2.0, 15.0)), n_draws=0,
+                    plots=False)
+    v = verify(cal, tmp_path / "v", serial=True, progress=False)
+    assert v["repose_status"] == v["cup_status"] == "ok"
+    assert v["alpha_s_deg"] == pytest.approx(float(alpha_of(cal.mu_r, cal.w_jkr)), rel=1e-5)
+    assert v["rho_s"] == pytest.approx(float(rho_of(cal.mu_r, cal.w_jkr)), rel=1e-5)
+    assert abs(v["rho_s"] - cal.target.rho_s) < cal.target.rho_s_pm
+
+
+def test_adaptive_adds_runs_until_it_converges_or_the_budget_ends(tmp_path, monkeypatch):
+    """Seven initial points and tight targets: the loop spends its budget, each run where
+    the surrogates are least sure, and the estimate moves towards the truth."""
+    import dem.sweep
+    from calibration.runs import adaptive
+
+    monkeypatch.setattr(dem.sweep, "run_one", fake_run_one)
+    start = tmp_path / "alsi10mg-quick.csv"
+    synthetic(start, n=7, material="AlSi10Mg")
+    target = target_at(*TRUE, pm=(0.6, 5.0))
+    out = tmp_path / "adaptive.csv"
+
+    def fn(extra):
+        return calibrate(data=[start, *extra], target=target, n_draws=15, plots=False)
+
+    first = fn([])
+    cal, log = adaptive(fn, first.internals["data"], budget=8, serial=True, progress=False,
+                        out=out)
+    a = cal.adaptive
+    assert a["runs"] == 2 * len(log) == 8 and not a["converged"]
+    assert len(pd.read_csv(out)) == 8 and pd.read_csv(out)["key"].is_unique
+
+    def miss(c):
+        return abs(math.log(c.w_jkr / TRUE[1])) + abs(math.log(c.mu_r / TRUE[0]))
+
+    assert miss(cal) < miss(first)
