@@ -92,12 +92,11 @@ def test_pidim_cli_bad_input_is_one_line(capsys, argv, culprit):
     assert err.startswith("pidim: error:")
 
 
+# through the real entry point (each case also runs in-process above; a subprocess costs the
+# interpreter's start, so two are enough to show that nothing escapes as a traceback)
 @pytest.mark.parametrize("argv, culprit", [
     (["check", "E**(1/0)", "E=Pa"], "division by zero"),
-    (["check", DEEP, "E=Pa"], "too long"),
-    (["check", LONG, "E=Pa"], "too long"),
     (["check", NESTED, "E=Pa"], "nests parentheses"),
-    (["groups", *PAPER_ARGS, "--all", "--limit", "0"], "--limit"),
 ])
 def test_pidim_cli_subprocess_has_no_traceback(argv, culprit):
     res = subprocess.run([sys.executable, "-m", "pidim.cli", *argv], capture_output=True,

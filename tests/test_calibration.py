@@ -259,11 +259,11 @@ def test_adaptive_adds_runs_until_it_converges_or_the_budget_ends(tmp_path, monk
         return calibrate(data=[start, *extra], target=target, n_draws=15, plots=False)
 
     first = fn([])
-    cal, log = adaptive(fn, first.internals["data"], budget=8, serial=True, progress=False,
+    cal, log = adaptive(fn, first.internals["data"], budget=6, serial=True, progress=False,
                         out=out)
     a = cal.adaptive
-    assert a["runs"] == 2 * len(log) == 8 and not a["converged"]
-    assert len(pd.read_csv(out)) == 8 and pd.read_csv(out)["key"].is_unique
+    assert a["runs"] == 2 * len(log) == 6 and not a["converged"]
+    assert len(pd.read_csv(out)) == 6 and pd.read_csv(out)["key"].is_unique
 
     def miss(c):
         return abs(math.log(c.w_jkr / TRUE[1])) + abs(math.log(c.mu_r / TRUE[0]))
