@@ -45,13 +45,15 @@ class Target:
     confidence: float = 0.95
 
     def __post_init__(self):
-        checks = (("alpha_s", self.alpha_s_deg, 0.0, 90.0), ("rho_s", self.rho_s, 0.0, math.inf),
-                  ("alpha_s_pm", self.alpha_s_pm, -1e-300, 90.0),
-                  ("rho_s_pm", self.rho_s_pm, -1e-300, math.inf))
-        for name, value, lo, hi in checks:
-            if not (math.isfinite(value) and lo < value < hi):
-                raise CalibrationError(f"--{name.replace('_', '-')} = {value!r} is out of range: "
-                                       f"allowed {max(lo, 0):g} < {name} < {hi:g}")
+        checks = (("alpha-s", self.alpha_s_deg, "0 < alpha-s < 90 [deg]",
+                   0 < self.alpha_s_deg < 90),
+                  ("rho-s", self.rho_s, "rho-s > 0 [kg/m^3]", self.rho_s > 0),
+                  ("alpha-s-pm", self.alpha_s_pm, "0 <= alpha-s-pm < 90 [deg]",
+                   0 <= self.alpha_s_pm < 90),
+                  ("rho-s-pm", self.rho_s_pm, "rho-s-pm >= 0 [kg/m^3]", self.rho_s_pm >= 0))
+        for name, value, allowed, ok in checks:
+            if not (math.isfinite(value) and ok):
+                raise CalibrationError(f"--{name} = {value!r} is out of range: allowed {allowed}")
 
     @classmethod
     def of(cls, material):
