@@ -247,9 +247,10 @@ def build_parser():
     t.add_argument("--force", action="store_true", help="allow f > 1")
     t.set_defaults(func=_timestep)
     _run_parser(sub)
-    from .sweep_cli import add_sweep_parser
+    from .sweep_cli import add_dataset_parser, add_sweep_parser
 
     add_sweep_parser(sub)
+    add_dataset_parser(sub)
     return p
 
 

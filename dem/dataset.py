@@ -203,3 +203,34 @@ def write_dataset(frame, path):
     finally:
         if os.path.exists(tmp):
             os.remove(tmp)
+
+
+def summary(frame, target=None):
+    """A readable summary of a dataset: rows per scene and status, CPU-hours (each run has
+    one core), the seed spread at points run with several seeds, the range of the valid
+    outputs and, given ``target`` (a :class:`dem.powders.Powder`), whether its measured
+    angle of repose and bulk density lie inside that range."""
+    lines = []
+    counts = frame.groupby(["scene", "status"]).size()
+    lines.append(f"{len(frame)} rows, {frame['wall_s'].sum() / 3600:.2f} CPU-hours; "
+                 + ", ".join(f"{s} {st}: {n}" for (s, st), n in counts.items()))
+    ok = frame[frame["status"] == "ok"]
+    for scene, col, unit in (("repose", "alpha_s_deg", "deg"), ("bulk-density", "rho_s",
+                                                                 "kg/m^3")):
+        rows = ok[ok["scene"] == scene]
+        if rows.empty:
+            lines.append(f"  {scene}: no valid rows")
+            continue
+        spread = rows.groupby(["mu_r", "w_jkr"])[col].agg(["std", "count"])
+        spread = spread[spread["count"] > 1]
+        sd = (f"seed sd {spread['std'].mean():.3g} {unit} (mean over {len(spread)} points "
+              f"with {int(spread['count'].max())} seeds)" if len(spread) else
+              "no repeated point yet")
+        text = f"  {scene}: {col} {rows[col].min():.4g} to {rows[col].max():.4g} {unit}; {sd}"
+        if target is not None:
+            m = target.angle_of_repose if scene == "repose" else target.bulk_density
+            inside = rows[col].min() <= m.value <= rows[col].max()
+            text += (f"; target {m.value:g} +- {m.u95:g} "
+                     f"{'inside' if inside else 'OUTSIDE'} the valid range")
+        lines.append(text)
+    return "\n".join(lines)

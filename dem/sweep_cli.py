@@ -60,6 +60,32 @@ def add_sweep_parser(sub):
     return s
 
 
+def add_dataset_parser(sub):
+    d = sub.add_parser("dataset", help="check a sweep dataset and summarise it",
+                       description="Read sweep datasets with the schema check, and print rows "
+                                   "per status, CPU-hours, the seed spread, the range of the "
+                                   "valid outputs and whether the powder's targets lie in it.")
+    d.add_argument("files", nargs="+", help="dataset CSV files")
+    d.set_defaults(func=_dataset)
+    return d
+
+
+def _dataset(args):
+    from .dataset import read_dataset, summary
+    from .powders import load_powders
+
+    powders = load_powders()
+    for f in args.files:
+        t = read_dataset(f)
+        names = sorted(set(t["material"]))
+        for name in names:
+            rows = t[t["material"] == name]
+            for level in sorted(set(rows["fidelity"])):
+                print(f"{f}: {name}, fidelity {level}")
+                print(summary(rows[rows["fidelity"] == level], powders.get(name)))
+    return 0
+
+
 def _ints(text, name):
     from .errors import DemInputError
 

@@ -243,3 +243,20 @@ def test_failed_rows_need_no_outputs(tmp_path):
     t.to_csv(path, index=False)
     assert read_dataset(path)["status"].iloc[0] == "failed"
     assert set(COLUMNS) <= set(read_dataset(path).columns)
+
+
+def test_dataset_summary_and_cli(tmp_path, capsys):
+    from dem.dataset import summary
+    from dem.powders import powder
+
+    t = _table(4)
+    t["mu_r"] = [0.1, 0.2, 0.3, 0.3]  # rows 2 and 3: one point, two seeds
+    t.loc[0, "status"] = "not_full"
+    text = summary(t, powder("AlSi10Mg"))
+    assert "4 rows" in text and "bulk-density not_full: 1" in text
+    assert "rho_s 1301 to 1303 kg/m^3" in text and "target 1330 +- 12 OUTSIDE" in text
+    assert "seed sd 0.707 kg/m^3 (mean over 1 points with 2 seeds)" in text
+    path = tmp_path / "d.csv"
+    write_dataset(t, path)
+    assert main(["dataset", str(path)]) == 0
+    assert "fidelity quick" in capsys.readouterr().out
