@@ -114,7 +114,7 @@ def heap_status(profile, orifice_z, table_z=0.0, reached_orifice=False,
     r2 = r2[np.isfinite(r2)]
     if r2.size and float(np.median(r2)) < min_r2:
         return "irregular", (f"the envelope is no straight flank: median R^2 of the sector "
-                             f"lines {float(np.median(r2)):.2f} < {min_r2:g}")
+                             f"lines {float(np.median(r2)):.3f} < {min_r2:g}")
     return "ok", ""
 
 
