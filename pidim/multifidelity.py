@@ -25,6 +25,7 @@ import warnings
 import numpy as np
 from sklearn.base import BaseEstimator, RegressorMixin, clone
 from sklearn.exceptions import ConvergenceWarning
+from sklearn.utils import metadata_routing
 from sklearn.gaussian_process import GaussianProcessRegressor
 from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
 from sklearn.utils.validation import check_is_fitted, validate_data
@@ -54,6 +55,9 @@ class TwoFidelity(RegressorMixin, BaseEstimator):
         input_range_: the box of the cheap samples (where the model is trusted).
         output_range_: the range of the expensive outputs.
     """
+
+    # return_std is an option of predict, not metadata to route (no set_predict_request)
+    __metadata_request__predict = {"return_std": metadata_routing.UNUSED}
 
     def __init__(self, low=None, fit_rho: bool = True, random_state=None):
         self.low = low
