@@ -87,8 +87,8 @@ def test_the_joint_inverse_finds_the_true_parameters(calibrated):
 
 def test_both_parameters_are_identified_here(calibrated):
     # in this model the two outputs depend on (mu_r, w) in different proportions
-    assert "identified" in calibrated.identifiability
-    assert np.isfinite(calibrated.condition_number)
+    assert calibrated.identifiability == "both parameters identified"
+    assert 1.0 <= calibrated.condition_number < 1e3
 
 
 def test_fixed_mu_r_routes_find_w(calibrated):
