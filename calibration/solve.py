@@ -53,6 +53,10 @@ class Calibration:
     box: tuple
     wall_s: float
     sources: list
+    #: Monte Carlo draws of the intervals, and how many of them no point in the box met
+    draws: dict = field(default_factory=dict)
+    #: remarks on the fit (hyperparameters at a bound), for the reader
+    notes: list = field(default_factory=list)
     plots: list = field(default_factory=list)
     verify: dict = None
     adaptive: dict = None
@@ -83,6 +87,7 @@ class Calibration:
                  f"  {'parameter':<22}{'estimate':>12}{f'{ci} interval (MC)':>30}",
                  f"  {'mu_r [-]':<22}{self.mu_r:>12.4g}{_iv(self.mu_r_interval):>30}",
                  f"  {'w_jkr [J/m^2]':<22}{self.w_jkr:>12.4g}{_iv(self.w_jkr_interval):>30}",
+                 *_draws_line(self.draws, self.status),
                  "",
                  f"  {'quantity':<22}{'target':>18}{'predicted':>18}{'inside':>9}",
                  f"  {'alpha_s [deg]':<22}{_pm(t.alpha_s_deg, t.alpha_s_pm):>18}"
@@ -121,10 +126,39 @@ class Calibration:
                       f"rho_s = {v['rho_s']:.5g} kg/m^3 ({v['cup_status']}); inside the "
                       f"target's +-: alpha {_yes(v['alpha_s_deg'], t.alpha_s_deg, t.alpha_s_pm)}"
                       f", rho {_yes(v['rho_s'], t.rho_s, t.rho_s_pm)}"]
+        for n in self.notes:
+            lines.append(f"  note: {n}")
         for p in self.plots:
             lines.append(f"  plot: {p}")
         lines.append(f"  ({self.wall_s:.1f} s)")
         return "\n".join(lines)
+
+
+def _draws_line(draws, status):
+    """The line under the intervals that says what the Monte Carlo stood on."""
+    if not draws or not draws.get("n"):
+        return []
+    n, lost = draws["n"], draws["unreachable"]
+    if not lost:
+        return [f"  (intervals: {n} Monte Carlo draws over the targets' +- and the "
+                f"surrogates' std, all met inside the data)"]
+    note = (" the estimate is the nearest reachable point, so it may lie outside them"
+            if status == "unreachable" else "")
+    return [f"  (intervals: of the {n - lost} of {n} Monte Carlo draws met inside the data; "
+            f"{lost} were unreachable and left out;{note})"]
+
+
+def _gp_notes(sur):
+    """Remarks on hyperparameters at a lower bound (a fit as wiggly as allowed)."""
+    out = []
+    for name, model in (("tan alpha_s", sur.alpha), ("rho_s", sur.rho)):
+        bad = [b for b in getattr(model, "at_bounds_", []) if "length_scale" in b
+               and "lower" in b]
+        if bad:
+            out.append(f"the {name} GP has {', '.join(bad)} (inputs ln mu_r, ln w_jkr): "
+                       "it bends as sharply as allowed, a sign of too few rows or of seed "
+                       "noise fitted as signal; trust its std less")
+    return out
 
 
 def _iv(iv):
@@ -242,6 +276,9 @@ def calibrate(material=None, data=None, target=None, mu_r=None, fidelity=None, n
                                rho_cheap_only=sur.rho_cheap_only),
         rows={"repose": sur.n_alpha, "bulk-density": sur.n_rho, "total": len(counts)},
         models=cd.models(), box=box, wall_s=0.0, sources=cd.sources,
+        draws=dict(n=int(getattr(res, "n_draws", 0) or 0),
+                   unreachable=int(getattr(res, "n_unreachable_draws", 0) or 0)),
+        notes=_gp_notes(sur),
         internals=dict(data=cd, surrogates=sur, problem=problem, result=res))
     if plots:
         from .plots import write_plots

@@ -30,6 +30,7 @@ extrapolation.
 from __future__ import annotations
 
 import contextlib
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -37,6 +38,7 @@ import numpy as np
 from scipy import stats
 from scipy.linalg import solve_triangular
 from sklearn.base import BaseEstimator, RegressorMixin, clone
+from sklearn.exceptions import ConvergenceWarning
 from sklearn.utils import metadata_routing
 from sklearn.gaussian_process import GaussianProcessRegressor
 from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
@@ -204,6 +206,23 @@ class PowerLaw(RegressorMixin, BaseEstimator):
         return design @ np.r_[self.intercept_, self.coef_], np.sqrt(np.maximum(var, 0.0))
 
 
+def _hyperparameters_at_bounds(kernel, rtol: float = 1e-2) -> list[str]:
+    """The hyperparameters of a fitted kernel within ``rtol`` (in log) of a bound."""
+    out = []
+    for hp in kernel.hyperparameters:
+        if hp.fixed:
+            continue
+        values = np.atleast_1d(kernel.get_params()[hp.name])
+        lo, hi = np.log(np.asarray(hp.bounds, float)).T
+        for i, v in enumerate(np.log(values)):
+            name = hp.name.split("__")[-1] + (f"[{i}]" if len(values) > 1 else "")
+            if v <= lo[min(i, len(lo) - 1)] + rtol:
+                out.append(f"{name} at lower bound")
+            elif v >= hi[min(i, len(hi) - 1)] - rtol:
+                out.append(f"{name} at upper bound")
+    return out
+
+
 # --- Gaussian process --------------------------------------------------------
 
 class GPSurrogate(RegressorMixin, BaseEstimator):
@@ -238,6 +257,13 @@ class GPSurrogate(RegressorMixin, BaseEstimator):
         sigma_log_: standard deviation of ``ln y`` of single samples about the
             mean (from the fitted white noise).
         log_marginal_likelihood_: of the fitted hyperparameters.
+        at_bounds_: the fitted hyperparameters that sit at a bound of their range,
+            e.g. ``["length_scale[1] at upper bound"]`` (an input the output hardly
+            depends on) or ``"... at lower bound"`` (a wiggle as short as the data's
+            spacing: too few samples, or noise fitted as signal). scikit-learn warns
+            about these; the surrogate records them instead.
+        optimizer_warnings_: how many restarts of the optimiser stopped unconverged
+            (scikit-learn's other ``ConvergenceWarning``; the best restart is kept).
         input_range_, output_range_: training box (linear space).
     """
 
@@ -292,9 +318,17 @@ class GPSurrogate(RegressorMixin, BaseEstimator):
         self.gp_ = GaussianProcessRegressor(kernel, normalize_y=False, optimizer=self.optimizer,
                                             n_restarts_optimizer=self.n_restarts_optimizer,
                                             random_state=self.random_state)
-        with single_blas_thread(len(Z)):
+        with single_blas_thread(len(Z)), warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", ConvergenceWarning)
             self.gp_.fit(Z, (t - self.y_mean_) / self.y_scale_)
         self.kernel_ = self.gp_.kernel_
+        self.at_bounds_ = _hyperparameters_at_bounds(self.kernel_)
+        self.optimizer_warnings_ = 0
+        for w in caught:  # convergence notices are recorded, anything else passed on
+            if issubclass(w.category, ConvergenceWarning):
+                self.optimizer_warnings_ += "bound" not in str(w.message)
+            else:
+                warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
         self.log_marginal_likelihood_ = float(self.gp_.log_marginal_likelihood_value_)
         self.sigma_log_ = float(np.sqrt(self.kernel_.k2.noise_level) * self.y_scale_)
         self.input_range_, self.output_range_ = _ranges(X, y)

@@ -209,3 +209,20 @@ def test_collapse_quality_ranks_a_good_collapse_above_a_bad_one():
     assert good.cv_rmse_log == pytest.approx(0.02, rel=0.35)
     assert bad.cv_rmse_log > 10 * good.cv_rmse_log
     assert good.n_samples == 40 and good.n_splits == 5
+
+
+def test_gp_records_hyperparameters_at_bounds_instead_of_warning():
+    """An input the output does not depend on drives its length scale to the upper bound:
+    the surrogate says so in ``at_bounds_`` and lets no ConvergenceWarning through."""
+    import warnings
+
+    from sklearn.exceptions import ConvergenceWarning
+
+    rng = np.random.default_rng(0)
+    X = rng.uniform(1.0, 2.0, (12, 2))
+    y = np.exp(X[:, 0])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", ConvergenceWarning)
+        gp = GPSurrogate(random_state=0).fit(X, y)
+    assert "length_scale[1] at upper bound" in gp.at_bounds_
+    assert not any("length_scale[0]" in b for b in gp.at_bounds_)
