@@ -67,20 +67,30 @@ def pi_diagram(path, cd, coll):
     plt.close(fig)
 
 
+def _not_ok(cd, scene):
+    """The rows of ``scene`` at the calibration's fidelity whose measurement failed its
+    validity check (a column, a mesa, a blocked feeder), with their status."""
+    r = cd.rows
+    return r[(r["scene"] == scene) & (r["status"] != "ok") & (r["fidelity"] == cd.fidelity)]
+
+
 def lines_vs_w(path, cd, sur, cal):
-    """rho_s(w) and alpha_s(w) at constant mu_r (the paper's Fig. 8)."""
+    """rho_s(w) and alpha_s(w) at constant mu_r (the paper's Fig. 8). A GP's line is drawn
+    only over the w range of its valid rows; the rows that failed their validity check are
+    drawn as crosses at what they measured (a column's 'angle' is no angle of repose)."""
     plt = _plt()
-    (m0, m1), (w0, w1) = cd.box()
-    w = np.geomspace(w0, w1, 60)
+    (m0, m1), _ = cd.box()
     mus = np.unique(np.round(np.quantile(np.r_[m0, m1], [0.1, 0.5, 0.9]), 4))
     mus = np.unique(np.r_[mus, round(cal.mu_r, 4)])
     cmap = plt.get_cmap("viridis")
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), dpi=120)
-    for ax, model, frame, col, to_y, label, tval, tpm in (
-            (axes[0], sur.rho, cd.cup, "rho_s", lambda v: v, "rho_s [kg/m^3]",
+    for ax, scene, model, frame, col, to_y, label, tval, tpm in (
+            (axes[0], "bulk-density", sur.rho, cd.cup, "rho_s", lambda v: v, "rho_s [kg/m^3]",
              cal.target.rho_s, cal.target.rho_s_pm),
-            (axes[1], sur.alpha, cd.repose, "alpha_s_deg", lambda v: np.degrees(np.arctan(v)),
-             "alpha_s [deg]", cal.target.alpha_s_deg, cal.target.alpha_s_pm)):
+            (axes[1], "repose", sur.alpha, cd.repose, "alpha_s_deg",
+             lambda v: np.degrees(np.arctan(v)), "alpha_s [deg]", cal.target.alpha_s_deg,
+             cal.target.alpha_s_pm)):
+        w = np.geomspace(frame["w_jkr"].min(), frame["w_jkr"].max(), 60)
         for mu in mus:
             c = cmap((mu - m0) / max(m1 - m0, 1e-12))
             X = np.column_stack([np.full_like(w, mu), w])
@@ -89,7 +99,13 @@ def lines_vs_w(path, cd, sur, cal):
             ax.fill_between(w, to_y(mean * np.exp(-1.96 * std)), to_y(mean * np.exp(1.96 * std)),
                             color=c, alpha=0.15)
         ax.scatter(frame["w_jkr"], frame[col], c=frame["mu_r"], cmap="viridis", vmin=m0,
-                   vmax=m1, s=16, edgecolors="k", linewidths=0.3, label="DEM rows")
+                   vmax=m1, s=16, edgecolors="k", linewidths=0.3, label="DEM rows (valid)")
+        bad = _not_ok(cd, scene)
+        bad = bad[np.isfinite(bad[col].to_numpy(float))]
+        if len(bad):
+            kinds = ", ".join(sorted(set(bad["status"])))
+            ax.scatter(bad["w_jkr"], bad[col], marker="x", c=bad["mu_r"], cmap="viridis",
+                       vmin=m0, vmax=m1, s=22, label=f"not valid ({kinds}): not fitted")
         ax.axhspan(tval - tpm, tval + tpm, color="r", alpha=0.12, label="target (95 %)")
         ax.axvline(cal.w_jkr, color="r", lw=0.8, ls=":")
         ax.set_xscale("log")
@@ -103,16 +119,30 @@ def lines_vs_w(path, cd, sur, cal):
     plt.close(fig)
 
 
-def region_plot(path, cd, region):
+def region_plot(path, cd, region, status="ok"):
+    """The joint region with the estimate, the outline of what the data cover (the inverse
+    never leaves it) and the rows of both scenes, valid or not."""
     plt = _plt()
-    fig, ax = plt.subplots(figsize=(5.6, 4.4), dpi=120)
+    fig, ax = plt.subplots(figsize=(5.8, 4.6), dpi=120)
     plot_confidence_region(ax, region, color="C3")
-    u = np.r_[cd.repose["mu_r"], cd.cup["mu_r"]], np.r_[cd.repose["w_jkr"], cd.cup["w_jkr"]]
-    ax.scatter(*u, s=8, color="0.4", label="DEM rows")
+    if not region.inside.all() and region.inside.any():
+        ax.contour(region.x, region.y, region.inside.astype(float), levels=[0.5],
+                   colors=["0.5"], linestyles="--", linewidths=0.8)
+        ax.plot([], [], "--", color="0.5", lw=0.8, label="edge of the data's coverage")
+    ax.scatter(cd.cup["mu_r"], cd.cup["w_jkr"], s=10, marker="s", color="0.6",
+               label="cup rows")
+    ax.scatter(cd.repose["mu_r"], cd.repose["w_jkr"], s=14, color="C0", label="heaps (valid)")
+    bad = _not_ok(cd, "repose")
+    if len(bad):
+        ax.scatter(bad["mu_r"], bad["w_jkr"], s=18, marker="x", color="C1",
+                   label=f"repose not valid ({', '.join(sorted(set(bad['status'])))})")
     ax.set_xlabel("mu_r [-]")
     ax.set_ylabel("w_jkr [J/m^2]")
-    ax.set_title(f"{cd.material}: {region.confidence:.0%} confidence region")
-    ax.legend(fontsize=7)
+    title = f"{cd.material}: {region.confidence:.0%} confidence region"
+    if status != "ok":
+        title += f"\n(target {status}: the estimate is the nearest reachable point)"
+    ax.set_title(title, fontsize=9)
+    ax.legend(fontsize=6)
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
@@ -125,5 +155,5 @@ def write_plots(out, cd, sur, coll, region, cal):
     paths = [out / "pi_diagram.png", out / "rho_s_vs_w.png", out / "confidence_region.png"]
     pi_diagram(paths[0], cd, coll)
     lines_vs_w(paths[1], cd, sur, cal)
-    region_plot(paths[2], cd, region)
+    region_plot(paths[2], cd, region, cal.status)
     return [str(p) for p in paths]
