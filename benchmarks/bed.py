@@ -2,14 +2,17 @@
 """DEM speed benchmark: a settled, cohesive, polydisperse AlSi10Mg bed.
 
 The bed
-    N spheres, diameters from the number-based log-normal PSD (median 33.95 um, gsd 1.23,
-    truncated to 20-60 um), deposited ballistically (:func:`dem.packing.deposit`) into a
-    square box of side 1 mm * sqrt(N / 1e4) with four side walls and a floor
-    (:class:`dem.Plane` x 5). AlSi10Mg: E = 75 GPa x 1e-3, nu = 0.33, rho = 2670 kg/m^3;
-    mu_s 0.2, mu_r 0.05, w_jkr (surface energy) 1e-3 J/m^2, c_res 0.54; the default
-    :class:`dem.ContactModel` (Hertz, Tsuji, Mindlin, JKR, CDT rolling);
-    dt = 0.4 T_r(r = 10 um). Parameters come from :func:`dem.lammps_peer.bed_params`, so
-    the LAMMPS peer runs the same numbers.
+    N spheres, diameters from AlSi10Mg's capped number-based log-normal PSD, deposited
+    ballistically (:func:`dem.packing.deposit`) into a square box of side
+    1 mm * sqrt(N / 1e4) with four side walls and a floor (:class:`dem.Plane` x 5).
+    AlSi10Mg's solid, mu_s, c_res and PSD come from the shipped powder tables
+    (``datasets/powders/``, :func:`dem.powders.powder`), E scaled by 1e-3; mu_r 0.05 and
+    w_jkr (surface energy) 1e-3 J/m^2 are the benchmark's choice inside Table 5's ranges; the
+    default :class:`dem.ContactModel` (Hertz, Tsuji, Mindlin, JKR, CDT rolling);
+    dt = 0.4 T_r(r = c_low / 2). The bed and its parameters come from
+    :func:`dem_lammps.make_test_bed` and :func:`dem_lammps.bed_params`, so the LAMMPS peer
+    runs the same numbers (its contact model differs where LAMMPS has no equivalent: see
+    :mod:`dem_lammps`).
 
 Settling (untimed, cached)
     8000 steps at 100 g without cohesion (w_jkr = 0), then 28000 steps at 1 g with the full
@@ -34,7 +37,7 @@ Measured
     ``bitwise_identical_across_threads``: final positions and velocities of all thread counts
     equal bit for bit.
     LAMMPS peer (when ``import lammps`` works and not ``--no-lammps``): the same settled
-    positions, radii, box and parameters (:func:`dem.lammps_peer.run_lammps_bed`), 500
+    positions, radii, box and parameters (:func:`dem_lammps.run_lammps_bed`), 500
     untimed steps so that velocities and contact history form, then ``--steps`` timed steps
     on 1 and 2 MPI ranks (one per thread count); ratio = ours(t threads) / LAMMPS(t ranks).
 
@@ -62,9 +65,9 @@ import numba
 import numpy as np
 
 import dem
-from dem import lammps_peer as lp
+import dem_lammps as lp
+from dem_lammps.bed import MATERIAL
 
-MATERIAL = "AlSi10Mg"
 SETTLE = ((8000, 100.0, 0.0), (28000, 1.0, 1.0))  # (steps, gravity factor, cohesion factor)
 PROBE_N = 200
 

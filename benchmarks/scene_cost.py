@@ -16,8 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from dem.scenes import SCENES
-from dem.scenes.common import powder_spec
+from dem.scenes import DEFAULT_POWDER, SCENES, powder_spec
 
 
 def run_size(scene, scale, k, args):
@@ -36,7 +35,7 @@ def main(argv=None):
     ap.add_argument("scene", choices=sorted(SCENES))
     ap.add_argument("--scales", type=float, nargs="+", default=[0.3, 0.4, 0.5])
     ap.add_argument("--coarse-graining", type=float, default=1.0)
-    ap.add_argument("--material", default="AlSi10Mg")
+    ap.add_argument("--material", default=DEFAULT_POWDER)
     ap.add_argument("--mu-r", type=float, default=0.15)
     ap.add_argument("--w-jkr", type=float, default=1e-4)
     ap.add_argument("--seed", type=int, default=0)

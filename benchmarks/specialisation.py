@@ -5,9 +5,9 @@ Variants, each a new :class:`dem.Simulation` built from the settled particles of
 ``benchmarks/bed.py`` (positions, velocities, spins; contact history starts afresh), same walls,
 dt and gravity (1 g):
 
-    full, specialised     the default model (Hertz, Tsuji, Mindlin, JKR, CDT), specialised step
+    full, specialised     the default model (JKR, Tsuji, Mindlin, Thornton load, CDT), specialised
     full, generic         the same model, ``specialise=False`` (one step branching at run time)
-    w_jkr = 0, spec.      cohesion dropped (the JKR solver is compiled out)
+    w_jkr = 0, spec.      JKR replaced by Hertz (the JKR solver is compiled out)
     mu_r = 0, spec.       rolling friction dropped
 
 Per variant: ``--warmup`` untimed steps (compilation or cache loading, history forming), then
@@ -36,7 +36,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import bed  # noqa: E402
 
 import dem  # noqa: E402
-from dem import lammps_peer as lp  # noqa: E402
+import dem_lammps as lp  # noqa: E402
 
 VARIANTS = (  # name, specialise, interaction overrides
     ("full, specialised", True, {}),
@@ -92,7 +92,7 @@ def main(argv=None):
     for name, _, _ in VARIANTS:
         sim = sims[name]
         m = sim.model
-        model = f"{m.normal}/{m.damping}/{m.tangential}/{m.cohesion}/{m.rolling}"
+        model = f"{m.normal}/{m.damping}/{m.tangential}/{m.friction_load}/{m.rolling}"
         best, med = max(rates[name]), float(np.median(rates[name]))
         rows.append(dict(variant=name, model=model, specialised=sim.specialise,
                          particle_steps_per_s_best=best, particle_steps_per_s_median=med,

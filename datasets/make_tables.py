@@ -12,7 +12,7 @@ Usage::
                                              # transcription or a consistency check fails
 
 Numbers are kept as the strings printed in the paper (no float round trip), so a CSV cell is
-exactly the printed figure; the loader (``dem/powders.py``) parses units and ranges.
+exactly the printed figure; the loader (``dem/powders/``) parses units and ranges.
 
 Conventions (see ``datasets/README.md``):
 

@@ -20,22 +20,20 @@ from .timestep import rayleigh_time, time_step
 def _models(_args):
     print(f"{'slot':<12} models (kernel id, history columns)")
     for slot in SLOTS:
-        items = [f"{k} ({i}, {h})" for (s, k), (i, h) in REGISTRY.items() if s == slot]
+        items = [f"{k} ({r.id}, {r.history})" for (s, k), r in REGISTRY.items() if s == slot]
         print(f"{slot:<12} " + ", ".join(items))
     return 0
 
 
 def _timestep(args):
-    values = dict(youngs_modulus=75e9, poisson_ratio=0.33, density=2670.0, r_min=10e-6)
-    if args.material:
-        from .powders import powder
+    from .powders import powder
 
-        pw = powder(args.material)
-        values.update(youngs_modulus=pw.material.youngs_modulus,
-                      poisson_ratio=pw.material.poisson_ratio, density=pw.material.density,
-                      r_min=pw.psd.d_min / 2)
+    pw = powder(args.material)  # the shipped tables; the flags below override
+    values = dict(youngs_modulus=pw.material.youngs_modulus,
+                  poisson_ratio=pw.material.poisson_ratio, density=pw.material.density,
+                  r_min=pw.psd.d_min / 2)
     values.update({k: getattr(args, k) for k in values if getattr(args, k) is not None})
-    mat = Material(args.material or "material", values["youngs_modulus"] * args.e_scale,
+    mat = Material(args.material, values["youngs_modulus"] * args.e_scale,
                    values["poisson_ratio"], values["density"])
     args.r_min = values["r_min"]
     tr = rayleigh_time(args.r_min, mat)
@@ -44,22 +42,6 @@ def _timestep(args):
     print(f"Rayleigh time T_r = {tr:.4e} s (eq. 22)")
     print(f"time step f T_r = {args.dt_fraction} x T_r = {dt:.4e} s")
     return 0
-
-
-#: the scene settings that have a flag of their own (others: --set NAME=VALUE)
-RUN_FLAGS = {
-    "mu_r": (float, "rolling friction [-]"),
-    "w_jkr": (float, "JKR surface energy [J/m^2]"),
-    "e_scale": (float, "E_sim / E_real [-]"),
-    "dt_fraction": (float, "f = T_sim / T_r [-]"),
-    "scale": (float, "scene scale factor on every geometric size [-]"),
-    "coarse_graining": (float, "k: radii x k, w_jkr x k^2 [-]"),
-    "settle_speed": (float, "settled when the fastest measured particle is slower [m/s]"),
-    "max_time": (float, "simulated time cap [s]"),
-    "checkpoint_every": (float, "wall-clock seconds between checkpoints [s]"),
-    "vtk_every": (float, "simulated seconds between VTK snapshots [s] (default: final only)"),
-    "seed": (int, "seed of every random choice"),
-}
 
 
 def _finite(kind):
@@ -76,7 +58,8 @@ def _finite(kind):
     return convert
 
 
-def scene_options(scene, quick=False, given=None, settings=()):
+def scene_options(scene: str, quick: bool = False, given: dict | None = None,
+                  settings=()) -> dict:
     """The config fields of a run: the config's defaults, then the ``QUICK`` sizes when
     ``quick``, then what the user gave (flags in ``given``, ``--set`` items in
     ``settings``), which always win. A field given twice is refused."""
@@ -100,11 +83,11 @@ def _run(args):
     from pathlib import Path
 
     from .scenes import SCENES
-    from .scenes.common import powder_spec
+    from .scenes.config import settings_of
+    from .scenes.powder import powder_spec
 
     scene_cls, config_cls = SCENES[args.scene]
-    given = {name: getattr(args, name, None) for name in RUN_FLAGS}
-    given.update(cohesion=args.cohesion, rolling=args.rolling)
+    given = {f.name: getattr(args, f.name, None) for f in settings_of(config_cls)}
     opts = scene_options(args.scene, args.quick, given, args.set)
     config = config_cls(powder=powder_spec(args.material), **opts)
     scene = scene_cls(config)
@@ -142,11 +125,11 @@ def _run(args):
 _MAIN_RESULTS = ("angle_of_repose_deg", "bulk_density_kg_m3", "bulk_density_g_cm3")
 
 
-def _settings(config_cls, items):
-    """``--set name=value`` pairs as config fields, each converted like its default."""
-    from dataclasses import fields
+def _settings(config_cls, items) -> dict:
+    """``--set name=value`` pairs as config fields, each converted to its field's type."""
+    from .scenes.config import field_kind, settings_of
 
-    known = {f.name: f for f in fields(config_cls) if f.name != "powder"}
+    known = {f.name: f for f in settings_of(config_cls)}
     out = {}
     for item in items or ():
         name, sep, text = item.partition("=")
@@ -156,8 +139,7 @@ def _settings(config_cls, items):
                                 f"{sorted(known)}")
         if name in out:
             raise DemInputError(f"--set {name}: given twice")
-        default = getattr(config_cls, name, None)
-        kind = type(default) if default is not None else float
+        kind = field_kind(known[name])
         try:
             value = kind(text.strip())
         except ValueError:
@@ -168,45 +150,77 @@ def _settings(config_cls, items):
     return out
 
 
-def _run_parser(sub):
-    from .models import REGISTRY
-    from .scenes import QUICK, SceneConfig
+def _shown(value) -> str:
+    return f"{value:g}" if isinstance(value, float) else str(value)
 
-    quick = "; ".join(f"{scene}: " + ", ".join(f"{k}={v:g}" if isinstance(v, float) else
-                                                f"{k}={v}" for k, v in q.items())
-                      for scene, q in QUICK.items())
+
+def _flag_help(f, quick: dict) -> str:
+    """A config field's flag help: text [unit] (default: ...; --quick: ...)."""
+    from .scenes.config import field_help
+
+    if f.default is None:
+        default = f.metadata.get("none") or "none"
+    else:
+        default = _shown(f.default)
+    text = f"{field_help(f)} (default: {default}"
+    if f.name in quick:
+        text += f"; --quick: {_shown(quick[f.name])}"
+    return (text + ")").replace("%", "%%")
+
+
+def _add_scene_parser(scenes, name, scene_cls, config_cls, quick):
+    """``dem run <name>``: one flag per config field, from the fields' metadata."""
+    from .models import keywords
+    from .scenes.config import field_kind, settings_of
+    from .scenes.powder import DEFAULT_POWDER
+
+    doc = (scene_cls.__doc__ or name).strip().splitlines()[0]
+    shown = ", ".join(f"{k}={_shown(v)}" for k, v in quick.items())
+    p = scenes.add_parser(
+        name, help=doc,
+        description=f"{doc} Every flag below is a field of {config_cls.__name__} (its "
+                    "default is the paper's value). A run writes into its folder (default: "
+                    f"runs/{name}-<material>-<key>, the key a hash of every input) and "
+                    "resumes from it when started again with the same inputs; a folder "
+                    "holding other inputs is refused.",
+        epilog=f"--quick sets these defaults (explicit flags win): {shown}")
+    p.add_argument("--material", default=DEFAULT_POWDER,
+                   help="powder from datasets/powders (default: %(default)s)")
+    for f in settings_of(config_cls):
+        flag = "--" + f.name.replace("_", "-")
+        slot = f.metadata.get("slot")
+        if slot is not None:
+            choices = keywords(slot)
+            p.add_argument(flag, default=None, choices=choices, help=_flag_help(f, quick))
+        else:
+            kind = field_kind(f)
+            p.add_argument(flag, type=_finite(kind) if kind in (int, float) else kind,
+                           default=None, metavar=kind.__name__.upper(),
+                           help=_flag_help(f, quick))
+    p.add_argument("--set", action="append", metavar="NAME=VALUE",
+                   help="a setting by its field name, e.g. --set table_diameter=3e-3 (the "
+                        "same as its flag; give each once)")
+    p.add_argument("--out", default=None, help="output folder")
+    p.add_argument("--quick", action="store_true",
+                   help="small smoke scene (sizes in the epilog); explicit flags win")
+    p.add_argument("--fresh", action="store_true",
+                   help="start over, replacing the folder's checkpoint and result")
+    p.add_argument("--no-progress", action="store_true")
+    p.add_argument("--json", action="store_true", help="also print the record as JSON")
+    p.set_defaults(func=_run, scene=name)
+    return p
+
+
+def _run_parser(sub):
+    from .scenes import QUICK, SCENES
+
     r = sub.add_parser(
         "run", help="run a virtual experiment",
-        description="Run the angle-of-repose or bulk-density virtual experiment. A run "
-                    "writes into its folder (default: runs/<scene>-<material>-<key>, the key "
-                    "a hash of every input) and resumes from it when started again with the "
-                    "same inputs; a folder holding other inputs is refused.",
-        epilog=f"--quick sets these defaults (explicit flags win): {quick}")
-    r.add_argument("scene", choices=["repose", "bulk-density"])
-    r.add_argument("--material", default="AlSi10Mg",
-                   help="powder from datasets/powders (default: %(default)s)")
-    for name, (kind, text) in RUN_FLAGS.items():
-        default = getattr(SceneConfig, name)
-        r.add_argument("--" + name.replace("_", "-"), type=_finite(kind), default=None,
-                       help=f"{text}" + ("" if default is None else f" (default: {default:g})"))
-    choices = lambda slot: sorted(k for s, k in REGISTRY if s == slot)  # noqa: E731
-    r.add_argument("--cohesion", default=None, choices=choices("cohesion"),
-                   help="JKR model, which sets the load of the sliding/rolling limits of an "
-                        "adhesive contact: |F_n + 2F_c| (jkr-thornton, as LAMMPS; default), "
-                        "the net force (jkr, eq. 16 as printed) or the Hertz force of the "
-                        "overlap (jkr-overlap)")
-    r.add_argument("--rolling", default=None, choices=choices("rolling"),
-                   help="rolling-friction model (default: cdt, the paper's model 1)")
-    r.add_argument("--set", action="append", metavar="NAME=VALUE",
-                   help="any other scene setting, e.g. --set table_diameter=3e-3")
-    r.add_argument("--out", default=None, help="output folder")
-    r.add_argument("--quick", action="store_true",
-                   help="small smoke scene (sizes in the epilog); explicit flags win")
-    r.add_argument("--fresh", action="store_true",
-                   help="start over, replacing the folder's checkpoint and result")
-    r.add_argument("--no-progress", action="store_true")
-    r.add_argument("--json", action="store_true", help="also print the record as JSON")
-    r.set_defaults(func=_run)
+        description="Run a virtual experiment: " + ", ".join(SCENES) + ". `dem run SCENE "
+                    "--help` lists its settings, each a flag with the paper's default.")
+    scenes = r.add_subparsers(dest="scene", required=True, metavar="scene")
+    for name, (scene_cls, config_cls) in SCENES.items():
+        _add_scene_parser(scenes, name, scene_cls, config_cls, QUICK.get(name, {}))
     return r
 
 
@@ -222,6 +236,8 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser():
+    from .scenes.powder import DEFAULT_POWDER
+
     p = _Parser(prog="dem", description="numba DEM engine for spheres",
                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--version", action="version", version=f"dem {__version__}")
@@ -229,19 +245,19 @@ def build_parser():
     sub.add_parser("models", help="list the contact sub-models per slot").set_defaults(
         func=_models)
     t = sub.add_parser("timestep", help="Rayleigh time and the time step f T_r")
-    t.add_argument("--material", default=None,
+    t.add_argument("--material", default=DEFAULT_POWDER,
                    help="take E_real, nu, density and r_min (= c_low / 2) from this powder "
-                        "of datasets/powders; the flags below override")
+                        "of datasets/powders (default: %(default)s); the flags below override")
     t.add_argument("--youngs-modulus", type=_finite(float), default=None,
-                   help="E_real [Pa] (default: 75e9, AlSi10Mg)")
+                   help="E_real [Pa] (default: the powder's)")
     t.add_argument("--e-scale", type=_finite(float), default=1e-3,
                    help="E_sim / E_real (default: %(default)g)")
     t.add_argument("--poisson-ratio", type=_finite(float), default=None,
-                   help="nu (default: 0.33)")
+                   help="nu (default: the powder's)")
     t.add_argument("--density", type=_finite(float), default=None,
-                   help="[kg/m^3] (default: 2670)")
+                   help="solid density [kg/m^3] (default: the powder's)")
     t.add_argument("--r-min", type=_finite(float), default=None,
-                   help="smallest radius [m] (default: 10e-6)")
+                   help="smallest radius [m] (default: the powder's c_low / 2)")
     t.add_argument("--dt-fraction", type=_finite(float), default=0.4,
                    help="f = T_sim/T_r (default: %(default)g)")
     t.add_argument("--force", action="store_true", help="allow f > 1")
@@ -259,7 +275,7 @@ def main(argv=None):
     2 for bad input, 3 for an unstable run, 130/143 for SIGINT/SIGTERM (checkpoint
     written)."""
     from .errors import InstabilityError
-    from .scenes.common import Interrupted
+    from .scenes.signals import Interrupted
 
     try:
         args = build_parser().parse_args(argv)

@@ -23,3 +23,8 @@ class InstabilityError(RuntimeError):
         self.cause = cause
         self.step = step
         self.knob = knob
+
+
+class BackendError(RuntimeError):
+    """A run handed to an external engine (LAMMPS, through the ``dem_lammps`` package) could
+    not be launched or failed; the message carries what the program reported."""

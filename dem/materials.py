@@ -72,6 +72,7 @@ class Interaction:
     w_jkr : JKR surface energy gamma [J/m^2] (>= 0); the work of adhesion is 2 gamma and the
         load-controlled pull-off force 3 pi gamma r*.
     rolling_damping : viscous damping ratio eta_r of the EPSD rolling model (0 <= eta_r <= 1).
+    eta_n0 : prefactor [1/(m s)] of the ``viscoelastic`` damping, -eta_n0 a m* v_n (>= 0).
     """
 
     mu_s: float = 0.0
@@ -79,6 +80,7 @@ class Interaction:
     c_res: float = 1.0
     w_jkr: float = 0.0
     rolling_damping: float = 0.3
+    eta_n0: float = 0.0
 
     def __post_init__(self):
         w = to_si(self.w_jkr, "J/m^2", "w_jkr")
@@ -91,6 +93,8 @@ class Interaction:
         check_range(self.c_res, "c_res", 0.0, 1.0, low_open=True)
         check_range(w, "w_jkr [J/m^2]", 0.0)
         check_range(self.rolling_damping, "rolling_damping", 0.0, 1.0)
+        object.__setattr__(self, "eta_n0", to_si(self.eta_n0, "1/(m*s)", "eta_n0"))
+        check_range(self.eta_n0, "eta_n0 [1/(m s)]", 0.0)
 
     @property
     def damping_factor(self):
@@ -177,7 +181,8 @@ class MaterialSet:
         try:
             return self._pairs[frozenset((a, b))]
         except KeyError:
-            raise DemInputError(f"no interaction defined for the material pair ({a}, {b})") from None
+            raise DemInputError(
+                f"no interaction defined for the material pair ({a}, {b})") from None
 
     def pairs_of(self, particle_mats, wall_mats=()):
         """The (i, j, Interaction) triples that can meet: every pair of particle materials,
@@ -206,6 +211,7 @@ class MaterialSet:
             row[ids.P_MUR] = inter.mu_r
             row[ids.P_GAMMA] = inter.w_jkr
             row[ids.P_ROLL_DAMP] = inter.rolling_damping
+            row[ids.P_ETA_N0] = inter.eta_n0
             t[i, j] = row
             t[j, i] = row
         return t

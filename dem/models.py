@@ -1,96 +1,192 @@
 """The contact model as slots of sub-models, in the manner of LAMMPS GRANULAR.
 
-One slot per kind of physics; each optional slot has a ``"none"`` model. The registry below
-is the single table ``(slot, keyword) -> (kernel id, history columns)``: adding a model
-touches one row. The combination is validated once, here; the kernels receive the ids as
-compile-time literals, so a scene's compiled step holds only the sub-models it uses.
+One slot per kind of physics. The registry :data:`REGISTRY` is the single table of
+sub-models, ``(slot, keyword) -> row`` (:class:`dem.kernels.registry.SubModel`: kernel, id,
+history columns, parameters, hooks, analytic test); its rows live beside their kernels, one
+module per slot in :mod:`dem.kernels`. The combination is validated once, here; the kernels
+receive the ids as one compile-time literal, so a scene's compiled step holds only the
+sub-models it uses.
 
 ====================  =========================================================
 slot                  models
 ====================  =========================================================
-normal                ``hertz`` (eq. 7)
+normal                ``hertz`` (eq. 7), ``jkr`` (eq. 18, hysteresis down to delta_c)
 damping               ``none``, ``tsuji`` (eq. 10, 17 with S_n = 2E*a, S_t = 8G*a)
 tangential            ``none``, ``mindlin`` (eq. 13-16, history rotated each step)
-cohesion              ``none``, ``jkr`` (eq. 18, hysteresis down to delta_c; the
-                      sliding and rolling limits load the net JKR force, eq. 16),
-                      ``jkr-thornton`` (the same force; the limits load |F_n + 2F_c|,
-                      Thornton & Yin 1991, as LAMMPS)
+friction_load         the load L of the sliding and rolling limits: ``net`` (|F_n|,
+                      eq. 16 as printed), ``thornton`` (|F_n + 2F_c|, Thornton & Yin
+                      1991, as LAMMPS; the default), ``overlap`` (the Hertz force of the
+                      overlap)
 rolling               ``none``, ``cdt`` (eq. 20), ``relative`` (eq. 21), ``epsd``
                       (elastic-plastic spring-dashpot, Ai et al. 2011 type C)
 ====================  =========================================================
+
+The ``cohesion`` keyword of earlier versions names a normal model and a friction load
+together (:data:`COHESION`): ``ContactModel(cohesion="jkr-thornton")`` is
+``ContactModel(normal="jkr", friction_load="thornton")``. :meth:`ContactModel.to_dict`
+writes that form for every combination it can express, so that the input records (and run
+keys) of existing configurations are those of format ``dem-inputs-1``.
 """
 
-from dataclasses import asdict, dataclass, replace
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass, fields, replace
 
 from .errors import DemInputError
-from .kernels import ids
+from .kernels import contact as _contact  # noqa: F401 (registers every sub-model)
+from .kernels import registry
+from .kernels.registry import SLOTS, SubModel
 
-#: (slot, keyword) -> (kernel id, number of history columns)
-REGISTRY = {
-    ("normal", "hertz"): (ids.HERTZ, 0),
-    ("damping", "none"): (ids.NONE, 0),
-    ("damping", "tsuji"): (ids.TSUJI, 0),
-    ("tangential", "none"): (ids.NONE, 0),
-    ("tangential", "mindlin"): (ids.MINDLIN, 3),
-    ("cohesion", "none"): (ids.NONE, 0),
-    ("cohesion", "jkr"): (ids.JKR, 1),  # warm start of the contact radius
-    ("cohesion", "jkr-thornton"): (ids.JKR_THORNTON, 1),
-    ("cohesion", "jkr-overlap"): (ids.JKR_OVERLAP, 1),
-    ("rolling", "none"): (ids.NONE, 0),
-    ("rolling", "cdt"): (ids.CDT, 0),
-    ("rolling", "relative"): (ids.RELATIVE, 0),
-    ("rolling", "epsd"): (ids.EPSD, 3),
+#: (slot, keyword) -> the sub-model's row, in slot order and id order
+REGISTRY: dict[tuple[str, str], SubModel] = {
+    (slot, row.keyword): row for slot in SLOTS for row in registry.ROWS[slot]}
+
+#: the ``cohesion`` keywords of ``dem-inputs-1``: keyword -> (normal, friction_load); None:
+#: any load (without adhesion every load is |F_n|)
+COHESION: dict[str, tuple[str, str | None]] = {
+    "none": ("hertz", None),
+    "jkr": ("jkr", "net"),
+    "jkr-thornton": ("jkr", "thornton"),
+    "jkr-overlap": ("jkr", "overlap"),
 }
 
-SLOTS = ("normal", "damping", "tangential", "cohesion", "rolling")
 
 
-@dataclass(frozen=True)
+def keywords(slot: str) -> list[str]:
+    """The model keywords of ``slot``, sorted; ``"cohesion"`` (the earlier keyword for
+    ``normal`` and ``friction_load`` together) gives those of :data:`COHESION`."""
+    if slot == "cohesion":
+        return sorted(COHESION)
+    return sorted(k for s, k in REGISTRY if s == slot)
+
+
+_DEFAULTS = dict(normal="jkr", damping="tsuji", tangential="mindlin", friction_load="thornton",
+                 rolling="cdt")
+
+
+def _row(slot: str, keyword: str) -> SubModel:
+    try:
+        return REGISTRY[(slot, keyword)]
+    except (KeyError, TypeError):
+        allowed = [k for s, k in REGISTRY if s == slot]
+        raise DemInputError(f"{slot} model {keyword!r} is unknown; allowed: {sorted(allowed)}")\
+            from None
+
+
+@dataclass(frozen=True, init=False)
 class ContactModel:
     """A choice of sub-model per slot. The default is the paper's model: Hertz-Mindlin with
-    Tsuji damping, JKR cohesion and the CDT rolling friction (model 1). The sliding and
-    rolling limits of an adhesive contact load ``|F_n + 2 F_c|`` (``jkr-thornton``, as LAMMPS):
-    with the net JKR force (``jkr``, eq. 16 read literally) a contact held by adhesion alone
-    is frictionless, and no heap can form (``docs/dem_engine.md``)."""
+    Tsuji damping, JKR adhesion and the CDT rolling friction (model 1). The sliding and
+    rolling limits of an adhesive contact load ``|F_n + 2 F_c|`` (``friction_load="thornton"``,
+    as LAMMPS): with the net JKR force (``"net"``, eq. 16 read literally) a contact held by
+    adhesion alone is frictionless, and no heap can form (``docs/dem_engine.md``).
 
-    normal: str = "hertz"
-    damping: str = "tsuji"
-    tangential: str = "mindlin"
-    cohesion: str = "jkr-thornton"
-    rolling: str = "cdt"
+    Parameters
+    ----------
+    normal, damping, tangential, rolling, friction_load : keywords of :data:`REGISTRY`.
+    cohesion : the earlier keyword for ``normal`` and ``friction_load`` together
+        (:data:`COHESION`); ``normal`` may then be left out or be ``"hertz"`` (the form of
+        earlier records), and ``friction_load`` must agree with it if given.
 
-    def __post_init__(self):
+    For a normal model without adhesion every friction load is |F_n|; ``friction_load`` is
+    then stored as ``"net"``, so that equal physics compares equal.
+    """
+
+    normal: str
+    damping: str
+    tangential: str
+    friction_load: str
+    rolling: str
+
+    def __init__(self, normal: str | None = None, damping: str = "tsuji",
+                 tangential: str = "mindlin", cohesion: str | None = None, rolling: str = "cdt",
+                 *, friction_load: str | None = None):
+        if cohesion is not None:
+            if cohesion not in COHESION:
+                raise DemInputError(f"cohesion model {cohesion!r} is unknown; allowed: "
+                                    f"{sorted(COHESION)}")
+            legacy_normal, legacy_load = COHESION[cohesion]
+            if normal not in (None, "hertz", legacy_normal):
+                raise DemInputError(
+                    f"cohesion={cohesion!r} sets normal={legacy_normal!r}; got normal="
+                    f"{normal!r} too: give one of them")
+            if legacy_load is not None and friction_load not in (None, legacy_load):
+                raise DemInputError(
+                    f"cohesion={cohesion!r} sets friction_load={legacy_load!r}; got "
+                    f"friction_load={friction_load!r} too: give one of them")
+            normal = legacy_normal
+            friction_load = friction_load if legacy_load is None else legacy_load
+        values = dict(normal=normal or _DEFAULTS["normal"], damping=damping,
+                      tangential=tangential, friction_load=friction_load or
+                      _DEFAULTS["friction_load"], rolling=rolling)
         for slot in SLOTS:
-            key = (slot, getattr(self, slot))
-            if key not in REGISTRY:
-                allowed = sorted(k for s, k in REGISTRY if s == slot)
-                raise DemInputError(f"{slot} model {key[1]!r} is unknown; allowed: {allowed}")
+            _row(slot, values[slot])
+        if not REGISTRY[("normal", values["normal"])].adhesive:
+            values["friction_load"] = "net"
+        for slot in SLOTS:
+            object.__setattr__(self, slot, values[slot])
+
+    def row(self, slot: str) -> SubModel:
+        """The registry row of the sub-model chosen for ``slot``."""
+        return REGISTRY[(slot, getattr(self, slot))]
 
     @property
-    def ids(self):
-        """Kernel ids in slot order (normal, damping, tangential, cohesion, rolling)."""
-        return tuple(REGISTRY[(slot, getattr(self, slot))][0] for slot in SLOTS)
+    def ids(self) -> tuple[int, ...]:
+        """Kernel ids in slot order (normal, damping, tangential, friction_load, rolling)."""
+        return tuple(self.row(slot).id for slot in SLOTS)
 
     @property
-    def history_size(self):
+    def history_size(self) -> int:
         """Columns of per-contact history (at least 1, so arrays are never empty)."""
-        return max(1, sum(REGISTRY[(s, getattr(self, s))][1] for s in SLOTS))
+        return max(1, sum(self.row(s).history for s in SLOTS))
 
-    def reduced_to(self, interactions):
-        """The model with every slot whose coefficients are zero for all ``interactions``
-        switched to ``"none"``: w_jkr = 0 drops JKR, mu_r = 0 rolling, mu_s = 0 the tangential
-        spring, c_res = 1 damping. What a scene does not use is then not compiled in."""
+    def history_offsets(self) -> dict[str, int]:
+        """{slot: its first history column} (columns laid out in
+        :data:`dem.kernels.registry.HISTORY_ORDER`)."""
+        return registry.offsets(self.ids)
+
+    @property
+    def cohesion(self) -> str | None:
+        """The earlier ``cohesion`` keyword of this normal model and friction load (None
+        where there is none)."""
+        for key, (normal, load) in COHESION.items():
+            if self.normal == normal and load in (None, self.friction_load):
+                return key
+        return None
+
+    @property
+    def energy_guarded(self) -> bool:
+        """Whether :meth:`dem.Simulation.energy` accounts for every sub-model's work, so that
+        the energy-growth guard may run."""
+        return all(self.row(s).energy_guard for s in SLOTS)
+
+    def reach(self, r_max: float, pairs) -> float:
+        """The widest gap [m] at which a contact still holds (0 for touching-only models),
+        for the largest radius ``r_max`` [m] and the rows ``pairs`` of the pair table."""
+        fn = self.row("normal").reach
+        return float(fn(r_max, pairs)) if fn is not None and len(pairs) else 0.0
+
+    def reduced_to(self, interactions: Iterable) -> ContactModel:
+        """The model with every sub-model that does nothing for all ``interactions``
+        replaced by its fallback (the row's ``inactive`` and ``fallback``): w_jkr = 0 gives
+        Hertz, mu_r = 0 no rolling, mu_s = 0 no tangential spring, c_res = 1 no damping.
+        What a scene does not use is then not compiled in."""
         inter = list(interactions)
         out = self
-        if all(i.w_jkr == 0.0 for i in inter):
-            out = replace(out, cohesion="none")
-        if all(i.mu_r == 0.0 for i in inter):
-            out = replace(out, rolling="none")
-        if all(i.mu_s == 0.0 for i in inter):
-            out = replace(out, tangential="none")
-        if all(i.c_res == 1.0 for i in inter):
-            out = replace(out, damping="none")
+        for slot in SLOTS:
+            row = out.row(slot)
+            if row.inactive is not None and all(row.inactive(i) for i in inter):
+                out = replace(out, **{slot: row.fallback})
         return out
 
-    def to_dict(self):
-        return asdict(self)
+    def to_dict(self) -> dict[str, str]:
+        """The plain-data form of checkpoints and input records; ``ContactModel(**d)``
+        inverts it. A combination with a :data:`COHESION` keyword is written in the form of
+        ``dem-inputs-1`` (``normal="hertz"``, ``cohesion=...``), so that the record, and the
+        key, of every configuration that existed then is unchanged; others name every slot."""
+        legacy = self.cohesion
+        if legacy is not None:
+            return dict(normal="hertz", damping=self.damping, tangential=self.tangential,
+                        cohesion=legacy, rolling=self.rolling)
+        return {f.name: getattr(self, f.name) for f in fields(self)}

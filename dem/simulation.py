@@ -5,17 +5,19 @@ the reduced contact model, history layout, neighbour-list sizes) and then hands 
 compiled step loop of :mod:`dem.kernels.step`. It owns the stability guards and checkpoints.
 """
 
+from __future__ import annotations
+
 import contextlib
 import json
 import os
 import tempfile
+from collections.abc import Callable, Sequence
 
 import numba
 import numpy as np
 
 from .errors import DemInputError, InstabilityError
 from .kernels import ids
-from .kernels.contact import jkr_critical_overlap
 from .kernels.energy import potential_and_forces
 from .kernels.neighbours import remap_pairs
 from .kernels.step import advance, call_specialised
@@ -99,12 +101,19 @@ class Simulation:
         Check the initial state (default True): every particle inside the domain, no two
         particles coincident or overlapping by more than ``max_overlap`` of the smaller
         radius. :meth:`load` skips it (a checkpoint holds the engine's own state).
+    parallel_threshold : int, optional
+        Fewest particles for which a chunk runs on all numba threads (default: the class
+        attribute, 1000); fewer run on one thread. Results are bitwise the same either way.
 
     """
 
-    def __init__(self, particles, materials, dt, domain, walls=(), model=None,
-                 gravity=(0.0, 0.0, -9.81), skin=None, max_overlap=0.05, energy_guard=0.05,
-                 force_dt=False, specialise=None, check_start=True):
+    def __init__(self, particles: Particles, materials: MaterialSet, dt: float,
+                 domain: tuple[Sequence[float], Sequence[float]], walls: Sequence = (),
+                 model: ContactModel | None = None,
+                 gravity: Sequence[float] = (0.0, 0.0, -9.81), skin: float | None = None,
+                 max_overlap: float = 0.05, energy_guard: float | None = 0.05,
+                 force_dt: bool = False, specialise: bool | None = None,
+                 check_start: bool = True, parallel_threshold: int | None = None):
         if not isinstance(materials, MaterialSet):
             raise DemInputError("materials must be a dem.MaterialSet")
         if not isinstance(particles, Particles):
@@ -147,12 +156,21 @@ class Simulation:
         if skin is not None:
             check_range(to_si(skin, "m", "skin"), "skin [m]", 0.0, low_open=True)
         self._skin = skin
+        if parallel_threshold is not None:
+            if (isinstance(parallel_threshold, bool)
+                    or not isinstance(parallel_threshold, (int, np.integer))
+                    or parallel_threshold < 0):
+                raise DemInputError(f"parallel_threshold = {parallel_threshold!r} must be an "
+                                    "integer >= 0 [particles]")
+            self.parallel_threshold = int(parallel_threshold)
         particles.check(materials)
         self.p = particles
         self.time = 0.0
         self.steps = 0
         self.removed = 0
         self.rebuilds = 0
+        #: numba threads the last chunk ran on
+        self.threads_used = 0
         self._energy_min = None
         self._energy_checked = -10 ** 18
         self.extra = None
@@ -179,18 +197,14 @@ class Simulation:
         rmin = float(r.min()) if r.size else 1.0
         rmax = float(r.max()) if r.size else 1.0
         self.skin = 0.2 * rmin if self._skin is None else float(self._skin)
-        # the widest gap at which a JKR contact still holds: |delta_c| at the largest r*
-        # and surface energy and the smallest E* of the pairs in use
-        jkr_range = 0.0
-        p = self.params[np.isfinite(self.params[..., 0])]
-        if self.model.cohesion != "none" and len(p):
-            jkr_range = -jkr_critical_overlap(rmax, float(p[:, ids.P_ESTAR].min()),
-                                              float(p[:, ids.P_GAMMA].max()))
+        # the widest gap at which a contact still holds (JKR: |delta_c| at the largest r*
+        # and surface energy and the smallest E* of the pairs in use)
+        jkr_range = self.model.reach(rmax, self.params[np.isfinite(self.params[..., 0])])
         if jkr_range > 0.1 * rmin:
             raise DemInputError(
                 f"w_jkr is so large that a JKR contact would hold to a gap of {jkr_range:.3g} m "
                 f"(> 0.1 of the smallest radius {rmin:.3g} m), beyond the model's validity; "
-                "lower w_jkr or raise the E scale")
+                "lower w_jkr or raise E (youngs_modulus)")
         if jkr_range >= 0.5 * self.skin:
             self.skin = 4.0 * jkr_range
         self.reach = self.skin
@@ -285,10 +299,11 @@ class Simulation:
 
     # ----------------------------------------------------------------- running
     @property
-    def particles(self):
+    def particles(self) -> Particles:
         return self.p
 
-    def run(self, steps, chunk=1000, callback=None):
+    def run(self, steps: int, chunk: int = 1000,
+            callback: Callable[[Simulation], bool | None] | None = None) -> int:
         """Advance ``steps`` time steps, in chunks; between chunks particles that left the
         domain are deleted, guards are checked and ``callback(sim)`` is called (return True
         from it to stop early). Returns the number of steps done."""
@@ -303,7 +318,8 @@ class Simulation:
         return done
 
     #: below this many particles the step runs on one thread (results are bitwise the same
-    #: for any thread count, so this changes only the speed)
+    #: for any thread count, so this changes only the speed); ``Simulation(parallel_threshold=)``
+    #: sets it per simulation
     parallel_threshold = 1000
 
     @contextlib.contextmanager
@@ -328,6 +344,7 @@ class Simulation:
         p = self.p
         step = call_specialised if self.specialise else advance
         with self._threads() as use:
+            self.threads_used = use
             out = step(
                 n, p.x, p.v, p.w, p.r, p.m, p.inertia, p.mat, self.params, self.wall_table,
                 self._whist, self._wactive, nl["row"], nl["pj"], nl["pi"], nl["rev_row"],
@@ -344,21 +361,21 @@ class Simulation:
         self.time += done * self.dt
         if status == ids.NONFINITE:
             raise InstabilityError(
-                f"non-finite positions or velocities at step {self.steps}: the time step is "
-                f"too large for the stiffness; lower dt_fraction (dt = {self.dt:.3e} s) or the "
-                "E scale (youngs_modulus)", "nonfinite", self.steps, "dt_fraction")
+                f"non-finite positions or velocities at step {self.steps}: the time step "
+                f"dt = {self.dt:.3e} s is too large for the contact stiffness; lower dt or E "
+                "(youngs_modulus)", "nonfinite", self.steps, "dt")
         if status == ids.OVERLAP:
             # fewer than ~10 steps per Hertz contact at the fastest relative speed means the
             # time step, not the stiffness, is at fault
             steps_per_contact = self._steps_per_contact()
             if steps_per_contact < 10.0:
-                knob, advice = "dt_fraction", (
+                knob, advice = "dt", (
                     f"the fastest contacts last only {steps_per_contact:.2g} steps: lower "
-                    f"dt_fraction (dt = {self.dt:.3e} s)")
+                    f"dt (dt = {self.dt:.3e} s)")
             else:
-                knob, advice = "e_scale", (
-                    "contacts are too soft for the impact speeds: raise the E scale "
-                    "(youngs_modulus) or lower the feed speed")
+                knob, advice = "youngs_modulus", (
+                    "contacts are too soft for the impact speeds: raise E (youngs_modulus) "
+                    "or lower the impact speeds")
             raise InstabilityError(
                 f"overlap {value:.3g} of the smaller radius at step {self.steps} exceeds "
                 f"max_overlap = {self.max_overlap}; {advice} (or raise max_overlap)",
@@ -380,7 +397,7 @@ class Simulation:
         if not inside.all():
             self.remove(~inside)
 
-    def remove(self, mask):
+    def remove(self, mask) -> None:
         """Delete the particles where ``mask`` is True, keeping every other contact's
         history."""
         mask = np.asarray(mask, dtype=bool)
@@ -397,7 +414,7 @@ class Simulation:
         self._x_ref = self._x_ref[keep].copy()
         self._need_rebuild = True  # pi and the reverse index are rebuilt with the list
 
-    def add(self, particles):
+    def add(self, particles: Particles) -> None:
         """Append particles (e.g. fed through an orifice). Existing contacts keep their
         history. The new particles are validated as in the constructor: finite values,
         material ids in range, inside the domain, not coincident with or overlapping any
@@ -427,15 +444,15 @@ class Simulation:
         self._energy_min = None
 
     # ----------------------------------------------------------------- diagnostics
-    def contacts(self):
+    def contacts(self) -> int:
         """Number of active particle-particle contacts (pairs)."""
         return int(self._nl["active"].sum())
 
-    def wall_contacts(self):
+    def wall_contacts(self) -> int:
         """Number of active particle-wall contacts."""
         return int(self._wactive.sum())
 
-    def energy(self):
+    def energy(self) -> dict[str, float]:
         """Energies [J]: kinetic (translational, rotational), gravitational (relative to z=0
         along gravity), Hertz elastic (normal springs only), and their sum.
 
@@ -459,7 +476,7 @@ class Simulation:
     energy_check_interval = 500
 
     def _check_energy(self):
-        if (self.energy_guard is None or self.model.cohesion != "none" or self.p.n == 0
+        if (self.energy_guard is None or not self.model.energy_guarded or self.p.n == 0
                 or self.steps - self._energy_checked < self.energy_check_interval):
             return
         self._energy_checked = self.steps
@@ -475,11 +492,11 @@ class Simulation:
             raise InstabilityError(
                 f"total energy grew by {e['total'] - emin:.3e} J (> {self.energy_guard} of the "
                 f"energy scale {max(scale0, scale):.3e} J) at step {self.steps} in a system "
-                "without energy sources: the integration is unstable; lower dt_fraction "
-                f"(dt = {self.dt:.3e} s) or the E scale", "energy", self.steps, "dt_fraction")
+                "without energy sources: the integration is unstable; lower dt (dt = "
+                f"{self.dt:.3e} s) or E (youngs_modulus)", "energy", self.steps, "dt")
 
     # ----------------------------------------------------------------- checkpoints
-    def save(self, path, extra=None):
+    def save(self, path: str | os.PathLike, extra=None) -> None:
         """Write the complete state to one ``.npz`` file, atomically (a crash leaves the old
         file intact). :meth:`load` restores it exactly; ``extra`` (JSON-able) comes back as
         the loaded simulation's :attr:`extra`, e.g. the state of a scene's phases."""
@@ -508,7 +525,7 @@ class Simulation:
                 os.remove(tmp)
 
     @classmethod
-    def load(cls, path):
+    def load(cls, path: str | os.PathLike) -> Simulation:
         """Restore a simulation written by :meth:`save`."""
         try:
             z = np.load(path, allow_pickle=False)
@@ -525,7 +542,8 @@ class Simulation:
                   check_start=False)
         sim._nl = {k: z[f"nl_{k}"] for k in ("row", "pj", "pi", "rev_row", "rev", "hist",
                                              "active")}
-        sim._whist = z["whist"]
+        sim._nl["hist"] = sim._history_of(z["nl_hist"], path)
+        sim._whist = sim._history_of(z["whist"], path)
         sim._wactive = z["wactive"]
         sim._x_ref = z["x_ref"]
         sim._need_rebuild = config["need_rebuild"]
@@ -533,3 +551,18 @@ class Simulation:
             setattr(sim, k, config[k])
         sim.extra = config.get("extra")
         return sim
+
+    def _history_of(self, hist, path):
+        """A checkpoint's history array (last axis: columns) in this model's layout. A file
+        written before the JKR warm start had a column lacks it: the column is inserted,
+        empty (the next step solves the contact radius from the safe start)."""
+        need = self.model.history_size
+        have = hist.shape[-1]
+        normal = self.model.row("normal").history
+        if have == need:
+            return hist
+        if normal and have == need - normal:
+            at = self.model.history_offsets()["normal"]
+            return np.insert(hist, [at] * normal, 0.0, axis=-1)
+        raise DemInputError(f"{path}: the checkpoint's contacts have {have} history columns, "
+                            f"the contact model {self.model} needs {need}")

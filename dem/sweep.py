@@ -3,7 +3,7 @@
 A sweep is a list of runs, each a scene with a full set of inputs: the design's values of
 the swept inputs (mu_r, w_jkr, and optionally mu_s, c_res), the fidelity level's settings
 (:data:`FIDELITY`) and any fixed settings the user adds. Each run is keyed by the hash of its
-input record (:meth:`dem.scenes.common.Scene.key`), the same key that names a run folder.
+input record (:meth:`dem.scenes.Scene.key`), the same key that names a run folder.
 
 Nothing lost, nothing twice:
 
@@ -148,7 +148,7 @@ class RunSpec:
     def build(self):
         """The scene object of this run (validates every input)."""
         from .scenes import SCENES
-        from .scenes.common import powder_spec
+        from .scenes.powder import powder_spec
 
         scene_cls, config_cls = SCENES[self.scene]
         settings = dict(self.settings)

@@ -37,8 +37,17 @@ def to_si(value, unit, name):
                             f"got {value!r}") from None
 
 
-def check_range(value, name, low=None, high=None, low_open=False, high_open=False,
-                finite=True):
+def range_text(name: str, low: float | None = None, high: float | None = None,
+               low_open: bool = False, high_open: bool = False) -> str:
+    """The allowed range as text, e.g. ``"0 < nu < 0.5"`` or ``"0 <= mu_s"`` (the form
+    :func:`check_range` names in its message); a ``None`` bound is left out."""
+    lo = "" if low is None else f"{low} {'<' if low_open else '<='} "
+    hi = "" if high is None else f" {'<' if high_open else '<='} {high}"
+    return f"{lo}{name}{hi}"
+
+
+def check_range(value, name: str, low: float | None = None, high: float | None = None,
+                low_open: bool = False, high_open: bool = False, finite: bool = True):
     """Raise :class:`DemInputError` unless ``low (<|<=) value (<|<=) high``; return value.
 
     NaN always fails. With ``finite`` (the default) so do +-inf, even where a bound is
@@ -60,7 +69,6 @@ def check_range(value, name, low=None, high=None, low_open=False, high_open=Fals
     if high is not None:
         ok = ok and (x < high if high_open else x <= high)
     if not ok:
-        lo = "" if low is None else f"{low} {'<' if low_open else '<='} "
-        hi = "" if high is None else f" {'<' if high_open else '<='} {high}"
-        raise DemInputError(f"{name} = {shown} is out of range: allowed {lo}{name}{hi}")
+        raise DemInputError(f"{name} = {shown} is out of range: allowed "
+                            f"{range_text(name, low, high, low_open, high_open)}")
     return value

@@ -17,7 +17,10 @@ Dimensional analysis (Buckingham Π) on top of pint and sympy:
   :func:`collapse_quality`;
 * :mod:`pidim.inverse` -- parameters from measurements with fitted surrogates:
   closed form (:func:`solve_power_law`), :func:`solve_inverse`, Monte Carlo
-  intervals, coverage, :func:`identifiability`, :func:`confidence_region`.
+  intervals, coverage, :func:`identifiability`, :func:`confidence_region`;
+* :mod:`pidim.multifidelity` -- :class:`TwoFidelity`, a cheap level's surrogate
+  corrected by a few finer rows (Kennedy-O'Hagan in log space), and
+  :func:`holdout_error`.
 
 All units live in one pint registry, :data:`ureg`, which is also pint's
 application registry.

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import dem
-from dem.kernels.contact import jkr_contact_radius, jkr_critical_overlap
+from dem.kernels.normal import jkr_contact_radius, jkr_critical_overlap
 from tests.dem_cases import BOX, R, e_star, mass, material, materials, record, sphere_on_floor
 
 V0 = 0.5  # [m/s] impact speed
@@ -104,15 +104,21 @@ def test_sliding_sphere_ends_rolling_at_five_sevenths():
     assert sim.p.w[0, 1] * R == pytest.approx(5 / 7 * u0, rel=0.01)  # rolling: v = w r
 
 
-def test_cdt_rolling_resistance_decelerates_at_five_sevenths_mu_r_g():
+@pytest.mark.parametrize("rolling", ["cdt", "relative", "epsd"])
+def test_rolling_resistance_decelerates_at_five_sevenths_mu_r_g(rolling):
+    """A sphere rolling without slip on a floor under a rolling torque of magnitude
+    mu_r m g R decelerates at (5/7) mu_r g: CDT (arm R_i = r - delta/2), the relative model
+    (arm r* = r against a wall) and EPSD once its spring has reached the slider (mu_r r* L);
+    the arms differ from r by < 1e-3 here."""
     mu_r, g, u0 = 0.02, 9.81, 0.02
     ms = materials(mu_s=0.5, mu_r=mu_r, c_res=0.5)
-    sim = sphere_on_floor(ms, v=(u0, 0, 0), w=(0, u0 / R, 0))
+    sim = sphere_on_floor(ms, v=(u0, 0, 0), w=(0, u0 / R, 0),
+                          model=dem.ContactModel(cohesion="none", rolling=rolling))
+    assert sim.model.rolling == rolling
     sim.run(int(2e-3 / sim.dt), chunk=20000)  # let the contact settle
     t0, v0 = sim.time, sim.p.v[0, 0]
     sim.run(int(20e-3 / sim.dt), chunk=20000)
     decel = (v0 - sim.p.v[0, 0]) / (sim.time - t0)
-    # arm R_i = r - delta/2 differs from r by < 1e-3 here
     assert decel == pytest.approx(5 / 7 * mu_r * g, rel=0.01)
 
 
@@ -210,30 +216,31 @@ def test_jkr_contact_holds_a_sphere_against_gravity_upside_down():
     assert abs(sim.p.v[0, 2]) < 1e-6
 
 
-def _zero_load_limit_load(cohesion, gamma, rstar, estar):
+def _zero_load_limit_load(friction_load, gamma, rstar, estar):
     """The load [N] of the sliding and rolling limits of a JKR contact at zero net force."""
     a0 = (9 * np.pi * gamma * rstar ** 2 / estar) ** (1 / 3)
     delta0 = a0 ** 2 / rstar - 2 * np.sqrt(np.pi * gamma * a0 / estar)
-    return {"jkr": 0.0, "jkr-thornton": 2 * 3 * np.pi * gamma * rstar,
-            "jkr-overlap": 4 / 3 * estar * np.sqrt(rstar) * delta0 ** 1.5}[cohesion]
+    return {"net": 0.0, "thornton": 2 * 3 * np.pi * gamma * rstar,
+            "overlap": 4 / 3 * estar * np.sqrt(rstar) * delta0 ** 1.5}[friction_load]
 
 
-@pytest.mark.parametrize("cohesion", ["jkr", "jkr-thornton", "jkr-overlap"])
-def test_adhesion_alone_loads_rolling_friction_as_each_model_states(cohesion):
+@pytest.mark.parametrize("friction_load", ["net", "thornton", "overlap"])
+def test_adhesion_alone_loads_rolling_friction_as_each_model_states(friction_load):
     """A sphere held to the floor by adhesion alone (no gravity) rolls at u0; the CDT torque
     mu_r L R decelerates it at (5/7) mu_r L / m, where the load L at zero net force is 0 for
     the net JKR force (eq. 16), 2F_c = 6 pi gamma r* for Thornton's |F_n + 2F_c|, and the
-    Hertz force of the zero-load overlap for ``jkr-overlap``."""
+    Hertz force of the zero-load overlap for ``overlap``."""
     gamma, mu_r, u0 = 1e-4, 0.05, 0.02
     ms = materials(mu_s=0.5, mu_r=mu_r, c_res=0.3, w_jkr=gamma)
-    model = dem.ContactModel(cohesion=cohesion)
+    model = dem.ContactModel(normal="jkr", friction_load=friction_load)
     sim = sphere_on_floor(ms, v=(u0, 0, 0), w=(0, u0 / R, 0), gravity=(0, 0, 0), model=model)
+    assert sim.model.friction_load == friction_load
     sim.run(int(1e-3 / sim.dt), chunk=20000)  # the adhesive contact settles
     assert sim.wall_contacts() == 1
     t0, v0 = sim.time, sim.p.v[0, 0]
     sim.run(int(4e-3 / sim.dt), chunk=20000)
     decel = (v0 - sim.p.v[0, 0]) / (sim.time - t0)
-    load = _zero_load_limit_load(cohesion, gamma, R, e_star())
+    load = _zero_load_limit_load(friction_load, gamma, R, e_star())
     scale = 5 / 7 * mu_r * 2 * 3 * np.pi * gamma * R / mass()  # the Thornton value
     assert decel == pytest.approx(5 / 7 * mu_r * load / mass(), abs=0.02 * scale)
 

@@ -71,7 +71,8 @@ def test_pair_list_holds_every_contact_while_particles_move():
         if sim._need_rebuild:
             continue  # the next step rebuilds first
         nl = sim._nl
-        listed = {(i, int(j)) for i in range(sim.p.n) for j in nl["pj"][nl["row"][i]:nl["row"][i + 1]]}
+        listed = {(i, int(j)) for i in range(sim.p.n)
+                  for j in nl["pj"][nl["row"][i]:nl["row"][i + 1]]}
         touching = set(brute_force_pairs(sim.p.x, sim.p.r, 0.0))
         assert touching <= listed
         checked += len(touching)
@@ -92,7 +93,8 @@ def test_energy_drift_closed_box_undamped():
 # ------------------------------------------------------------------ guards
 
 def test_time_step_above_rayleigh_is_refused():
-    with pytest.raises(dem.DemInputError, match=r"dt_fraction f = T_sim/T_r = 1.5 > 1 .*0 < f <= 1"):
+    with pytest.raises(dem.DemInputError,
+                       match=r"dt_fraction f = T_sim/T_r = 1.5 > 1 .*0 < f <= 1"):
         dem.time_step(1.5, R, material())
     p = dem.Particles.spheres([[0, 0, 0]], [R], 0, materials())
     with pytest.raises(dem.DemInputError, match=r"exceeds the Rayleigh time .*f = T_sim/T_r"):
@@ -106,21 +108,21 @@ def test_overlap_guard_names_the_stiffness():
                               v=[[0.5, 0, 0], [-0.5, 0, 0]])
     sim = dem.Simulation(p, ms, dem.time_step(0.01, R, soft), ((-1e-3,) * 3, (1e-3,) * 3),
                          gravity=(0, 0, 0))
-    with pytest.raises(dem.InstabilityError, match="exceeds max_overlap = 0.05.*E scale") as e:
+    with pytest.raises(dem.InstabilityError, match=r"exceeds max_overlap = 0.05.*raise E") as e:
         sim.run(100000)
-    assert e.value.cause == "overlap" and e.value.knob == "e_scale"
+    assert e.value.cause == "overlap" and e.value.knob == "youngs_modulus"
 
 
 def test_overlap_guard_names_the_time_step():
     sim = gas(n=200, f=2.0)
-    with pytest.raises(dem.InstabilityError, match="lower dt_fraction") as e:
+    with pytest.raises(dem.InstabilityError, match=r"lower dt \(dt = ") as e:
         sim.run(10000)
-    assert e.value.knob == "dt_fraction"
+    assert e.value.knob == "dt"
 
 
 def test_energy_guard_fires_on_unstable_integration():
     sim = gas(n=200, f=1.0)
-    with pytest.raises(dem.InstabilityError, match="total energy grew .* lower dt_fraction") as e:
+    with pytest.raises(dem.InstabilityError, match=r"total energy grew .* lower dt \(dt = ") as e:
         sim.run(200000, chunk=500)
     assert e.value.cause == "energy"
 
@@ -129,7 +131,7 @@ def test_nonfinite_guard():
     # far above the Rayleigh time with the overlap guard switched off, velocities overflow
     sim = gas(n=100, f=20.0)
     sim.max_overlap = np.inf
-    with pytest.raises(dem.InstabilityError, match="non-finite .* lower dt_fraction") as e:
+    with pytest.raises(dem.InstabilityError, match=r"non-finite .* lower dt or E") as e:
         sim.run(100000, chunk=100000)
     assert e.value.cause == "nonfinite"
 
@@ -173,15 +175,23 @@ def test_bad_checkpoint_file_is_a_clear_error(tmp_path):
         dem.Simulation.load(tmp_path / "bad.npz")
 
 
+@pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2,
+                    reason="needs NUMBA_NUM_THREADS >= 2")
 def test_results_bitwise_identical_across_thread_counts():
+    """The pile (300 particles, every slot on) with the parallel threshold at 0, so that the
+    2-thread run really runs on 2 threads (8 chunks against 4)."""
     out = []
-    for t in (1, 2):
-        numba.set_num_threads(t)
-        s = pile()
-        s.run(1500)
-        out.append(s.p.x.copy())
-    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
-    assert np.array_equal(out[0], out[1])
+    try:
+        for t in (1, 2):
+            numba.set_num_threads(t)
+            s = pile(parallel_threshold=0)
+            s.run(1500)
+            assert s.threads_used == t
+            out.append((s.p.x.copy(), s.p.v.copy(), s.p.w.copy()))
+    finally:
+        numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    for a, b in zip(*out):
+        assert a.tobytes() == b.tobytes()
 
 
 def test_deleting_particles_keeps_the_others_history():

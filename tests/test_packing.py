@@ -1,6 +1,8 @@
-"""Tests of dem.packing.deposit (sequential ballistic deposition)."""
+"""Tests of dem.packing.deposit (sequential ballistic deposition).
 
-import time
+Its speed is measured by ``benchmarks/packing.py``, not asserted here: a wall-clock bound
+fails on a loaded machine for reasons that have nothing to do with the code.
+"""
 
 import numpy as np
 import pytest
@@ -26,13 +28,12 @@ def bed():
     rng = np.random.default_rng(7)
     r = 0.5 * PSD.sample(3000, rng)
     width = 0.55e-3
-    t = time.perf_counter()
     pos = deposit(r, width, np.random.default_rng(11))
-    return pos, r, width, time.perf_counter() - t
+    return pos, r, width
 
 
 def test_no_overlap_and_contacts_close(bed):
-    pos, r, _, _ = bed
+    pos, r, _ = bed
     gap, npairs = _min_rel_gap(pos, r)
     assert npairs > 0
     assert gap >= -1e-12
@@ -41,7 +42,7 @@ def test_no_overlap_and_contacts_close(bed):
 
 
 def test_inside_box_and_on_floor(bed):
-    pos, r, width, _ = bed
+    pos, r, width = bed
     assert pos.shape == (r.size, 3) and np.all(np.isfinite(pos))
     for d in (0, 1):
         assert np.all(pos[:, d] - r >= 0.0) and np.all(pos[:, d] + r <= width)
@@ -54,7 +55,7 @@ def test_inside_box_and_on_floor(bed):
 
 def test_every_sphere_supported(bed):
     """Each sphere rests on the floor or on a sphere at the gap (it fell until it touched)."""
-    pos, r, _, _ = bed
+    pos, r, _ = bed
     tree = cKDTree(pos)
     pairs = tree.query_pairs(2.0 * r.max() + 2e-9, output_type="ndarray")
     d = np.linalg.norm(pos[pairs[:, 0]] - pos[pairs[:, 1]], axis=1)
@@ -73,15 +74,6 @@ def test_deterministic_and_rectangular():
     assert not np.array_equal(a, c)
     assert np.all(a[:, 1] + r <= 0.2e-3) and np.all(a[:, 0] + r <= 0.3e-3)
     assert _min_rel_gap(a, r)[0] >= -1e-12
-
-
-def test_quick(bed):
-    _, _, _, elapsed = bed  # includes compilation on a cold numba cache
-    assert elapsed < 10.0
-    r = 0.5 * PSD.sample(10_000, np.random.default_rng(0))
-    t = time.perf_counter()
-    deposit(r, 1e-3, 0)
-    assert time.perf_counter() - t < 5.0
 
 
 def test_bad_input():

@@ -1,11 +1,13 @@
 """The shipped powder data (paper Tables 1-5, SPEC section 4) and its loader dem.powders."""
 
+import math
 import shutil
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
+from scipy import integrate, stats
 
 import dem
 from dem.errors import DemInputError
@@ -111,11 +113,12 @@ def test_tables_2_3_pairs(powders):
 def test_material_set_and_scaling(powders):
     a = powders["AlSi10Mg"]
     m = a.scaled_material(1e-3)
-    assert m.youngs_modulus == pytest.approx(75e6) and m.poisson_ratio == 0.33
+    assert m.youngs_modulus == pytest.approx(75e9 * 1e-3) and m.poisson_ratio == 0.33
     ms = a.material_set(mu_r=0.05, w_jkr=1e-3, walls=("AlSi10Mg", "PEEK"), e_scale=1e-3)
     assert [x.name for x in ms.materials] == ["AlSi10Mg", "wall:AlSi10Mg", "wall:PEEK"]
-    assert ms.materials[2].youngs_modulus == pytest.approx(3.7e6)
-    assert ms.interaction("AlSi10Mg", "wall:PEEK").c_res == pytest.approx(0.885)
+    assert ms.materials[2].youngs_modulus == pytest.approx(3.7e9 * 1e-3)  # PEEK, Table 5
+    # Table 3: the Al sphere on the PEEK substrate 0.80, the PEEK sphere on AlSi10Mg 0.97
+    assert ms.interaction("AlSi10Mg", "wall:PEEK").c_res == pytest.approx(0.5 * (0.80 + 0.97))
 
 
 def test_powder_lookup_and_unknown():
@@ -125,17 +128,41 @@ def test_powder_lookup_and_unknown():
 
 
 # ---------------------------------------------------------------------------- A_ref, T_r
-# Measured with the capped number PSD (quad over [c_low, c_high]) -- not forced to the paper.
-A_REF_REL_DIFF = {"AlSi10Mg": 0.2029, "Al2O3": 0.0256, "PEEK": 0.0237}
+# Independent references: SPEC section 4 / Table 5 as printed, the PSD integrated with scipy's
+# quadrature (no use of dem.LogNormalPSD), eq. 22 written out here.
+SPEC_T5 = {  # median_N [m], gsd_N, c_low [m], c_high [m], A_refN [m^2], E [Pa], nu, rho, T_r [s]
+    "AlSi10Mg": (33.95e-6, 1.23, 20e-6, 60e-6, 3.27e-9, 75e9, 0.33, 2670.0, 1.04e-8),
+    "Al2O3": (42.75e-6, 1.24, 25e-6, 80e-6, 6.14e-9, 390e9, 0.225, 3970.0, 6.79e-9),
+    "PEEK": (47.71e-6, 1.20, 30e-6, 80e-6, 7.46e-9, 3.7e9, 0.36, 1300.0, 4.93e-8),
+}
 
 
-@pytest.mark.parametrize("name", sorted(A_REF_REL_DIFF))
+def _capped_mean(name, f):
+    """E[f(d)] of the number-based log-normal of diameters, capped to [c_low, c_high]."""
+    median, gsd, lo, hi = SPEC_T5[name][:4]
+    dist = stats.lognorm(s=math.log(gsd), scale=median)
+    num = integrate.quad(lambda d: f(d) * dist.pdf(d), lo, hi, epsabs=0, epsrel=1e-12)[0]
+    return num / (dist.cdf(hi) - dist.cdf(lo))
+
+
+def _a_ref_quad(name):
+    return _capped_mean(name, lambda d: math.pi * d * d)  # eq. 31
+
+
+def _rayleigh(r, e, nu, rho):
+    """Eq. 22: T_r = pi r sqrt(rho / G) / (0.163 nu + 0.8766), G = E / (2 (1 + nu))."""
+    return math.pi * r * math.sqrt(rho / (e / (2.0 * (1.0 + nu)))) / (0.163 * nu + 0.8766)
+
+
+@pytest.mark.parametrize("name", sorted(SPEC_T5))
 def test_reference_surface_beside_table(powders, name):
     rep = powders[name].reference_surface_report()
-    assert rep["table"] == powders[name].A_refN
-    assert rep["computed"] == pytest.approx(powders[name].psd.reference_surface(), rel=1e-12)
-    assert rep["rel_diff"] == pytest.approx(A_REF_REL_DIFF[name], abs=0.002)
-    assert rep["r_ref"] == pytest.approx(powders[name].psd.reference_radius(), rel=1e-12)
+    a_quad = _a_ref_quad(name)
+    assert rep["table"] == pytest.approx(SPEC_T5[name][4], rel=1e-12)
+    assert rep["computed"] == pytest.approx(a_quad, rel=1e-9)
+    assert rep["rel_diff"] == pytest.approx(a_quad / SPEC_T5[name][4] - 1.0, abs=1e-9)
+    assert rep["r_ref"] == pytest.approx(_capped_mean(name, lambda d: 0.5 * d), rel=1e-9)
+    assert rep["surface_of_r_ref"] == pytest.approx(4 * math.pi * rep["r_ref"] ** 2, rel=1e-12)
 
 
 def test_alsi10mg_has_the_large_a_ref_gap(powders):
@@ -144,14 +171,19 @@ def test_alsi10mg_has_the_large_a_ref_gap(powders):
     assert d["Al2O3"] < 0.05 and d["PEEK"] < 0.05
 
 
-@pytest.mark.parametrize("name", ["AlSi10Mg", "Al2O3", "PEEK"])
+@pytest.mark.parametrize("name", sorted(SPEC_T5))
 def test_rayleigh_time_matches_table5(powders, name):
     p = powders[name]
-    t = dem.rayleigh_time(p.psd.d_min / 2, p.material)
-    assert t == pytest.approx(p.T_r, rel=0.01)
+    _, _, c_low, _, _, e, nu, rho, t_table = SPEC_T5[name]
+    t = _rayleigh(c_low / 2, e, nu, rho)
     assert p.rayleigh_time() == pytest.approx(t, rel=1e-12)
-    # upper end of T_sim: Rayleigh time at the smallest E_sim (1e-4 E_real)
-    assert p.rayleigh_time(1e-4) == pytest.approx(p.t_sim_range[1], rel=0.01)
+    assert dem.rayleigh_time(p.psd.d_min / 2, p.material) == pytest.approx(t, rel=1e-12)
+    # Table 5 prints T_r to three figures (SPEC section 3)
+    assert t == pytest.approx(t_table, rel=0.01) and p.T_r == pytest.approx(t_table, rel=1e-12)
+    # upper end of T_sim: Rayleigh time at the smallest E_sim (1e-4 E_real), 100 T_r
+    assert p.rayleigh_time(1e-4) == pytest.approx(_rayleigh(c_low / 2, 1e-4 * e, nu, rho),
+                                                  rel=1e-12)
+    assert p.t_sim_range[1] == pytest.approx(100 * t_table, rel=1e-12)
 
 
 # ---------------------------------------------------------------------------- corrupted data
@@ -228,6 +260,15 @@ def test_negative_friction_and_size(tmp_path):
         load_powders(d2)
 
 
+def test_non_finite_value_is_refused(tmp_path):
+    # the range check is dem.units.check_range: inf is refused even where unbounded above
+    d = _copy(tmp_path)
+    _edit(d / T5, "AlSi10Mg,75e9,", "AlSi10Mg,inf,")
+    with pytest.raises(PowderDataError, match=r"table5_simulation.csv line 2 \(AlSi10Mg\): "
+                                              r"column 'E_real'.*not finite"):
+        load_powders(d)
+
+
 def test_caps_order(tmp_path):
     d = _copy(tmp_path)
     _edit(d / T5, ",1.23,20,60,", ",1.23,60,20,")
@@ -294,9 +335,16 @@ def test_cli_prints_table():
                        cwd=REPO)
     assert r.returncode == 0, r.stderr
     out = r.stdout
-    for s in ("AlSi10Mg", "Al2O3", "PEEK", "A_refN Table 5", "3.27e-09", "+20.3%",
+    gap = f"{_a_ref_quad('AlSi10Mg') / 3.27e-9 - 1:+.1%}"  # eq. 31 by quadrature vs Table 5
+    for s in ("AlSi10Mg", "Al2O3", "PEEK", "A_refN Table 5", "3.27e-09", gap,
               "60.73 +- 4.62", "0.02 - 0.12"):
         assert s in out
+
+
+def test_cli_refuses_a_bad_folder(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "dem.powders", "--path", str(tmp_path / "none")],
+                       capture_output=True, text=True, cwd=REPO)
+    assert r.returncode == 2 and "does not exist" in r.stderr
 
 
 def test_dem_does_not_import_pidim():
@@ -304,3 +352,14 @@ def test_dem_does_not_import_pidim():
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=REPO)
     assert r.returncode == 0, r.stderr
     assert r.stdout.strip() == "False"
+
+
+def test_public_names_of_the_package():
+    import dem.powders as P
+
+    for name in ("AL2O3_SUBSTRATE_CORRECTION", "ENV_VAR", "FILES", "OPTIONAL", "ORDERED",
+                 "ROUGH_SUBSTRATE", "Measurement", "Powder", "PowderDataError", "datasets_dir",
+                 "format_table", "load_powders", "main", "powder"):
+        assert hasattr(P, name), name
+    assert issubclass(P.PowderDataError, DemInputError)
+    assert P.AL2O3_SUBSTRATE_CORRECTION == 1.0 / 2.37  # section 3.2

@@ -8,15 +8,17 @@ import os
 import signal
 import subprocess
 import sys
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
 from dem.cli import main, scene_options
 from dem.errors import DemInputError
-from dem.scenes import BulkDensity, BulkDensityConfig, Interrupted
+from dem.scenes import BulkDensity, BulkDensityConfig, Interrupted, Phases
 from dem.scenes.inputs import input_key, input_record
 from dem.scenes.measure import cup_status, heap_profile, heap_status
+from dem.scenes.storage import load_checkpoint, save_checkpoint
 
 # a tiny cup (~6 particles wide) that runs in seconds
 TINY = dict(scale=0.2, coarse_graining=2.0, feed_rate=2e-3, max_time=0.3, chunk=1000,
@@ -47,8 +49,6 @@ def test_key_covers_every_input_and_only_inputs():
     # output-only settings do not change the result, so not the key either
     assert cup(checkpoint_every=5.0, vtk_every=0.01).key() == base.key()
     # the powder is part of the record, not just its name
-    from dataclasses import replace
-
     cfg = cup().config
     other = replace(cfg, powder=replace(cfg.powder, mu_s=0.3))
     assert input_key(input_record("bulk-density", other)) != base.key()
@@ -89,20 +89,20 @@ def test_matching_inputs_resume_to_the_bitwise_identical_result(tmp_path, finish
     assert again["result"] == full["result"] and again["wall_time_s"] == resumed["wall_time_s"]
 
 
-def test_sigint_checkpoints_and_the_run_resumes_to_the_same_result(tmp_path, finished,
-                                                                   monkeypatch):
+def test_sigint_checkpoints_and_the_run_resumes_to_the_same_result(tmp_path, finished):
     _, full = finished
     scene = cup()
-    pour = scene.phase_pour
+    pour = scene.phases["pour"]
     calls = []
 
     def pour_then_interrupt(sim, state, rng):
         calls.append(1)
         if len(calls) == 4:
             os.kill(os.getpid(), signal.SIGINT)  # as Ctrl-C would, mid-run
-        return pour(sim, state, rng)
+        pour.step(sim, state, rng)
 
-    monkeypatch.setattr(scene, "phase_pour", pour_then_interrupt)
+    # the same phase list with the pour's step wrapped
+    scene.phases = Phases([replace(pour, step=pour_then_interrupt), scene.phases["settle"]])
     with pytest.raises(Interrupted, match="SIGINT.*checkpoint written.*resume") as info:
         scene.run(tmp_path, progress=False)
     assert info.value.signal == "SIGINT"
@@ -199,12 +199,38 @@ def test_header_shows_the_values_the_run_uses(tmp_path, capsys):
     assert rec["inputs"]["mu_r"] == 0.2
 
 
-def test_help_shows_defaults_with_units(capsys):
+@pytest.mark.parametrize("scene", ["repose", "bulk-density"])
+def test_help_shows_defaults_with_units(capsys, scene):
     with pytest.raises(SystemExit):
-        main(["run", "--help"])
+        main(["run", scene, "--help"])
     text = " ".join(capsys.readouterr().out.split())
     assert "JKR surface energy [J/m^2] (default: 0.001)" in text
     assert "--quick sets these defaults (explicit flags win)" in text
+
+
+def test_a_flag_and_set_make_the_same_run(finished, capsys):
+    """``--overfill 1.3`` (a field's own flag) and ``--set overfill=1.3`` are one input: the
+    finished folder is handed back, not refused."""
+    out, full = finished
+    argv = ["run", "bulk-density", "--mu-r", "0.05", "--w-jkr", "5e-4", "--seed", "3",
+            "--out", str(out), "--no-progress", "--json", "--overfill", "1.3",
+            "--scale", "0.2", "--coarse-graining", "2", "--feed-rate", "2e-3",
+            "--max-time", "0.3", "--chunk", "1000", "--settle-speed", "0.05"]
+    assert main(argv) == 0
+    rec = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert rec["key"] == full["key"] and rec["result"] == full["result"]
+
+
+def test_a_checkpoint_in_an_unknown_phase_is_refused(tmp_path):
+    with pytest.raises(Interrupted):
+        cup().run(tmp_path, progress=False, stop_after_chunks=2)
+    ck = tmp_path / "checkpoint.npz"
+    sim, state = load_checkpoint(ck)
+    rng = np.random.default_rng()
+    rng.bit_generator.state = state.pop("rng")
+    save_checkpoint(ck, sim, dict(state, phase="sift"), rng, "bulk-density")
+    with pytest.raises(DemInputError, match=r"phase 'sift'.*pour, settle.*--fresh"):
+        cup().run(tmp_path, progress=False)
 
 
 # --------------------------------------------------------------------------- validity

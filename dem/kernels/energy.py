@@ -5,7 +5,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .ids import PARALLEL, P_ESTAR, W_KIND, W_MAT, WALL_PLANE
+from .ids import P_ESTAR, PARALLEL, W_KIND, W_MAT, WALL_PLANE
 from .neighbours import build_pairs
 from .walls import plane_distance, revolved_distance
 

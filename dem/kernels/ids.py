@@ -1,37 +1,20 @@
-"""Integer ids shared by the Python model registry and the numba kernels.
+"""Integer constants shared by the Python classes and the numba kernels: parallel options,
+wall kinds, the columns of the pair and wall tables, the specialisation code and the status
+codes of the step loop.
 
-The registry in :mod:`dem.models` maps keywords to these ids; kernels branch on them and,
-because the ids arrive as compile-time literals, the branches not taken are compiled out.
+The sub-model ids themselves are not here: each sub-model's row in the registry
+(:mod:`dem.kernels.registry`) gets its id from its place in its slot.
 """
+
+from ..errors import DemInputError
 
 #: numba parallel options: only explicit ``prange`` loops become parallel regions; numpy
 #: array expressions stay serial (each implicit parallel region costs seconds of compilation)
 PARALLEL = dict(prange=True, comprehension=False, numpy=False, reduction=False,
                 setitem=False, stencil=False, fusion=False, inplace_binop=False)
 
-# slot values --------------------------------------------------------------------------
+#: the id of every slot's ``"none"`` row (the first of its slot)
 NONE = 0
-#: normal: Hertz (eq. 7)
-HERTZ = 1
-#: damping: Tsuji/EDEM viscoelastic form (eq. 10 and 17) with the tangent stiffnesses S_n, S_t
-TSUJI = 1
-#: tangential: Mindlin no-slip spring with history and Coulomb cap (eq. 13-16)
-MINDLIN = 1
-#: cohesion: JKR (eq. 18) with hysteresis down to delta_c; the sliding and rolling limits
-#: load the net JKR force (eq. 16 as printed)
-JKR = 1
-#: cohesion: the same JKR force; the limits load |F_n + 2 F_c|, F_c = 3 pi gamma r* the
-#: pull-off force (Thornton & Yin 1991, as LAMMPS's JKR)
-JKR_THORNTON = 2
-#: cohesion: the same JKR force; the limits load the Hertz force of the overlap,
-#: 4/3 E* sqrt(r*) delta^(3/2) for delta > 0 and nothing in tension
-JKR_OVERLAP = 3
-#: rolling: constant directional torque, the paper's model 1 (eq. 20)
-CDT = 1
-#: rolling: against the pair's relative angular velocity, the paper's model 2 (eq. 21)
-RELATIVE = 2
-#: rolling: elastic-plastic spring-dashpot (Ai et al. 2011, type C)
-EPSD = 3
 
 # wall kinds (bit mask of the kinds present in a scene) ------------------------------------
 WALL_PLANE = 1
@@ -45,7 +28,8 @@ P_MUS = 3  # sliding friction mu_s [-]
 P_MUR = 4  # rolling friction mu_r [-]
 P_GAMMA = 5  # surface energy gamma = w_jkr [J/m^2]
 P_ROLL_DAMP = 6  # rolling viscous damping ratio eta_r of the EPSD model [-]
-NPARAM = 7  # dem.kernels.contact.pair_params loads exactly these
+P_ETA_N0 = 7  # viscoelastic damping prefactor eta_n0 [1/(m s)]
+NPARAM = 8  # columns of the table; dem.kernels.contact.pair_params loads them all
 
 # columns of the wall table walls[k, :] -----------------------------------------------------
 W_KIND = 0
@@ -58,23 +42,32 @@ W_S1 = 10  # revolved: segment end (s1, r1)
 W_R1 = 11
 NWALL = 12
 
-# one integer encodes the whole combination (2 bits per slot), so that a single numba
-# literal specialises every kernel; decode it *inside* prange bodies, where the constant
-# reaches the outlined loop and the branches of unused sub-models are compiled out
-SHIFT_NORMAL = 0
-SHIFT_DAMPING = 2
-SHIFT_TANGENTIAL = 4
-SHIFT_COHESION = 6
-SHIFT_ROLLING = 8
-SHIFT_WALLS = 10
+# the specialisation code ------------------------------------------------------------------
+# One integer encodes the whole combination, SLOT_BITS per slot (slot k at bits
+# k*SLOT_BITS..) and the wall mask above them, so that a single numba literal specialises
+# every kernel: the slot dispatchers of dem.kernels.registry read a slot's id from the
+# literal at typing time and compile in only that sub-model's kernel.
+NSLOTS = 5
+SLOT_BITS = 6  # up to 64 sub-models per slot
+SLOT_MASK = (1 << SLOT_BITS) - 1
+SHIFT_WALLS = NSLOTS * SLOT_BITS
+WALL_BITS = 4
 
 
-def encode(normal, damping, tangential, cohesion, rolling, wall_mask):
-    """The specialisation code of a combination of sub-model ids and wall kinds."""
-    for v in (normal, damping, tangential, cohesion, rolling, wall_mask):
-        assert 0 <= v < 4
-    return (normal << SHIFT_NORMAL | damping << SHIFT_DAMPING | tangential << SHIFT_TANGENTIAL
-            | cohesion << SHIFT_COHESION | rolling << SHIFT_ROLLING | wall_mask << SHIFT_WALLS)
+def encode(*ids_and_walls):
+    """The specialisation code of the sub-model ids of the slots (in the order of
+    :data:`dem.kernels.registry.SLOTS`) and the wall-kind mask, given last."""
+    *slot_ids, wall_mask = ids_and_walls
+    if len(slot_ids) != NSLOTS:
+        raise DemInputError(f"encode: {len(slot_ids)} slot ids given, {NSLOTS} slots")
+    code = 0
+    for k, v in enumerate(slot_ids):
+        if not 0 <= v <= SLOT_MASK:
+            raise DemInputError(f"encode: id {v} of slot {k} is outside 0..{SLOT_MASK}")
+        code |= v << (k * SLOT_BITS)
+    if not 0 <= wall_mask < 1 << WALL_BITS:
+        raise DemInputError(f"encode: wall mask {wall_mask} is outside 0..{(1 << WALL_BITS) - 1}")
+    return code | wall_mask << SHIFT_WALLS
 
 
 # status codes returned by the step loop ---------------------------------------------------

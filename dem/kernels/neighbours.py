@@ -9,8 +9,9 @@ threads). Contact history is carried over from the old list by pair identity (i,
 """
 
 import numpy as np
-from .ids import PARALLEL
 from numba import njit, prange
+
+from .ids import PARALLEL
 
 
 @njit(cache=True)

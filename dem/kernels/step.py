@@ -7,6 +7,10 @@ v_{n+1/2}; the same for the angular velocity (spheres need no orientation).
 
 Pair forces are written per pair (``pf``, ``pti``, ``ptj``, ``pm``) and summed per particle
 in a fixed order, so results are bitwise identical for any number of threads.
+
+Nothing here knows a sub-model: the contact law and the rolling model's hooks (its body
+inertia, its per-particle cap and whether it needs the per-pair arrays ``pm``) are reached
+through the slot dispatchers of :mod:`.contact`, resolved from the literal ``code``.
 """
 
 import math
@@ -15,20 +19,35 @@ import numpy as np
 from numba import literally, njit, prange, typeof
 from numba.core import types
 
-from .contact import clear_history, contact_law, in_contact, pair_params
-from .ids import (PARALLEL, CDT, EPSD, NONFINITE, OK, OVERLAP, RELATIVE, SHIFT_COHESION, SHIFT_DAMPING,
-                  SHIFT_NORMAL, SHIFT_ROLLING, SHIFT_TANGENTIAL, SHIFT_WALLS, W_KIND, W_MAT,
-                  WALL_PLANE, WALL_REVOLVED)
+from .contact import (
+    capped,
+    clear_history,
+    contact_law,
+    in_contact,
+    pair_params,
+    rolling_inertia,
+    spin_cap,
+)
+from .ids import (
+    NONFINITE,
+    OK,
+    OVERLAP,
+    PARALLEL,
+    SHIFT_WALLS,
+    W_KIND,
+    W_MAT,
+    WALL_BITS,
+    WALL_PLANE,
+    WALL_REVOLVED,
+)
 from .neighbours import build_pairs, carry_history, reverse_index
 from .walls import plane_distance, revolved_distance
 
 
 @njit(cache=True)
-def decode(code):
-    """(normal, damping, tangential, cohesion, rolling, wall mask) from a specialisation code."""
-    return ((code >> SHIFT_NORMAL) & 3, (code >> SHIFT_DAMPING) & 3,
-            (code >> SHIFT_TANGENTIAL) & 3, (code >> SHIFT_COHESION) & 3,
-            (code >> SHIFT_ROLLING) & 3, (code >> SHIFT_WALLS) & 3)
+def wall_kinds(code):
+    """The wall-kind mask of a specialisation code."""
+    return (code >> SHIFT_WALLS) & ((1 << WALL_BITS) - 1)
 
 
 @njit(cache=True, parallel=PARALLEL)
@@ -39,8 +58,7 @@ def pair_forces(x, v, w, r, m, inertia, mat, params, pi, pj, hist, active,
     npair = pj.shape[0]
     worst = np.zeros(nchunks)
     for c in prange(nchunks):
-        normal_model, damping_model, tangential_model, cohesion_model, rolling_model, _ = \
-            decode(code)
+        cap = capped(code)
         omax = 0.0
         for k in range(c * npair // nchunks, (c + 1) * npair // nchunks):
             i = pi[k]
@@ -55,7 +73,7 @@ def pair_forces(x, v, w, r, m, inertia, mat, params, pi, pj, hist, active,
                 continue  # apart and not held (what in_contact says, without its inputs)
             rstar = r[i] * r[j] / rsum
             prm = pair_params(params, mat[i], mat[j])
-            if not in_contact(delta, active[k], rstar, prm, cohesion_model):
+            if not in_contact(code, delta, active[k], rstar, prm):
                 if active[k]:
                     active[k] = 0
                     clear_history(hist, k)
@@ -65,7 +83,7 @@ def pair_forces(x, v, w, r, m, inertia, mat, params, pi, pj, hist, active,
                         pf[k, d] = 0.0
                         pti[k, d] = 0.0
                         ptj[k, d] = 0.0
-                    if rolling_model == CDT:
+                    if cap:
                         pm[k, 0] = 0.0
                         pm[k, 1] = 0.0
                 continue
@@ -82,19 +100,12 @@ def pair_forces(x, v, w, r, m, inertia, mat, params, pi, pj, hist, active,
             vy = v[i, 1] - v[j, 1] - (sz * nx - sx * nz)
             vz = v[i, 2] - v[j, 2] - (sx * ny - sy * nx)
             mstar = m[i] * m[j] / (m[i] + m[j])
-            irot = 0.0
-            if rolling_model == RELATIVE:
-                irot = inertia[i] * inertia[j] / (inertia[i] + inertia[j])
-            elif rolling_model == EPSD:
-                # Ai et al. 2011: rolling inertia about the contact point
-                ii = inertia[i] + m[i] * r[i] * r[i]
-                ij = inertia[j] + m[j] * r[j] * r[j]
-                irot = ii * ij / (ii + ij)
+            ii = rolling_inertia(code, inertia[i], m[i], r[i])
+            ij = rolling_inertia(code, inertia[j], m[j], r[j])
+            irot = ii * ij / (ii + ij)
             fx, fy, fz, cx, cy, cz, mx, my, mz, fmu = contact_law(
-                nx, ny, nz, delta, rstar, mstar, irot, vx, vy, vz,
-                w[i, 0] - w[j, 0], w[i, 1] - w[j, 1], w[i, 2] - w[j, 2],
-                hist, k, prm, dt, normal_model, damping_model, tangential_model,
-                cohesion_model, rolling_model)
+                code, nx, ny, nz, delta, rstar, mstar, irot, vx, vy, vz,
+                w[i, 0] - w[j, 0], w[i, 1] - w[j, 1], w[i, 2] - w[j, 2], hist, k, prm, dt)
             pf[k, 0] = fx
             pf[k, 1] = fy
             pf[k, 2] = fz
@@ -104,7 +115,7 @@ def pair_forces(x, v, w, r, m, inertia, mat, params, pi, pj, hist, active,
             ptj[k, 0] = -rj * cx - mx
             ptj[k, 1] = -rj * cy - my
             ptj[k, 2] = -rj * cz - mz
-            if rolling_model == CDT:
+            if cap:
                 pm[k, 0] = fmu * ri
                 pm[k, 1] = fmu * rj
             o = delta / min(r[i], r[j])
@@ -128,8 +139,8 @@ def integrate(x, v, w, r, m, inertia, mat, params, walls, whist, wactive,
     worst = np.zeros(nchunks)
     bad = np.zeros(nchunks, dtype=np.uint8)
     for c in prange(nchunks):
-        normal_model, damping_model, tangential_model, cohesion_model, rolling_model, \
-            wall_mask = decode(code)
+        cap = capped(code)
+        wall_mask = wall_kinds(code)
         dmax = 0.0
         omax = 0.0
         for p in range(c * n // nchunks, (c + 1) * n // nchunks):
@@ -149,7 +160,7 @@ def integrate(x, v, w, r, m, inertia, mat, params, walls, whist, wactive,
                 tx += pti[k, 0]
                 ty += pti[k, 1]
                 tz += pti[k, 2]
-                if rolling_model == CDT:
+                if cap:
                     mroll += pm[k, 0]
             for q in range(rev_row[p], rev_row[p + 1]):
                 k = rev[q]
@@ -159,7 +170,7 @@ def integrate(x, v, w, r, m, inertia, mat, params, walls, whist, wactive,
                 tx += ptj[k, 0]
                 ty += ptj[k, 1]
                 tz += ptj[k, 2]
-                if rolling_model == CDT:
+                if cap:
                     mroll += pm[k, 1]
             if wall_mask != 0:
                 for wi in range(nwall):
@@ -178,7 +189,7 @@ def integrate(x, v, w, r, m, inertia, mat, params, walls, whist, wactive,
                         continue  # apart and not held
                     prm = pair_params(params, mat[p], int(walls[wi, W_MAT]))
                     hw = whist[p]
-                    if not in_contact(delta, wactive[p, wi], r[p], prm, cohesion_model):
+                    if not in_contact(code, delta, wactive[p, wi], r[p], prm):
                         if wactive[p, wi]:
                             wactive[p, wi] = 0
                             clear_history(hw, wi)
@@ -188,21 +199,17 @@ def integrate(x, v, w, r, m, inertia, mat, params, walls, whist, wactive,
                     vx = v[p, 0] - ri * (w[p, 1] * nz - w[p, 2] * ny)
                     vy = v[p, 1] - ri * (w[p, 2] * nx - w[p, 0] * nz)
                     vz = v[p, 2] - ri * (w[p, 0] * ny - w[p, 1] * nx)
-                    irot = inertia[p]
-                    if rolling_model == EPSD:
-                        irot = inertia[p] + m[p] * r[p] * r[p]
+                    irot = rolling_inertia(code, inertia[p], m[p], r[p])
                     wfx, wfy, wfz, cx, cy, cz, mx, my, mz, fmu = contact_law(
-                        nx, ny, nz, delta, r[p], m[p], irot, vx, vy, vz,
-                        w[p, 0], w[p, 1], w[p, 2], hw, wi, prm, dt,
-                        normal_model, damping_model, tangential_model, cohesion_model,
-                        rolling_model)
+                        code, nx, ny, nz, delta, r[p], m[p], irot, vx, vy, vz,
+                        w[p, 0], w[p, 1], w[p, 2], hw, wi, prm, dt)
                     fx += wfx
                     fy += wfy
                     fz += wfz
                     tx += -ri * cx + mx
                     ty += -ri * cy + my
                     tz += -ri * cz + mz
-                    if rolling_model == CDT:
+                    if cap:
                         mroll += fmu * ri
                     o = delta / r[p]
                     if o > omax:
@@ -219,18 +226,8 @@ def integrate(x, v, w, r, m, inertia, mat, params, walls, whist, wactive,
             w[p, 0] += g * tx
             w[p, 1] += g * ty
             w[p, 2] += g * tz
-            if rolling_model == CDT and mroll > 0.0:
-                # eq. 20 against the spin the torque was computed for; never reverses it
-                w0 = math.sqrt(wx0 * wx0 + wy0 * wy0 + wz0 * wz0)
-                if w0 > 0.0:
-                    ux = wx0 / w0
-                    uy = wy0 / w0
-                    uz = wz0 / w0
-                    along = w[p, 0] * ux + w[p, 1] * uy + w[p, 2] * uz
-                    dw = min(g * mroll, max(along, 0.0))
-                    w[p, 0] -= dw * ux
-                    w[p, 1] -= dw * uy
-                    w[p, 2] -= dw * uz
+            if cap:
+                spin_cap(code, w, p, wx0, wy0, wz0, g, mroll)
             x[p, 0] += dt * v[p, 0]
             x[p, 1] += dt * v[p, 1]
             x[p, 2] += dt * v[p, 2]
@@ -275,11 +272,11 @@ def advance(n_steps, x, v, w, r, m, inertia, mat, params, walls, whist, wactive,
     Returns (steps done, status, worst value, rebuild count, and the pair-list arrays).
     """
     npair = pj.shape[0]
-    cdt = decode(code)[4] == CDT
+    cap = capped(code)
     pf = np.zeros((npair, 3))
     pti = np.zeros((npair, 3))
     ptj = np.zeros((npair, 3))
-    pm = np.zeros((npair if cdt else 1, 2))
+    pm = np.zeros((npair if cap else 1, 2))
     rebuilds = 0
     need = force_rebuild
     status = OK
@@ -296,7 +293,7 @@ def advance(n_steps, x, v, w, r, m, inertia, mat, params, walls, whist, wactive,
             pf = np.zeros((npair, 3))
             pti = np.zeros((npair, 3))
             ptj = np.zeros((npair, 3))
-            pm = np.zeros((npair if cdt else 1, 2))
+            pm = np.zeros((npair if cap else 1, 2))
             rebuilds += 1
         over = pair_forces(x, v, w, r, m, inertia, mat, params, pi, pj, hist, active,
                            pf, pti, ptj, pm, dt, nchunks, code)

@@ -1,24 +1,35 @@
-"""The virtual experiments of the paper: angle of repose and bulk density."""
+"""The virtual experiments of the paper: angle of repose and bulk density.
+
+One job per module:
+
+* :mod:`~dem.scenes.powder`: the scene's record of a shipped powder (:class:`PowderSpec`);
+* :mod:`~dem.scenes.config`: the shared settings (:class:`SceneConfig`) and the field
+  metadata the command line is built from;
+* :mod:`~dem.scenes.feeder`: the particle factory (:class:`Feeder`);
+* :mod:`~dem.scenes.phases`: phase lists (:class:`Phase`, :class:`Stop`, :class:`Phases`);
+* :mod:`~dem.scenes.conditions`: the stop conditions as plain predicates;
+* :mod:`~dem.scenes.scene`: the base class (:class:`Scene`), shared steps and stop tests;
+* :mod:`~dem.scenes.runner`: the run loop, checkpoints, VTK and the result record;
+* :mod:`~dem.scenes.storage`: JSON and checkpoint files; :mod:`~dem.scenes.signals`:
+  SIGINT/SIGTERM; :mod:`~dem.scenes.progress`: progress bar and compile notice;
+* :mod:`~dem.scenes.inputs`: the input record and key; :mod:`~dem.scenes.measure`: the
+  measurements;
+* :mod:`~dem.scenes.repose`, :mod:`~dem.scenes.bulk_density`: the two scenes;
+  :mod:`~dem.scenes.registry`: :data:`SCENES` and :data:`QUICK`.
+"""
 
 from .bulk_density import BulkDensity, BulkDensityConfig
-from .common import Interrupted, PowderSpec, SceneConfig, alsi10mg
+from .config import SceneConfig
+from .feeder import Feeder
 from .measure import cup_density, heap_profile, volume_below
+from .phases import DONE, Phase, Phases, Stop
+from .powder import DEFAULT_POWDER, PowderSpec, alsi10mg, powder_spec
+from .registry import QUICK, SCENES
 from .repose import Repose, ReposeConfig
+from .scene import Scene
+from .signals import Interrupted
 
-SCENES = {"repose": (Repose, ReposeConfig), "bulk-density": (BulkDensity, BulkDensityConfig)}
-
-#: smoke-test sizes (``dem run ... --quick`` and the tests): radii x 2 (w_jkr x 4); a 1.4 mm
-#: table (~20 particles wide) under an orifice of 0.35 mm (the paper's ratio to the table)
-#: 2.4 mm up, fed at 5 mg/s; a cup of 0.3 x the paper's size fed 2.5 x faster than the
-#: default
-QUICK = {
-    "repose": dict(table_diameter=1.4e-3, orifice_diameter=0.35e-3, orifice_height=2.4e-3,
-                   coarse_graining=2.0, feed_rate=5e-6, growth_window=0.005, max_time=0.8,
-                   chunk=500, settle_speed=0.01),
-    "bulk-density": dict(scale=0.3, coarse_graining=2.0, feed_rate=5e-4, max_time=0.3,
-                         chunk=500, settle_speed=0.01),
-}
-
-__all__ = ["QUICK", "BulkDensity", "BulkDensityConfig", "Interrupted", "PowderSpec", "Repose",
-           "ReposeConfig", "SCENES", "SceneConfig", "alsi10mg", "cup_density", "heap_profile",
-           "volume_below"]
+__all__ = ["DEFAULT_POWDER", "DONE", "QUICK", "BulkDensity", "BulkDensityConfig", "Feeder",
+           "Interrupted", "Phase", "Phases", "PowderSpec", "Repose", "ReposeConfig", "SCENES",
+           "Scene", "SceneConfig", "Stop", "alsi10mg", "cup_density", "heap_profile",
+           "powder_spec", "volume_below"]

@@ -129,7 +129,7 @@ def claim_folder(out, record, fresh):
         if fresh:
             for name in ("checkpoint.npz", "result.json"):
                 (out / name).unlink(missing_ok=True)
-        from .common import write_json_atomic
+        from .storage import write_json_atomic
 
         write_json_atomic(path, {"format": INPUTS_FORMAT, "key": input_key(record),
                                  "engine": f"dem {__version__}", "inputs": record})

@@ -16,13 +16,19 @@ Bulk density: the mass of the solid below the rim plane and inside the cup, the 
 sphere cut by the rim plane counted as a spherical cap, divided by the cup's volume.
 """
 
+from __future__ import annotations
+
 import math
+from collections.abc import Sequence
+from pathlib import Path
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 
-def heap_profile(x, r, centre, table_radius, table_z, sectors=8, bins=12, fit_from=0.2,
-                 fit_to=0.8):
+def heap_profile(x: ArrayLike, r: ArrayLike, centre: Sequence[float], table_radius: float,
+                 table_z: float, sectors: int = 8, bins: int = 12, fit_from: float = 0.2,
+                 fit_to: float = 0.8) -> dict:
     """Envelope points and per-sector line fits of a heap.
 
     Parameters are in metres; ``centre`` is the (x, y) of the table axis. Returns a dict with
@@ -76,10 +82,11 @@ def heap_profile(x, r, centre, table_radius, table_z, sectors=8, bins=12, fit_fr
 HEAP_CHECKS = dict(min_angle_deg=10.0, max_sector_sd_deg=15.0, min_r2=0.5)
 
 
-def heap_status(profile, orifice_z, table_z=0.0, reached_orifice=False,
-                min_angle_deg=HEAP_CHECKS["min_angle_deg"],
-                max_sector_sd_deg=HEAP_CHECKS["max_sector_sd_deg"],
-                min_r2=HEAP_CHECKS["min_r2"]):
+def heap_status(profile: dict, orifice_z: float, table_z: float = 0.0,
+                reached_orifice: bool = False,
+                min_angle_deg: float = HEAP_CHECKS["min_angle_deg"],
+                max_sector_sd_deg: float = HEAP_CHECKS["max_sector_sd_deg"],
+                min_r2: float = HEAP_CHECKS["min_r2"]) -> tuple[str, str]:
     """Whether a measured heap is a heap, as ``(status, reason)``.
 
     In this order:
@@ -118,19 +125,24 @@ def heap_status(profile, orifice_z, table_z=0.0, reached_orifice=False,
     return "ok", ""
 
 
-def cup_status(feed_stop_reason, struck_off):
+#: the pour's stop reason when the pile over the cup has grown into the feeder
+FEEDER_BLOCKED = "pile reached the feeder"
+
+
+def cup_status(feed_stop_reason: str | None, struck_off: int) -> tuple[str, str]:
     """Whether a bulk-density cup was filled as the method needs, as ``(status, reason)``:
     ``feeder_blocked`` when the pile grew into the feeder (the cup may hold a cohesive
     tower rather than a poured bed), ``not_full`` when nothing stood above the rim to
     strike off (it never overflowed), ``ok`` otherwise."""
-    if feed_stop_reason == "pile reached the feeder":
+    if feed_stop_reason == FEEDER_BLOCKED:
         return "feeder_blocked", "the pile over the cup grew into the feeder"
     if struck_off <= 0:
         return "not_full", "nothing stood above the rim: the cup never overflowed"
     return "ok", ""
 
 
-def plot_heap_profile(path, x, r, centre, table_radius, table_z, profile):
+def plot_heap_profile(path: str | Path, x: ArrayLike, r: ArrayLike, centre: Sequence[float],
+                      table_radius: float, table_z: float, profile: dict) -> None:
     """Save a PNG of the heap: all particles' tops (rho, z), the envelope per sector and the
     fitted lines, so a person can judge the automatic angle."""
     import matplotlib
@@ -169,7 +181,7 @@ def plot_heap_profile(path, x, r, centre, table_radius, table_z, profile):
     plt.close(fig)
 
 
-def volume_below(z_centre, r, z_plane):
+def volume_below(z_centre: ArrayLike, r: ArrayLike, z_plane: float) -> np.ndarray:
     """Volume [m^3] of each sphere below the plane z = z_plane (spherical caps where cut)."""
     z_centre = np.asarray(z_centre, float)
     r = np.asarray(r, float)
@@ -177,7 +189,8 @@ def volume_below(z_centre, r, z_plane):
     return np.pi * h * h * (3.0 * r - h) / 3.0
 
 
-def cup_density(x, r, density, centre, cup_radius, bottom_z, rim_z, quadrants=True):
+def cup_density(x: ArrayLike, r: ArrayLike, density: ArrayLike, centre: Sequence[float],
+                cup_radius: float, bottom_z: float, rim_z: float, quadrants: bool = True) -> dict:
     """Bulk density [kg/m^3] of the spheres in a cup: solid mass below the rim plane of the
     particles whose centres lie inside the cup, over the cup volume pi R^2 H.
 

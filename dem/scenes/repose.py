@@ -8,18 +8,35 @@ and is deleted. Feeding stops when the heap stops growing (its mass grew by less
 fed. The heap then settles (largest speed on the table below ``settle_speed``) and its
 angle is measured from the free surface by :func:`dem.scenes.measure.heap_profile`.
 
-Phases: ``feed`` -> ``settle`` -> ``done``.
+Phases (:meth:`Repose.phase_list`):
+
+* ``feed``: the feeder inserts powder; done when the heap stopped growing, the feed budget is
+  spent, or the heap reached the orifice (the feeder is blocked), in this order of
+  precedence; the reason is the record's ``feed_stop_reason``;
+* ``settle``: done when every particle on the table is slower than ``settle_speed``;
+
+then the heap is measured.
 """
+
+from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
+from ..simulation import Simulation
 from ..units import check_range
 from ..walls import Cone, Cylinder, Disc
-from .common import Feeder, Scene, SceneConfig
+from .config import SceneConfig, setting
+from .feeder import Feeder
 from .measure import heap_profile, heap_status, plot_heap_profile
+from .phases import DONE, Phase, Stop
+from .scene import Scene
+
+#: the feed's stop reason when the heap has grown up to the orifice (a column, not a heap)
+REACHED_ORIFICE = "heap reached the orifice"
 
 
 @dataclass
@@ -37,8 +54,8 @@ class ReposeConfig(SceneConfig):
         the feed).
     feed_rate : float
         Mass rate of the feeder [kg/s] at scale 1 (see :meth:`SceneConfig.scaled_feed_rate`):
-        1e-5, what Beverloo's law gives for a 0.5 mm orifice and this powder
-        (0.58 rho_b sqrt(g) (D - 1.5 d)^2.5 with rho_b = 1330 kg/m^3). The feeder's exit speed
+        1e-5, what Beverloo's law gives for a 0.5 mm orifice and the paper's AlSi10Mg
+        (0.58 rho_b sqrt(g) (D - 1.5 d)^2.5, rho_b its Table 4 bulk density). The exit speed
         follows from it (about 0.12 m/s at scale 1); a faster feed throws the particles
         harder onto the heap.
     max_feed_mass_factor : float
@@ -50,19 +67,24 @@ class ReposeConfig(SceneConfig):
         can start.
     """
 
-    table_diameter: float = 2e-3
-    orifice_diameter: float = 0.5e-3
-    orifice_height: float = 4e-3
-    funnel_top_diameter: float = 1.5e-3
-    funnel_height: float = 0.0
-    feed_rate: float = 1e-5
-    max_feed_mass_factor: float = 2.0
-    rim_height: float = 0.5
+    table_diameter: float = setting(2e-3, "diameter of the table disc at scale 1", "m")
+    orifice_diameter: float = setting(0.5e-3, "diameter of the orifice at scale 1", "m")
+    orifice_height: float = setting(4e-3, "height of the orifice over the table at scale 1",
+                                    "m")
+    funnel_top_diameter: float = setting(1.5e-3, "top diameter of the optional funnel at "
+                                                 "scale 1", "m")
+    funnel_height: float = setting(0.0, "height of the funnel over the orifice at scale 1 "
+                                        "(0: no funnel)", "m")
+    feed_rate: float = setting(1e-5, "feeder mass rate at scale 1 (x scale^2.5)", "kg/s")
+    max_feed_mass_factor: float = setting(2.0, "feed at most this many times the mass of a "
+                                               "75 degree cone on the table", "-")
+    rim_height: float = setting(0.5, "lip round the table's edge (0: none)",
+                                "largest diameters")
 
     _positive = ("table_diameter", "orifice_diameter", "orifice_height",
                  "funnel_top_diameter", "feed_rate", "max_feed_mass_factor")
 
-    def validate(self):
+    def validate(self) -> ReposeConfig:
         super().validate()
         check_range(self.funnel_height, "funnel_height", 0.0)
         check_range(self.rim_height, "rim_height", 0.0)
@@ -73,9 +95,8 @@ class Repose(Scene):
     """Angle of repose: heap on a table fed through an orifice."""
 
     name = "repose"
-    phases = ("feed", "settle")
 
-    def __init__(self, config):
+    def __init__(self, config: ReposeConfig):
         super().__init__(config)
         c = self.config
         s = c.scale
@@ -104,8 +125,20 @@ class Repose(Scene):
                              c.scaled_feed_rate(), speed=0.05)
         cone75 = math.pi * self.table_radius ** 3 * math.tan(math.radians(75)) / 3
         self.max_feed_mass = c.max_feed_mass_factor * 0.6 * cone75 * c.powder.material.density
+        self.feed_budget = self.max_feed_mass
 
-    def build(self):
+    def phase_list(self) -> list[Phase]:
+        return [
+            Phase("feed", self.feed_step,
+                  done=(Stop("heap stopped growing", self.stopped_growing),
+                        Stop("fed mass reached", self.budget_spent),
+                        Stop(REACHED_ORIFICE, self.feeder_blocked)),
+                  next="settle", reason_key="feed_stop_reason"),
+            Phase("settle", self.settle_step, done=(Stop("settled", self.settled),),
+                  next=DONE),
+        ]
+
+    def build(self) -> Simulation:
         c = self.config
         dmax = c.psd.d_max
         # what falls past the table's edge leaves the scene as soon as its centre is below
@@ -118,18 +151,19 @@ class Repose(Scene):
         hi = (max(hi[0], self.table_radius + 4 * dmax),) * 2 + hi[2:]
         return self.empty_simulation(lo, hi)
 
-    def measured(self, sim):
+    def measured(self, sim: Simulation) -> np.ndarray:
         return self.on_table(sim)
 
-    def on_table(self, sim):
+    def on_table(self, sim: Simulation) -> np.ndarray:
+        """Mask of the particles resting on the table (centre over it, below the orifice)."""
         p = sim.p
         return (np.hypot(p.x[:, 0], p.x[:, 1]) <= self.table_radius) & (p.x[:, 2] > 0.0) & (
             p.x[:, 2] < self.orifice_z)
 
-    def reaches_orifice(self, sim, state):
+    def reaches_orifice(self, sim: Simulation, state: dict) -> bool:
         """True when the powder has piled up to the orifice: the feed stopped for it, or a
         resting particle over the table stands within a largest diameter of its height."""
-        if state.get("feed_stop_reason") == "heap reached the orifice":
+        if state.get("feed_stop_reason") == REACHED_ORIFICE:
             return True
         p = sim.p
         speed = np.sqrt((p.v ** 2).sum(axis=1))
@@ -138,26 +172,19 @@ class Repose(Scene):
                 & (speed < self.config.settle_speed))
         return bool(high.any())
 
-    def heap_mass(self, sim):
+    def heap_mass(self, sim: Simulation) -> float:
+        """Mass [kg] of the particles on the table."""
         return float(sim.p.m[self.on_table(sim)].sum())
 
-    def phase_feed(self, sim, state, rng):
-        fed = self.feed(sim, state, rng, self.max_feed_mass - state.get("fed_mass", 0.0))
-        stalled = self.stopped_growing(sim, state, lambda: self.heap_mass(sim))
-        reason = "heap stopped growing" if stalled else self.feed_stop_reason(
-            sim, state, self.max_feed_mass - fed, "heap reached the orifice")
-        if reason is None:
-            return "feed"
-        state["feed_stop_reason"] = reason
-        return "settle"
+    growth_mass = heap_mass
 
-    def estimate_end_time(self, state):
+    def estimate_end_time(self, state: dict) -> float:
         c = self.config
         fill = self.max_feed_mass / max(c.scaled_feed_rate(), 1e-30)
         fall = math.sqrt(2 * self.orifice_z / 9.81)
         return min(c.max_time, fill + fall + 2 * c.growth_window)
 
-    def measure(self, sim, state, out_dir):
+    def measure(self, sim: Simulation, state: dict, out_dir: Path) -> dict:
         p = sim.p
         prof = heap_profile(p.x, p.r, (0.0, 0.0), self.table_radius, 0.0)
         png = out_dir / "repose_profile.png"

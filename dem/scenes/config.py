@@ -1,0 +1,185 @@
+"""The inputs shared by the scenes (:class:`SceneConfig`) and the field metadata that the
+command line is built from.
+
+Every config field is declared with :func:`setting`: its default (the paper's value), a
+short help text and its unit. ``dem run <scene>`` makes one flag of every field from this
+metadata (:mod:`dem.cli`), so a new setting needs no second declaration. The metadata does
+not enter the input record (:mod:`dem.scenes.inputs`), which holds the fields' values only.
+"""
+
+from __future__ import annotations
+
+from dataclasses import Field, dataclass, field, fields
+
+from ..errors import DemInputError
+from ..materials import MaterialSet
+from ..models import ContactModel
+from ..psd import LogNormalPSD
+from ..timestep import time_step
+from ..units import check_range
+from .powder import PowderSpec, default_powder
+
+
+def setting(default, help: str, unit: str | None = None, *, slot: str | None = None,
+            kind: type | None = None, none: str | None = None) -> Field:
+    """A config field with the metadata of its command-line flag.
+
+    ``help`` and ``unit`` (``"-"`` for dimensionless, None for none) make the flag's help;
+    ``slot`` names the :data:`dem.models.REGISTRY` slot whose model names are the allowed
+    values; ``kind`` is the value's type where the default does not show it (a None
+    default); ``none`` says what a None default means."""
+    return field(default=default, metadata=dict(help=help, unit=unit, slot=slot, kind=kind,
+                                                none=none))
+
+
+def redefault(config_cls: type, name: str, default) -> Field:
+    """The field ``name`` of ``config_cls`` with another default and the same metadata (a
+    scene whose paper value differs from the shared one)."""
+    return field(default=default, metadata=config_cls.__dataclass_fields__[name].metadata)
+
+
+def field_kind(f: Field) -> type:
+    """The type a field's value is converted to from text (float, int or str)."""
+    kind = f.metadata.get("kind")
+    if kind is not None:
+        return kind
+    return type(f.default) if f.default is not None else float
+
+
+def field_help(f: Field) -> str:
+    """A field's help text with its unit, e.g. ``"JKR surface energy [J/m^2]"``."""
+    text = f.metadata.get("help", f.name)
+    unit = f.metadata.get("unit")
+    return f"{text} [{unit}]" if unit else text
+
+
+def settings_of(config_cls: type) -> list[Field]:
+    """The fields of a config that are scene settings (all but the powder), in order."""
+    return [f for f in fields(config_cls) if f.name != "powder"]
+
+
+@dataclass
+class SceneConfig:
+    """Inputs shared by the scenes; every field has the paper's value as default.
+
+    Attributes
+    ----------
+    powder : PowderSpec
+        The powder, from the shipped tables (default: :data:`dem.scenes.powder.DEFAULT_POWDER`).
+    mu_r, w_jkr : float
+        Rolling friction [-] and JKR surface energy [J/m^2] (the calibration inputs).
+    e_scale : float
+        E_sim / E_real (paper: 1e-3).
+    dt_fraction : float
+        f = T_sim / T_r (paper: 0.4).
+    scale : float
+        Scene scale factor on every geometric size (1 = the paper's geometry).
+    coarse_graining : float
+        k: radii multiplied by k and w_jkr by k^2 (SPEC section 3).
+    settle_speed : float
+        "Settled" when the fastest particle in the scene is slower than this [m/s].
+    max_time : float
+        Simulated time [s] after which an unfinished run stops with an error.
+    chunk : int
+        Steps between two phase checks.
+    checkpoint_every : float
+        Wall-clock seconds between checkpoints (at most about this much work is lost when a
+        run is killed; SIGINT and SIGTERM checkpoint before they stop it).
+    vtk_every : float or None
+        Simulated seconds between VTK snapshots (None: only the final state).
+    seed : int
+        Seed of every random choice (PSD draws, insertion).
+    cohesion : str
+        The cohesion model of :class:`dem.ContactModel`, which sets the load of the sliding
+        and rolling limits of a JKR contact: ``"jkr-thornton"`` (``|F_n + 2 F_c|``, as LAMMPS;
+        the default), ``"jkr"`` (the net JKR force, eq. 16 as printed: no heap forms) or
+        ``"jkr-overlap"`` (the Hertz force of the overlap). See ``docs/dem_engine.md``.
+    rolling : str
+        The rolling-friction model of :class:`dem.ContactModel` (``"cdt"``: the paper's
+        model 1).
+    growth_window, growth_tol : float
+        Feeding stops once the scene's measured mass (the heap; the cup below its rim) grew
+        by less than ``growth_tol`` (relative) over the last ``growth_window`` [s] of
+        simulated time.
+    """
+
+    powder: PowderSpec = field(default_factory=default_powder)
+    mu_r: float = setting(0.05, "rolling friction", "-")
+    w_jkr: float = setting(1e-3, "JKR surface energy", "J/m^2")
+    e_scale: float = setting(1e-3, "E_sim / E_real", "-")
+    dt_fraction: float = setting(0.4, "f = T_sim / T_r", "-")
+    scale: float = setting(1.0, "scene scale factor on every geometric size", "-")
+    coarse_graining: float = setting(1.0, "k: radii x k, w_jkr x k^2", "-")
+    settle_speed: float = setting(5e-3, "settled when the fastest measured particle is slower",
+                                  "m/s")
+    max_time: float = setting(2.0, "simulated time cap: an unfinished run stops with an "
+                                   "error", "s")
+    chunk: int = setting(2000, "steps between two phase checks", "steps")
+    checkpoint_every: float = setting(60.0, "wall-clock seconds between checkpoints", "s")
+    vtk_every: float | None = setting(None, "simulated seconds between VTK snapshots", "s",
+                                      kind=float, none="final state only")
+    seed: int = setting(0, "seed of every random choice")
+    cohesion: str = setting(
+        "jkr-thornton", "JKR model, which sets the load of the sliding/rolling limits of an "
+        "adhesive contact: |F_n + 2F_c| (jkr-thornton, as LAMMPS), the net force (jkr, eq. 16 "
+        "as printed) or the Hertz force of the overlap (jkr-overlap)", slot="cohesion")
+    rolling: str = setting("cdt", "rolling-friction model (cdt: the paper's model 1)",
+                           slot="rolling")
+    growth_window: float = setting(0.02, "feeding stops once the measured mass grew by less "
+                                         "than growth_tol over this much simulated time", "s")
+    growth_tol: float = setting(0.01, "relative growth over growth_window below which "
+                                      "feeding stops", "-")
+
+    #: a scene's own settings that must be > 0 (checked by :meth:`validate`)
+    _positive = ()
+
+    def validate(self) -> SceneConfig:
+        """Check every setting; returns self, or raises :class:`dem.DemInputError` naming
+        the first bad one."""
+        self.contact_model()
+        for name in self._positive + ("growth_window", "growth_tol"):
+            check_range(getattr(self, name), name, 0.0, low_open=True)
+        check_range(self.mu_r, "mu_r", 0.0)
+        check_range(self.w_jkr, "w_jkr [J/m^2]", 0.0)
+        check_range(self.e_scale, "e_scale", 0.0, 1.0, low_open=True)
+        check_range(self.dt_fraction, "dt_fraction", 0.0, 1.0, low_open=True)
+        check_range(self.scale, "scale", 0.0, low_open=True)
+        check_range(self.coarse_graining, "coarse_graining", 1.0)
+        check_range(self.settle_speed, "settle_speed [m/s]", 0.0, low_open=True)
+        check_range(self.max_time, "max_time [s]", 0.0, low_open=True)
+        if int(self.chunk) < 1:
+            raise DemInputError(f"chunk = {self.chunk!r} must be >= 1 [steps]")
+        return self
+
+    @property
+    def psd(self) -> LogNormalPSD:
+        """The PSD with coarse graining applied (diameters x k)."""
+        k = self.coarse_graining
+        p = self.powder.psd
+        return LogNormalPSD(p.median * k, p.gsd, p.d_min * k, p.d_max * k)
+
+    def materials(self) -> MaterialSet:
+        """The scene's materials and pair interactions at this E scale."""
+        # coarse graining keeps the cohesion-to-weight ratio: w_jkr x k^2 (SPEC section 3)
+        return self.powder.materials(self.mu_r, self.w_jkr * self.coarse_graining ** 2,
+                                     self.e_scale)
+
+    def contact_model(self) -> ContactModel:
+        """The paper's contact model with this scene's cohesion and rolling models."""
+        return ContactModel(cohesion=self.cohesion, rolling=self.rolling)
+
+    def time_step(self) -> float:
+        """f T_r of the smallest particle [s]."""
+        return time_step(self.dt_fraction, self.psd.d_min / 2, self.materials().materials)
+
+    def scaled_feed_rate(self) -> float:
+        """Feed rate [kg/s] of a scene's ``feed_rate`` (given at scale 1): the powder's mass
+        grows as scale^3 and its fall time as sqrt(scale), so the rate scales as scale^2.5
+        to keep the filling time in proportion."""
+        return self.feed_rate * self.scale ** 2.5
+
+    def to_record(self) -> dict:
+        """The settings as a flat dict, the powder by name (a result record's ``inputs``)."""
+        d = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "powder"}
+        d["powder"] = self.powder.name
+        return d

@@ -1,0 +1,160 @@
+"""The runner: drives a scene's phase list to the end with progress, checkpoints, VTK
+snapshots and a result record.
+
+The runner advances the simulation in fixed chunks of ``config.chunk`` steps and, after each
+chunk, walks the phase list one step (:meth:`dem.scenes.phases.Phases.advance`). All of a
+scene's state lives in one JSON-able dict, saved with the simulation in every checkpoint;
+chunk boundaries depend only on the step count, so a resumed run gives the same result as an
+uninterrupted one.
+"""
+
+from __future__ import annotations
+
+import shutil
+import socket
+import time
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numba
+import numpy as np
+
+from .. import __version__
+from ..errors import DemInputError
+from ..simulation import Simulation
+from .inputs import claim_folder
+from .phases import DONE
+from .progress import ProgressBar, compile_notice
+from .signals import Interrupted, StopSignals
+from .storage import load_checkpoint, read_result, save_checkpoint, write_json_atomic
+
+if TYPE_CHECKING:
+    from .scene import Scene
+
+
+def new_state(first_phase: str) -> dict:
+    """The state of a run that has not started: in ``first_phase``, nothing fed."""
+    return dict(phase=first_phase, wall_s=0.0, inserted=0, chunks=0, vtk_next=0.0,
+                phase_times={})
+
+
+def run_scene(scene: Scene, out_dir: str | Path, resume: bool = True, progress: bool = True,
+              stop_after_chunks: int | None = None) -> dict:
+    """Run ``scene`` to the end, writing into ``out_dir``: ``inputs.json`` (the input record),
+    ``checkpoint.npz``, VTK files, the scene's measurement files (the heap's PNG) and
+    ``result.json``. Returns the result record.
+
+    With ``resume`` an earlier run in ``out_dir`` continues from its checkpoint, or its
+    result is returned when it finished, but only if its input record equals this run's
+    (:func:`dem.scenes.inputs.claim_folder`); otherwise the run is refused. SIGINT and
+    SIGTERM stop the run at the next chunk boundary with a checkpoint (:class:`Interrupted`);
+    so does ``stop_after_chunks`` chunks of this call (tests). A run whose phases are not
+    done after ``max_time`` of simulated time stops with :class:`dem.DemInputError` (and a
+    checkpoint to inspect or resume)."""
+    cfg = scene.config
+    phases = scene.phases
+    out = Path(out_dir)
+    created = not out.exists()
+    resumable = claim_folder(out, scene.input_record(), fresh=not resume)
+    ckpt = out / "checkpoint.npz"
+    if resumable and (out / "result.json").exists():
+        return read_result(out / "result.json")
+    rng = np.random.default_rng(cfg.seed)
+    wall0 = time.perf_counter()
+    try:
+        if resumable and ckpt.exists():
+            sim, state = load_checkpoint(ckpt)
+            rng.bit_generator.state = state.pop("rng")
+            if state["phase"] != DONE and state["phase"] not in phases.by_name:
+                raise DemInputError(f"{ckpt}: checkpoint in phase {state['phase']!r}, which "
+                                    f"{scene.name} does not have ({', '.join(phases.names())})"
+                                    "; use --fresh to start the run again")
+        else:
+            sim, state = scene.build(), new_state(phases.first)
+    except DemInputError:
+        if created:
+            shutil.rmtree(out, ignore_errors=True)
+        raise
+
+    def checkpoint(wall_start):
+        s = dict(state)
+        if wall_start is not None:
+            s["wall_s"] = state["wall_s"] + time.perf_counter() - wall_start
+        save_checkpoint(ckpt, sim, s, rng, scene.name)
+
+    series = _vtk_series(out, scene.name, resume=resumable and ckpt.exists())
+    # snapshots written after the checkpoint are written again by the resumed run
+    series.entries = [e for e in series.entries if e[0] <= sim.time]
+    bar = ProgressBar(sim, state, scene.estimate_end_time) if progress else None
+    last_ckpt = time.perf_counter()
+    chunks_now = 0
+    with StopSignals() as signals:
+        try:
+            while state["phase"] != DONE:
+                state["particle_steps"] = state.get("particle_steps", 0) + sim.p.n * cfg.chunk
+                with compile_notice(sim, progress):
+                    sim.run(cfg.chunk, chunk=cfg.chunk)
+                state["chunks"] += 1
+                chunks_now += 1
+                phases.advance(sim, state, rng)
+                if cfg.vtk_every and sim.time >= state["vtk_next"]:
+                    series.write(sim)
+                    state["vtk_next"] = sim.time + cfg.vtk_every
+                if bar is not None:
+                    bar.update(sim, state)
+                running = state["phase"] != DONE
+                if sim.time > cfg.max_time and running:
+                    checkpoint(wall0)  # to inspect or resume
+                    raise DemInputError(
+                        f"{scene.name}: phase {state['phase']!r} not finished after "
+                        f"max_time = {cfg.max_time} s of simulated time; raise max_time "
+                        f"or settle_speed (now {cfg.settle_speed} m/s)")
+                now = time.perf_counter()
+                stop = stop_after_chunks is not None and chunks_now >= stop_after_chunks
+                if (now - last_ckpt >= cfg.checkpoint_every or stop
+                        or signals.received) and running:
+                    checkpoint(wall0)
+                    last_ckpt = now
+                if signals.received and running:
+                    raise Interrupted(
+                        f"{signals.received} at t = {sim.time:.4g} s (simulated), phase "
+                        f"{state['phase']!r}: checkpoint written to {ckpt}; run the same "
+                        "command again to resume", signal=signals.received)
+                if stop and running:
+                    raise Interrupted(f"stopped after {chunks_now} chunks; resume from "
+                                      f"{ckpt}")
+            if bar is not None:
+                bar.finish()
+        finally:
+            if bar is not None:
+                bar.close()
+    state["wall_s"] += time.perf_counter() - wall0
+    result = scene.measure(sim, state, out)
+    record = result_record(scene, sim, state, result)
+    series.write(sim)
+    checkpoint(None)
+    write_json_atomic(out / "result.json", record)
+    return record
+
+
+def result_record(scene: Scene, sim: Simulation, state: dict, result: dict) -> dict:
+    """The record of a finished run: its key, status, inputs, the measurement and what the
+    run cost."""
+    return dict(scene=scene.name, key=scene.key(), status=result.get("status", "ok"),
+                status_reason=result.get("status_reason", ""),
+                inputs=scene.config.to_record(), result=result,
+                particles_inserted=int(state["inserted"]),
+                particles_left=int(sim.p.n), particles_removed=int(sim.removed),
+                steps=int(sim.steps), particle_steps=int(state.get("particle_steps", 0)),
+                simulated_time_s=float(sim.time),
+                time_step_s=float(sim.dt), wall_time_s=float(state["wall_s"]),
+                numba_threads=int(numba.get_num_threads()),
+                phase_end_times_s=state["phase_times"], engine=f"dem {__version__}",
+                contact_model=sim.model.to_dict(), seed=scene.config.seed,
+                host=socket.gethostname())
+
+
+def _vtk_series(out: Path, name: str, resume: bool):
+    from ..vtk import VTKSeries
+
+    return VTKSeries(out / "vtk", name, resume=resume)
