@@ -103,10 +103,11 @@ def test_sigint_checkpoints_and_the_run_resumes_to_the_same_result(tmp_path, fin
 
     # the same phase list with the pour's step wrapped
     scene.phases = Phases([replace(pour, step=pour_then_interrupt), scene.phases["settle"]])
+    before = signal.getsignal(signal.SIGINT)  # SIG_IGN under `nohup ... &`, else Python's
     with pytest.raises(Interrupted, match="SIGINT.*checkpoint written.*resume") as info:
         scene.run(tmp_path, progress=False)
     assert info.value.signal == "SIGINT"
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # restored
+    assert signal.getsignal(signal.SIGINT) is before  # restored
     assert (tmp_path / "checkpoint.npz").exists() and not (tmp_path / "result.json").exists()
     resumed = cup().run(tmp_path, progress=False)
     assert resumed["result"] == full["result"] and resumed["steps"] == full["steps"]
