@@ -31,11 +31,12 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
 
+from test_calibration import TRUE, fake_run_one, synthetic, target_at  # noqa: E402
+
 import dem.sweep  # noqa: E402
 from calibration import calibrate  # noqa: E402
 from calibration.runs import adaptive, converged, specs_at  # noqa: E402
 from dem.sweep import Axis, Sweep, design  # noqa: E402
-from test_calibration import TRUE, fake_run_one, synthetic, target_at  # noqa: E402
 
 
 def miss(cal):

@@ -94,7 +94,8 @@ def run(args, out=None):
             target = _target(args, name if not args.data or name else None)
             folder = Path(args.out or f"calibration-{name or 'data'}")
 
-            def once(extra=(), plots=not args.no_plots):
+            def once(extra=(), plots=not args.no_plots, name=name, target=target,
+                     folder=folder):
                 data = list(args.data or []) + list(extra) or None
                 return calibrate(name, data, target, args.mu_r, args.fidelity,
                                  args.draws, folder, plots)

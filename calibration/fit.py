@@ -24,8 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 from sklearn.model_selection import KFold
 
-from pidim import (GPSurrogate, PowerLaw, TwoFidelity, consistent_groups, holdout_error,
-                   paper_groups)
+from pidim import GPSurrogate, PowerLaw, TwoFidelity, consistent_groups, holdout_error, paper_groups
 from pidim.paper import C1, C2
 
 

@@ -17,8 +17,14 @@ from pathlib import Path
 
 import numpy as np
 
-from pidim import (InverseProblem, Measurement, confidence_region, identifiability,
-                   solve_inverse, solve_power_law)
+from pidim import (
+    InverseProblem,
+    Measurement,
+    confidence_region,
+    identifiability,
+    solve_inverse,
+    solve_power_law,
+)
 from pidim.paper import paper_groups
 
 from .data import CalibrationData, CalibrationError, Target, load

@@ -1,7 +1,8 @@
 #!/usr/bin/env python
 """Regenerate or check the powder tables in ``datasets/powders/``.
 
-Source: Girnth et al. (2024), "dimensionless DEM" paper (``shared/seed/girnth2024-dimensionless-dem.txt``),
+Source: Girnth et al. (2024), "dimensionless DEM" paper
+(``shared/seed/girnth2024-dimensionless-dem.txt``),
 Tables 1-5. The figures below were typed in from the paper; every CSV in ``powders/`` is
 written from them by this script and nothing else.
 

@@ -17,8 +17,13 @@ import os
 os.environ.setdefault("GOMP_SPINCOUNT", "10000")
 
 from .errors import DemInputError, InstabilityError  # noqa: E402
-from .materials import (Interaction, Material, MaterialSet,  # noqa: E402
-                        effective_modulus, effective_shear_modulus)
+from .materials import (  # noqa: E402
+                        Interaction,
+                        Material,
+                        MaterialSet,
+                        effective_modulus,
+                        effective_shear_modulus,
+)
 from .models import ContactModel  # noqa: E402
 from .particles import Particles, insert_random  # noqa: E402
 from .psd import LogNormalPSD  # noqa: E402

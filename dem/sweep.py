@@ -237,7 +237,7 @@ def _material_columns(spec, scene):
 def scene_diameter(scene):
     """The scene's size [m]: the table's diameter (repose) or the cup's (bulk density)."""
     c = scene.config
-    d = getattr(c, "table_diameter", None) or getattr(c, "cup_diameter")
+    d = getattr(c, "table_diameter", None) or c.cup_diameter
     return d * c.scale
 
 
@@ -351,7 +351,7 @@ class Sweep:
         bar = _bar(len(todo), progress)
         try:
             if serial:
-                for key, spec in todo:
+                for _key, spec in todo:
                     self._finish(run_one(spec, self.runs_dir), summary, bar)
             else:
                 self._run_dask(todo, scheduler, workers, summary, bar)

@@ -26,7 +26,7 @@ All units live in one pint registry, :data:`ureg`, which is also pint's
 application registry.
 """
 
-from . import paper
+from . import paper  # noqa: F401  (pidim.paper, the paper's groups, as an attribute)
 from .basis import change_basis, check_complete
 from .check import as_group, check_dimensionless, exponents_of, parse_product, residual_dimension
 from .data import to_si

@@ -41,7 +41,9 @@ _NON_FINITE = (sympy.nan, sympy.zoo, sympy.oo, -sympy.oo)
 
 def _show(text: str, width: int = 60) -> str:
     """``repr`` of ``text`` cut to ``width`` characters, for one-line messages."""
-    return repr(text) if len(text) <= width else repr(text[:width]) + f"... ({len(text)} characters)"
+    if len(text) <= width:
+        return repr(text)
+    return repr(text[:width]) + f"... ({len(text)} characters)"
 
 
 def _short(expr, width: int = 60) -> str:
@@ -236,7 +238,8 @@ def _collect(expr, scale, out, names):
 def _decompose(product, variables):
     """(numeric coefficient, exponents dict, variables tuple)."""
     if isinstance(product, PiGroup):
-        pool = as_variables(variables) if variables is not None else tuple(product.variables.values())
+        pool = (as_variables(variables) if variables is not None
+                else tuple(product.variables.values()))
         return sympy.Integer(1), product.exponents, pool
     pool = as_variables(variables)
     names = {v.name for v in pool}

@@ -53,7 +53,8 @@ def _build_parser() -> argparse.ArgumentParser:
     g.add_argument("variables", nargs="*", help=var_help)
     g.add_argument("--repeating", help="comma-separated repeating variables, e.g. E,rho,A")
     g.add_argument("--isolate", help="comma-separated variables that must appear in one group only")
-    g.add_argument("--all", action="store_true", help="list every valid repeating set and its groups")
+    g.add_argument("--all", action="store_true",
+                   help="list every valid repeating set and its groups")
     g.add_argument("--limit", type=_positive_int, default=None, metavar="N",
                    help="with --all: list at most N sets (an integer >= 1; default: all)")
     g.add_argument("--integer", action="store_true", help="show integer-cleared exponents")

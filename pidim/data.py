@@ -11,7 +11,7 @@ __all__ = ["to_si"]
 
 
 def _is_quantity(value) -> bool:
-    return hasattr(value, "magnitude") and hasattr(value, "units") and hasattr(value, "to_base_units")
+    return all(hasattr(value, a) for a in ("magnitude", "units", "to_base_units"))
 
 
 def _is_offset(q) -> bool:

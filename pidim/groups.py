@@ -112,7 +112,7 @@ class PiGroup:
         return [self._exponents.get(n, sympy.Integer(0)) for n in names]
 
     # --- forms ---------------------------------------------------------------
-    def integer(self) -> "PiGroup":
+    def integer(self) -> PiGroup:
         """Integer-cleared form: exponents times the LCM of their denominators.
 
         Still a valid group (a power of this one); the leading variable then
@@ -125,10 +125,10 @@ class PiGroup:
         exps = {n: e * factor for n, e in self._exponents.items()}
         return PiGroup(exps, self._variables.values(), name=name, repeating=self.repeating)
 
-    def __pow__(self, power) -> "PiGroup":
+    def __pow__(self, power) -> PiGroup:
         return self._scaled(to_rational(power), None)
 
-    def __mul__(self, other: "PiGroup") -> "PiGroup":
+    def __mul__(self, other: PiGroup) -> PiGroup:
         if not isinstance(other, PiGroup):
             return NotImplemented
         exps = dict(self._exponents)
@@ -137,7 +137,7 @@ class PiGroup:
         pool = {**self._variables, **other._variables}
         return PiGroup(exps, pool.values())
 
-    def __truediv__(self, other: "PiGroup") -> "PiGroup":
+    def __truediv__(self, other: PiGroup) -> PiGroup:
         if not isinstance(other, PiGroup):
             return NotImplemented
         return self * other ** -1

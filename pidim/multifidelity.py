@@ -25,9 +25,9 @@ import warnings
 import numpy as np
 from sklearn.base import BaseEstimator, RegressorMixin, clone
 from sklearn.exceptions import ConvergenceWarning
-from sklearn.utils import metadata_routing
 from sklearn.gaussian_process import GaussianProcessRegressor
 from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
+from sklearn.utils import metadata_routing
 from sklearn.utils.validation import check_is_fitted, validate_data
 
 from .errors import PidimError
@@ -75,7 +75,7 @@ class TwoFidelity(RegressorMixin, BaseEstimator):
                              f"{int(lo.sum())} and {int(hi.sum())}")
         return X[lo, :-1], y[lo], X[hi, :-1], y[hi]
 
-    def fit(self, X, y) -> "TwoFidelity":
+    def fit(self, X, y) -> TwoFidelity:
         """Fit both levels: X (n, p + 1) with the level in the last column, y (n,) > 0."""
         X, y = validate_data(self, X, y, y_numeric=True)
         if np.any(y <= 0):

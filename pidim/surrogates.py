@@ -39,11 +39,11 @@ from scipy import stats
 from scipy.linalg import solve_triangular
 from sklearn.base import BaseEstimator, RegressorMixin, clone
 from sklearn.exceptions import ConvergenceWarning
-from sklearn.utils import metadata_routing
 from sklearn.gaussian_process import GaussianProcessRegressor
 from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
 from sklearn.metrics import make_scorer, r2_score
 from sklearn.model_selection import KFold, cross_val_score
+from sklearn.utils import metadata_routing
 from sklearn.utils.validation import check_is_fitted, validate_data
 from threadpoolctl import threadpool_limits
 
@@ -152,7 +152,7 @@ class PowerLaw(RegressorMixin, BaseEstimator):
         tags.target_tags.positive_only = True
         return tags
 
-    def fit(self, X, y) -> "PowerLaw":
+    def fit(self, X, y) -> PowerLaw:
         """Fit ``ln y = ln C1 + sum a_i ln x_i`` (X: (n, p) positive, y: (n,) positive)."""
         y_label = f"output {y.name!r}" if getattr(y, "name", None) is not None else "output y"
         X, y = validate_data(self, X, y, y_numeric=True)
@@ -298,7 +298,7 @@ class GPSurrogate(RegressorMixin, BaseEstimator):
         _check_positive_columns(X, self.log_mask_, _column_names(self, X.shape[1]), "GPSurrogate")
         return np.where(self.log_mask_, np.log(np.where(self.log_mask_, X, 1.0)), X)
 
-    def fit(self, X, y) -> "GPSurrogate":
+    def fit(self, X, y) -> GPSurrogate:
         """Fit the GP to ``(X, y)``: X (n, p), y (n,) positive (linear space)."""
         y_label = f"output {y.name!r}" if getattr(y, "name", None) is not None else "output y"
         X, y = validate_data(self, X, y, y_numeric=True)
@@ -445,7 +445,7 @@ class PiSurrogate:
 
         return pd.Series(_evaluate(frame, self.output), index=frame.index, name=self.output_name)
 
-    def fit(self, frame) -> "PiSurrogate":
+    def fit(self, frame) -> PiSurrogate:
         """Evaluate the groups on ``frame`` and fit a clone of ``estimator``."""
         self.estimator_ = clone(self.estimator).fit(self.design(frame), self.target(frame))
         return self
@@ -456,7 +456,7 @@ class PiSurrogate:
             raise PidimError("this PiSurrogate is not fitted yet: call fit(frame) first")
         return self.estimator_.predict(self.design(frame), return_std=return_std)
 
-    def collapse_quality(self, frame, n_splits: int = 5, random_state=0) -> "CollapseQuality":
+    def collapse_quality(self, frame, n_splits: int = 5, random_state=0) -> CollapseQuality:
         """:func:`collapse_quality` of the estimator on the groups of ``frame``."""
         return collapse_quality(self.estimator, self.design(frame), self.target(frame),
                                 n_splits=n_splits, random_state=random_state)

@@ -122,7 +122,7 @@ class Dimension(Mapping):
         self._items = tuple((k, items[k]) for k in ordered if items[k] != 0)
 
     @classmethod
-    def from_pint(cls, dimensionality) -> "Dimension":
+    def from_pint(cls, dimensionality) -> Dimension:
         """Build from a pint dimensionality (``UnitsContainer``) or unit/quantity."""
         if hasattr(dimensionality, "dimensionality"):
             dimensionality = dimensionality.dimensionality
@@ -150,16 +150,16 @@ class Dimension(Mapping):
     def __hash__(self):
         return hash(self._items)
 
-    def __mul__(self, other: "Dimension") -> "Dimension":
+    def __mul__(self, other: Dimension) -> Dimension:
         merged = dict(self._items)
         for k, v in other.items():
             merged[k] = merged.get(k, 0) + v
         return Dimension(merged)
 
-    def __truediv__(self, other: "Dimension") -> "Dimension":
+    def __truediv__(self, other: Dimension) -> Dimension:
         return self * other ** -1
 
-    def __pow__(self, power) -> "Dimension":
+    def __pow__(self, power) -> Dimension:
         p = to_rational(power)
         return Dimension({k: v * p for k, v in self._items})
 

@@ -76,7 +76,8 @@ def _check_unit_text(text: str, where: str) -> None:
                 f"unit {text!r}{where}: an exponent must be a plain number such as 2, -1, "
                 "0.5 or (1/2)")
         if abs(value) > MAX_UNIT_EXPONENT:
-            shown = value if len(str(value)) <= 20 else "of " + str(len(str(int(abs(value))))) + " digits"
+            digits = len(str(int(abs(value))))
+            shown = value if len(str(value)) <= 20 else f"of {digits} digits"
             raise VariableError(f"unit {text!r}{where}: exponent {shown} is too "
                                 f"large (allowed |exponent| <= {MAX_UNIT_EXPONENT})")
 

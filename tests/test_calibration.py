@@ -13,7 +13,7 @@ from scipy.stats import qmc
 
 from calibration import Target, calibrate
 from calibration.data import CalibrationError, load
-from dem.dataset import SCHEMA, write_dataset
+from dem.dataset import write_dataset
 from pidim.cli import main as pidim_main
 
 TRUE = (0.15, 2.5e-4)

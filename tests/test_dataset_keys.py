@@ -19,7 +19,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "datasets"))
 import regenerate  # noqa: E402
 
-SHIPPED = [n for n in regenerate.DATASETS if (ROOT / "datasets" / "generated" / f"{n}.csv").exists()]
+GENERATED = ROOT / "datasets" / "generated"
+SHIPPED = [n for n in regenerate.DATASETS if (GENERATED / f"{n}.csv").exists()]
 
 
 @pytest.mark.skipif(not SHIPPED, reason="no shipped dataset yet")

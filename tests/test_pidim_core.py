@@ -92,7 +92,8 @@ def test_dimensional_matrix_exact_rows_columns_rank():
     dm = dimensional_matrix({"rho": "kg/m^3", "V": "m/s", "A": "m^0.5", "T": "K"})
     assert dm.dimensions == ("[mass]", "[length]", "[time]", "[temperature]")
     assert dm.names == ("rho", "V", "A", "T")
-    assert dm.matrix == sympy.Matrix([[1, 0, 0, 0], [-3, 1, R(1, 2), 0], [0, -1, 0, 0], [0, 0, 0, 1]])
+    assert dm.matrix == sympy.Matrix([[1, 0, 0, 0], [-3, 1, R(1, 2), 0], [0, -1, 0, 0],
+                                      [0, 0, 0, 1]])
     assert all(isinstance(x, sympy.Rational) for x in dm.matrix)
     assert dm.rank == 4 and dm.n_groups == 0
 
@@ -233,7 +234,7 @@ def test_shuffled_variables_same_groups(seed):
     assert repeating_sets(dict(items)) == repeating_sets(dict(sorted(items)))
 
 
-# --- PiGroup forms ----------------------------------------------------------------------------------
+# --- PiGroup forms -----------------------------------------------------------------------
 
 def test_pigroup_forms():
     v = {"T": "s", "L": "m", "g": "m/s^2"}

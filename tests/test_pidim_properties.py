@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 import sympy
-from sympy import QQ
-from sympy.polys.matrices import DomainMatrix
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from sympy import QQ
+from sympy.polys.matrices import DomainMatrix
 
 import pidim
 from pidim import Variable, dimensional_matrix, pi_groups, repeating_sets, residual_dimension

@@ -206,7 +206,7 @@ def test_series_pvd(tmp_path):
     listed = _read_pvd(series.pvd_path)
     assert [f for _, f in listed] == [f"cup_particles_{k:06d}.vtp" for k in range(3)]
     assert [t for t, _ in listed] == times  # exact: written with repr precision
-    for k, (t, f) in enumerate(listed):
+    for t, f in listed:
         _, a = read_vtp(out / f)
         assert a["FieldData/TimeValue"].tolist() == [t]
         np.testing.assert_array_equal(a["PointData/radius"], sim.p.r)
