@@ -151,7 +151,7 @@ def _draws_line(draws, status):
     note = (" the estimate is the nearest reachable point, so it may lie outside them"
             if status == "unreachable" else "")
     return [f"  (intervals: of the {n - lost} of {n} Monte Carlo draws met inside the data; "
-            f"{lost} were unreachable and left out;{note})"]
+            f"{lost} were unreachable and left out{';' + note if note else ''})"]
 
 
 def _gp_notes(sur):
