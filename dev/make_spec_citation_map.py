@@ -1,3 +1,4 @@
+# ruff: noqa: E501  (a throwaway script of the citation map; deleted with dev/)
 """Write /tmp/spec_map.txt: every SPEC / outside-repository citation in the repository, found
 by content (line numbers are recomputed on each run: other helpers are moving code)."""
 import re
