@@ -50,26 +50,44 @@ def trial(seed, start, budget, folder):
     target = target_at(*TRUE, pm=(0.6, 5.0))
 
     def fn(extra):
-        return calibrate(data=[base, *extra], target=target, n_draws=20, plots=False,
-                         random_state=seed)
+        return calibrate(
+            data=[base, *extra], target=target, n_draws=20, plots=False, random_state=seed
+        )
 
     t0 = time.perf_counter()
     first = fn([])
-    cal_a, _ = adaptive(fn, first.internals["data"], budget, serial=True, progress=False,
-                        out=folder / f"adaptive-{seed}.csv")
+    cal_a, _ = adaptive(
+        fn,
+        first.internals["data"],
+        budget,
+        serial=True,
+        progress=False,
+        out=folder / f"adaptive-{seed}.csv",
+    )
     wall_a = time.perf_counter() - t0
     runs = cal_a.adaptive["runs"]
     # an LHS of the same number of points, over the same box, added to the same start
     (m0, m1), (w0, w1) = first.box
-    pts = design([Axis("mu_r", m0, m1), Axis("w_jkr", w0, w1, log=True)], "lhs",
-                 max(runs // 2, 1), seed=100 + seed)
+    pts = design(
+        [Axis("mu_r", m0, m1), Axis("w_jkr", w0, w1, log=True)],
+        "lhs",
+        max(runs // 2, 1),
+        seed=100 + seed,
+    )
     lhs = folder / f"lhs-{seed}.csv"
     specs = [s for p in pts for s in specs_at(first.internals["data"], p["mu_r"], p["w_jkr"])]
     Sweep(specs, lhs).run(serial=True, progress=False)
     cal_l = fn([lhs]) if runs else first
-    return dict(seed=seed, runs=runs, adaptive_converged=cal_a.adaptive["converged"],
-                adaptive_miss=miss(cal_a), lhs_converged=converged(cal_l), lhs_miss=miss(cal_l),
-                start_miss=miss(first), wall_s=wall_a)
+    return dict(
+        seed=seed,
+        runs=runs,
+        adaptive_converged=cal_a.adaptive["converged"],
+        adaptive_miss=miss(cal_a),
+        lhs_converged=converged(cal_l),
+        lhs_miss=miss(cal_l),
+        start_miss=miss(first),
+        wall_s=wall_a,
+    )
 
 
 def main(argv=None):
@@ -84,17 +102,24 @@ def main(argv=None):
         for seed in range(args.trials):
             r = trial(seed, args.start, args.budget, d)
             rows.append(r)
-            print(f"seed {seed}: {r['runs']:>2} runs; adaptive miss {r['adaptive_miss']:.3f} "
-                  f"({'converged' if r['adaptive_converged'] else 'not converged'}), LHS miss "
-                  f"{r['lhs_miss']:.3f} ({'converged' if r['lhs_converged'] else 'not'}), "
-                  f"start {r['start_miss']:.3f}", flush=True)
-    summary = dict(trials=args.trials, start=args.start, budget=args.budget,
-                   mean_runs=float(np.mean([r["runs"] for r in rows])),
-                   adaptive_converged=sum(r["adaptive_converged"] for r in rows),
-                   lhs_converged=sum(r["lhs_converged"] for r in rows),
-                   median_miss_adaptive=float(np.median([r["adaptive_miss"] for r in rows])),
-                   median_miss_lhs=float(np.median([r["lhs_miss"] for r in rows])),
-                   median_miss_start=float(np.median([r["start_miss"] for r in rows])))
+            print(
+                f"seed {seed}: {r['runs']:>2} runs; adaptive miss {r['adaptive_miss']:.3f} "
+                f"({'converged' if r['adaptive_converged'] else 'not converged'}), LHS miss "
+                f"{r['lhs_miss']:.3f} ({'converged' if r['lhs_converged'] else 'not'}), "
+                f"start {r['start_miss']:.3f}",
+                flush=True,
+            )
+    summary = dict(
+        trials=args.trials,
+        start=args.start,
+        budget=args.budget,
+        mean_runs=float(np.mean([r["runs"] for r in rows])),
+        adaptive_converged=sum(r["adaptive_converged"] for r in rows),
+        lhs_converged=sum(r["lhs_converged"] for r in rows),
+        median_miss_adaptive=float(np.median([r["adaptive_miss"] for r in rows])),
+        median_miss_lhs=float(np.median([r["lhs_miss"] for r in rows])),
+        median_miss_start=float(np.median([r["start_miss"] for r in rows])),
+    )
     print(json.dumps(summary))
 
 

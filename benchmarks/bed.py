@@ -90,17 +90,25 @@ def cache_path(n, seed):
 
 def materials(params, cohesion_factor=1.0):
     mat = dem.Material(MATERIAL, params["E"], params["nu"], params["density"])
-    inter = dem.Interaction(mu_s=params["mu_s"], mu_r=params["mu_r"], c_res=params["c_res"],
-                            w_jkr=params["w_jkr"] * cohesion_factor)
+    inter = dem.Interaction(
+        mu_s=params["mu_s"],
+        mu_r=params["mu_r"],
+        c_res=params["c_res"],
+        w_jkr=params["w_jkr"] * cohesion_factor,
+    )
     return dem.MaterialSet([mat], {(MATERIAL, MATERIAL): inter})
 
 
 def scene(box):
     """Walls (floor and four sides, at the box faces) and the domain of the bed."""
     lx, ly = float(box[0, 1]), float(box[1, 1])
-    walls = [dem.Plane((0, 0, 0), (0, 0, 1), MATERIAL),
-             dem.Plane((0, 0, 0), (1, 0, 0), MATERIAL), dem.Plane((lx, 0, 0), (-1, 0, 0), MATERIAL),
-             dem.Plane((0, 0, 0), (0, 1, 0), MATERIAL), dem.Plane((0, ly, 0), (0, -1, 0), MATERIAL)]
+    walls = [
+        dem.Plane((0, 0, 0), (0, 0, 1), MATERIAL),
+        dem.Plane((0, 0, 0), (1, 0, 0), MATERIAL),
+        dem.Plane((lx, 0, 0), (-1, 0, 0), MATERIAL),
+        dem.Plane((0, 0, 0), (0, 1, 0), MATERIAL),
+        dem.Plane((0, ly, 0), (0, -1, 0), MATERIAL),
+    ]
     m = 1e-4
     domain = ((-m, -m, -m), (lx + m, ly + m, float(box[2, 1])))
     return walls, domain
@@ -110,15 +118,22 @@ def simulation(pos, r, box, params, gravity_factor, cohesion_factor, particles=N
     ms = materials(params, cohesion_factor)
     walls, domain = scene(box)
     p = dem.Particles.spheres(pos, r, 0, ms) if particles is None else particles
-    return dem.Simulation(p, ms, params["dt"], domain, walls,
-                          gravity=(0.0, 0.0, -params["gravity"] * gravity_factor),
-                          energy_guard=None)
+    return dem.Simulation(
+        p,
+        ms,
+        params["dt"],
+        domain,
+        walls,
+        gravity=(0.0, 0.0, -params["gravity"] * gravity_factor),
+        energy_guard=None,
+    )
 
 
 # ----------------------------------------------------------------------- numba cache
 def _numba_cache_files():
-    roots = [Path(numba.config.CACHE_DIR)] if numba.config.CACHE_DIR else \
-        [Path(dem.__file__).parent]
+    roots = (
+        [Path(numba.config.CACHE_DIR)] if numba.config.CACHE_DIR else [Path(dem.__file__).parent]
+    )
     out = {}
     for root in roots:
         for f in root.rglob("*.nb[ic]"):
@@ -161,18 +176,27 @@ def settled_bed(n, seed, params, resettle, settle_threads):
     if path.exists() and not resettle:
         try:
             sim = dem.Simulation.load(path)
-            ok = (sim.p.n == n and np.array_equal(sim.p.r, r) and sim.dt == params["dt"]
-                  and sim.materials.to_dict() == materials(params).to_dict()
-                  and sim.steps == sum(s for s, _, _ in SETTLE))
+            ok = (
+                sim.p.n == n
+                and np.array_equal(sim.p.r, r)
+                and sim.dt == params["dt"]
+                and sim.materials.to_dict() == materials(params).to_dict()
+                and sim.steps == sum(s for s, _, _ in SETTLE)
+            )
         except dem.DemInputError:
             ok = False
         if ok:
             meta = path.with_suffix(".json")
-            settled_by = json.loads(meta.read_text()).get("engine_hash") \
-                if meta.exists() else None
+            settled_by = json.loads(meta.read_text()).get("engine_hash") if meta.exists() else None
             same = settled_by == engine_hash()
-            log(f"settled bed: reusing {path}" + ("" if same else
-                " (settled by another version of the engine sources; --resettle to redo)"))
+            log(
+                f"settled bed: reusing {path}"
+                + (
+                    ""
+                    if same
+                    else " (settled by another version of the engine sources; --resettle to redo)"
+                )
+            )
             return path, r, box, None, same
         log(f"settled bed: {path} does not match this bed; settling again")
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -187,17 +211,26 @@ def settled_bed(n, seed, params, resettle, settle_threads):
         if sim.p.n != n:
             raise RuntimeError(f"{n - sim.p.n} particles left the domain while settling")
         speed = np.linalg.norm(sim.p.v, axis=1)
-        log(f"  settle stage {steps} steps at {gf:g} g, cohesion x{cf:g}: "
+        log(
+            f"  settle stage {steps} steps at {gf:g} g, cohesion x{cf:g}: "
             f"{2 * sim.contacts() / n:.2f} contacts/particle, {sim.rebuilds} rebuilds, "
             f"mean |v| {speed.mean() * 1e3:.3g} mm/s (max {speed.max() * 1e3:.3g}), "
-            f"{time.perf_counter() - t0:.1f} s")
+            f"{time.perf_counter() - t0:.1f} s"
+        )
     # record the steps of both stages so that a cached file can be recognised
     sim.steps = sum(s for s, _, _ in SETTLE)
     sim.save(path)
     settle_s = time.perf_counter() - t0
-    path.with_suffix(".json").write_text(json.dumps(
-        {"engine_hash": engine_hash(), "stages": SETTLE, "settle_threads": settle_threads,
-         "settle_s": settle_s}))
+    path.with_suffix(".json").write_text(
+        json.dumps(
+            {
+                "engine_hash": engine_hash(),
+                "stages": SETTLE,
+                "settle_threads": settle_threads,
+                "settle_s": settle_s,
+            }
+        )
+    )
     log(f"settled bed: {n} particles in {settle_s:.1f} s, saved to {path}")
     return path, r, box, settle_s, True
 
@@ -232,7 +265,7 @@ def time_engine(path, threads, steps, chunk, compile_s, warm):
         "contacts_per_particle_start": cpp0,
         "contacts_per_particle_geometric": 2.0 * lp.count_contacts(sim.p.x, sim.p.r) / n,
         "contacts_definition": "2 x active particle-particle contacts / N at the end "
-                               "(walls excluded); _geometric: pairs with d < r_i + r_j",
+        "(walls excluded); _geometric: pairs with d < r_i + r_j",
         "rebuilds": sim.rebuilds - rebuilds0,
         "compile_s": round(compile_s, 3),
         "numba_cache_warm": warm,
@@ -243,8 +276,9 @@ def time_engine(path, threads, steps, chunk, compile_s, warm):
 
 def time_lammps(path, r, box, params, ranks, steps, settle_steps):
     pos = dem.Simulation.load(path).p.x
-    res = lp.run_lammps_bed(pos, r, box, params, n_steps=steps, nprocs=ranks,
-                            settle_steps=settle_steps)
+    res = lp.run_lammps_bed(
+        pos, r, box, params, n_steps=steps, nprocs=ranks, settle_steps=settle_steps
+    )
     return {
         "engine": "lammps",
         "particles": res["particles"],
@@ -264,68 +298,98 @@ def time_lammps(path, r, box, params, ranks, steps, settle_steps):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(
+        description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     ap.add_argument("--n", type=int, default=None, help="particles (default 10000)")
     ap.add_argument("--steps", type=int, default=None, help="timed steps (default 3000)")
-    ap.add_argument("--threads", type=int, nargs="+", default=[1, 2],
-                    help="numba thread counts (and LAMMPS rank counts) to time")
+    ap.add_argument(
+        "--threads",
+        type=int,
+        nargs="+",
+        default=[1, 2],
+        help="numba thread counts (and LAMMPS rank counts) to time",
+    )
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--no-lammps", action="store_true", help="skip the LAMMPS peer")
     ap.add_argument("--quick", action="store_true", help="N = 2000, 500 steps")
     ap.add_argument("--resettle", action="store_true", help="ignore a cached settled bed")
-    ap.add_argument("--chunk", type=int, default=500,
-                    help="steps per timed chunk (the best chunk's rate is reported too, "
-                         "as a figure less sensitive to other load on a shared machine)")
-    ap.add_argument("--settle-threads", type=int, default=1,
-                    help="numba threads for the (untimed) settling; default 1, which is "
-                         "robust on a shared machine (2 threads on 2 busy cores stall)")
-    ap.add_argument("--lammps-settle-steps", type=int, default=500,
-                    help="untimed LAMMPS steps before its timed run")
+    ap.add_argument(
+        "--chunk",
+        type=int,
+        default=500,
+        help="steps per timed chunk (the best chunk's rate is reported too, "
+        "as a figure less sensitive to other load on a shared machine)",
+    )
+    ap.add_argument(
+        "--settle-threads",
+        type=int,
+        default=1,
+        help="numba threads for the (untimed) settling; default 1, which is "
+        "robust on a shared machine (2 threads on 2 busy cores stall)",
+    )
+    ap.add_argument(
+        "--lammps-settle-steps",
+        type=int,
+        default=500,
+        help="untimed LAMMPS steps before its timed run",
+    )
     a = ap.parse_args(argv)
     n = a.n if a.n is not None else (2000 if a.quick else 10_000)
     steps = a.steps if a.steps is not None else (500 if a.quick else 3000)
     load_start = load_average()
-    log(f"DEM bed benchmark: N={n}, steps={steps}, threads={a.threads}, seed={a.seed}; "
+    log(
+        f"DEM bed benchmark: N={n}, steps={steps}, threads={a.threads}, seed={a.seed}; "
         f"load average at start {load_start}, {os.cpu_count()} CPUs, "
-        f"numba {numba.__version__} (max threads {numba.config.NUMBA_NUM_THREADS})")
+        f"numba {numba.__version__} (max threads {numba.config.NUMBA_NUM_THREADS})"
+    )
     busy = load_start is not None and load_start[0] > 0.5 * (os.cpu_count() or 1)
     if busy:
-        log(f"  warning: the machine is busy (1-min load {load_start[0]} on {os.cpu_count()} "
+        log(
+            f"  warning: the machine is busy (1-min load {load_start[0]} on {os.cpu_count()} "
             "CPUs): multi-thread figures can be far too low (numba's OpenMP threads wait on "
-            "each other at every parallel region); see particle_steps_per_s_best_chunk")
+            "each other at every parallel region); see particle_steps_per_s_best_chunk"
+        )
     threads = [t for t in a.threads if 1 <= t <= numba.config.NUMBA_NUM_THREADS]
     if threads != a.threads:
         log(f"  skipping thread counts above NUMBA_NUM_THREADS: using {threads}")
 
     params = lp.bed_params()
     compile_s, warm, ncache = measure_compile(params)
-    log(f"compile: first 5-step run of the full model {compile_s:.2f} s "
+    log(
+        f"compile: first 5-step run of the full model {compile_s:.2f} s "
         f"(numba cache {'warm' if warm else 'cold: compiled and written'}; "
-        f"{ncache} cache files before)")
+        f"{ncache} cache files before)"
+    )
 
-    path, r, box, settle_s, same_engine = settled_bed(n, a.seed, params, a.resettle,
-                                        min(a.settle_threads, numba.config.NUMBA_NUM_THREADS))
+    path, r, box, settle_s, same_engine = settled_bed(
+        n, a.seed, params, a.resettle, min(a.settle_threads, numba.config.NUMBA_NUM_THREADS)
+    )
 
     rows, finals = {}, {}
     for t in threads:
         row, final = time_engine(path, t, steps, a.chunk, compile_s, warm)
         rows[t], finals[t] = row, final
-        log(f"dem  {t} thread(s): {row['particle_steps_per_s']:.3e} particle-steps/s "
+        log(
+            f"dem  {t} thread(s): {row['particle_steps_per_s']:.3e} particle-steps/s "
             f"({steps} steps in {row['elapsed_s']:.2f} s; best {a.chunk}-step chunk "
             f"{row['particle_steps_per_s_best_chunk']:.3e}), "
             f"{row['contacts_per_particle']:.2f} contacts/particle "
             f"(geometric {row['contacts_per_particle_geometric']:.2f}), "
-            f"{row['rebuilds']} rebuilds, load {row['load_avg']}")
+            f"{row['rebuilds']} rebuilds, load {row['load_avg']}"
+        )
         log(json.dumps(row))
     identical = None
     if len(finals) > 1:
         ref = finals[threads[0]]
-        identical = all(all(np.array_equal(a_, b_) for a_, b_ in zip(ref, finals[t]))
-                        for t in threads[1:])
+        identical = all(
+            all(np.array_equal(a_, b_) for a_, b_ in zip(ref, finals[t])) for t in threads[1:]
+        )
         dmax = max(float(np.max(np.abs(ref[0] - finals[t][0]))) for t in threads[1:])
-        log(f"determinism: final state {'bitwise identical' if identical else 'DIFFERS'} "
-            f"across threads {threads} (max |dx| = {dmax:.3e} m)")
+        log(
+            f"determinism: final state {'bitwise identical' if identical else 'DIFFERS'} "
+            f"across threads {threads} (max |dx| = {dmax:.3e} m)"
+        )
         log(json.dumps({"bitwise_identical_across_threads": identical, "max_abs_dx_m": dmax}))
 
     lammps, lrows = None, {}
@@ -342,17 +406,23 @@ def main(argv=None):
             for t in threads:
                 row = time_lammps(path, r, box, params, t, steps, a.lammps_settle_steps)
                 lrows[t] = row
-                log(f"lammps {t} rank(s): {row['particle_steps_per_s']:.3e} particle-steps/s "
+                log(
+                    f"lammps {t} rank(s): {row['particle_steps_per_s']:.3e} particle-steps/s "
                     f"(loop {row['loop_s']:.2f} s), {row['contacts_per_particle_geometric']:.2f} "
-                    f"contacts/particle, load {row['load_avg']}")
+                    f"contacts/particle, load {row['load_avg']}"
+                )
                 log(json.dumps(row))
             lammps = {str(t): lrows[t]["particle_steps_per_s"] for t in threads}
     ratio = None
     if lrows:
-        ratio = {str(t): rows[t]["particle_steps_per_s"] / lrows[t]["particle_steps_per_s"]
-                 for t in threads}
-        log("ours / LAMMPS at equal cores: " + ", ".join(
-            f"{t}: {ratio[str(t)]:.2f}" for t in threads))
+        ratio = {
+            str(t): rows[t]["particle_steps_per_s"] / lrows[t]["particle_steps_per_s"]
+            for t in threads
+        }
+        log(
+            "ours / LAMMPS at equal cores: "
+            + ", ".join(f"{t}: {ratio[str(t)]:.2f}" for t in threads)
+        )
 
     last = rows[threads[-1]]
     summary = {
@@ -362,8 +432,9 @@ def main(argv=None):
         "seed": a.seed,
         "threads": threads,
         "particle_steps_per_s": {str(t): rows[t]["particle_steps_per_s"] for t in threads},
-        "particle_steps_per_s_best_chunk": {str(t): rows[t]["particle_steps_per_s_best_chunk"]
-                                            for t in threads},
+        "particle_steps_per_s_best_chunk": {
+            str(t): rows[t]["particle_steps_per_s_best_chunk"] for t in threads
+        },
         "contacts_per_particle": last["contacts_per_particle"],
         "contacts_per_particle_geometric": last["contacts_per_particle_geometric"],
         "contacts_definition": last["contacts_definition"] + f" (the {threads[-1]}-thread run)",
@@ -374,8 +445,10 @@ def main(argv=None):
         "settled_from_cache": settle_s is None,
         "settled_by_this_engine": same_engine,
         "lammps": lammps,
-        "lammps_contacts_per_particle_geometric":
-            {str(t): lrows[t]["contacts_per_particle_geometric"] for t in lrows} or None,
+        "lammps_contacts_per_particle_geometric": {
+            str(t): lrows[t]["contacts_per_particle_geometric"] for t in lrows
+        }
+        or None,
         "ratio_vs_lammps": ratio,
         "bitwise_identical_across_threads": identical,
         "load_avg_start": load_start,

@@ -35,16 +35,26 @@ PSD = LogNormalPSD(33.95e-6, 1.23, 20e-6, 60e-6)
 
 def _cache_files():
     """numba cache files of ``dem`` with their modification time and size."""
-    roots = [Path(numba.config.CACHE_DIR)] if numba.config.CACHE_DIR else \
-        [Path(dem.__file__).parent]
-    return {str(f): (f.stat().st_mtime_ns, f.stat().st_size)
-            for root in roots for f in root.rglob("*.nb[ic]") if "dem" in str(f)}
+    roots = (
+        [Path(numba.config.CACHE_DIR)] if numba.config.CACHE_DIR else [Path(dem.__file__).parent]
+    )
+    return {
+        str(f): (f.stat().st_mtime_ns, f.stat().st_size)
+        for root in roots
+        for f in root.rglob("*.nb[ic]")
+        if "dem" in str(f)
+    }
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--n", type=int, nargs="+", default=[10_000],
-                    help="sphere counts of the timed calls (default: 10000)")
+    ap.add_argument(
+        "--n",
+        type=int,
+        nargs="+",
+        default=[10_000],
+        help="sphere counts of the timed calls (default: 10000)",
+    )
     ap.add_argument("--repeat", type=int, default=3, help="timed calls per count (best kept)")
     args = ap.parse_args(argv)
 
@@ -54,8 +64,9 @@ def main(argv=None):
     deposit(r, 0.55e-3, np.random.default_rng(11))
     first = time.perf_counter() - t
     warm = _cache_files() == before
-    print(f"first call, 3000 spheres (compilation {'cached' if warm else 'done now'}): "
-          f"{first:.3f} s")
+    print(
+        f"first call, 3000 spheres (compilation {'cached' if warm else 'done now'}): {first:.3f} s"
+    )
 
     result = dict(first_call_s=first, cache_warm=warm, timed={})
     for n in args.n:
@@ -67,10 +78,13 @@ def main(argv=None):
             deposit(r, width, k)
             times.append(time.perf_counter() - t)
         best = min(times)
-        result["timed"][str(n)] = dict(best_s=best, median_s=float(np.median(times)),
-                                       spheres_per_s=n / best)
-        print(f"{n:>8d} spheres, box {width * 1e3:.3g} mm: best {best:.3f} s "
-              f"({n / best:.3g} spheres/s), median {np.median(times):.3f} s")
+        result["timed"][str(n)] = dict(
+            best_s=best, median_s=float(np.median(times)), spheres_per_s=n / best
+        )
+        print(
+            f"{n:>8d} spheres, box {width * 1e3:.3g} mm: best {best:.3f} s "
+            f"({n / best:.3g} spheres/s), median {np.median(times):.3f} s"
+        )
     print(json.dumps(result))
 
 

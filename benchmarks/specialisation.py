@@ -51,9 +51,16 @@ def build(settled, box, params, specialise, overrides):
     ms = bed.materials(prm)
     walls, domain = bed.scene(box)
     p = settled.take(np.arange(settled.n))
-    return dem.Simulation(p, ms, prm["dt"], domain, walls,
-                          gravity=(0.0, 0.0, -prm["gravity"]), energy_guard=None,
-                          specialise=specialise)
+    return dem.Simulation(
+        p,
+        ms,
+        prm["dt"],
+        domain,
+        walls,
+        gravity=(0.0, 0.0, -prm["gravity"]),
+        energy_guard=None,
+        specialise=specialise,
+    )
 
 
 def main(argv=None):
@@ -69,8 +76,11 @@ def main(argv=None):
     path, _, box, _, _ = bed.settled_bed(a.n, a.seed, params, False, 1)
     settled = dem.Simulation.load(path).p
     numba.set_num_threads(a.threads)
-    print(f"specialisation benchmark: N={settled.n}, {a.threads} thread(s), warmup {a.warmup}, "
-          f"{a.rounds} x {a.steps} steps; load {bed.load_average()}", flush=True)
+    print(
+        f"specialisation benchmark: N={settled.n}, {a.threads} thread(s), warmup {a.warmup}, "
+        f"{a.rounds} x {a.steps} steps; load {bed.load_average()}",
+        flush=True,
+    )
     sims, warm_s = {}, {}
     for name, spec, over in VARIANTS:
         sim = build(settled, box, params, spec, over)
@@ -87,23 +97,46 @@ def main(argv=None):
             rates[name].append(sim.p.n * a.steps / (time.perf_counter() - t0))
     ref = max(rates["full, specialised"])
     rows = []
-    print(f"{'variant':26s} {'model':44s} {'best ps/s':>10s} {'median':>10s} {'vs full spec':>12s}"
-          f" {'warmup s':>9s} {'contacts/p':>10s}")
+    print(
+        f"{'variant':26s} {'model':44s} {'best ps/s':>10s} {'median':>10s} {'vs full spec':>12s}"
+        f" {'warmup s':>9s} {'contacts/p':>10s}"
+    )
     for name, _, _ in VARIANTS:
         sim = sims[name]
         m = sim.model
         model = f"{m.normal}/{m.damping}/{m.tangential}/{m.friction_load}/{m.rolling}"
         best, med = max(rates[name]), float(np.median(rates[name]))
-        rows.append(dict(variant=name, model=model, specialised=sim.specialise,
-                         particle_steps_per_s_best=best, particle_steps_per_s_median=med,
-                         relative_to_full_specialised=best / ref,
-                         contacts_per_particle=2.0 * sim.contacts() / sim.p.n,
-                         warmup_s=round(warm_s[name], 2)))
-        print(f"{name:26s} {model:44s} {best:10.3e} {med:10.3e} {best / ref:12.2f} "
-              f"{warm_s[name]:9.1f} {2.0 * sim.contacts() / sim.p.n:10.2f}")
-    print(json.dumps(dict(benchmark="specialisation", particles=settled.n, threads=a.threads,
-                          steps=a.steps, rounds=a.rounds, rows=rows,
-                          load_avg_end=bed.load_average(), cpus=os.cpu_count())), flush=True)
+        rows.append(
+            dict(
+                variant=name,
+                model=model,
+                specialised=sim.specialise,
+                particle_steps_per_s_best=best,
+                particle_steps_per_s_median=med,
+                relative_to_full_specialised=best / ref,
+                contacts_per_particle=2.0 * sim.contacts() / sim.p.n,
+                warmup_s=round(warm_s[name], 2),
+            )
+        )
+        print(
+            f"{name:26s} {model:44s} {best:10.3e} {med:10.3e} {best / ref:12.2f} "
+            f"{warm_s[name]:9.1f} {2.0 * sim.contacts() / sim.p.n:10.2f}"
+        )
+    print(
+        json.dumps(
+            dict(
+                benchmark="specialisation",
+                particles=settled.n,
+                threads=a.threads,
+                steps=a.steps,
+                rounds=a.rounds,
+                rows=rows,
+                load_avg_end=bed.load_average(),
+                cpus=os.cpu_count(),
+            )
+        ),
+        flush=True,
+    )
     return 0
 
 

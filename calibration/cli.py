@@ -16,37 +16,64 @@ import sys
 
 def register(sub):
     c = sub.add_parser(
-        "calibrate", help="find w_jkr and mu_r that meet a powder's angle of repose and bulk "
-                          "density (from sweep data)",
+        "calibrate",
+        help="find w_jkr and mu_r that meet a powder's angle of repose and bulk "
+        "density (from sweep data)",
         description="Fit Gaussian-process surrogates of the angle of repose and the bulk "
-                    "density over (mu_r, w_jkr) to a sweep dataset, invert them for the "
-                    "measured targets with Monte Carlo intervals, and report the Π collapses "
-                    "of the paper's groups and of a dimensionless set.")
+        "density over (mu_r, w_jkr) to a sweep dataset, invert them for the "
+        "measured targets with Monte Carlo intervals, and report the Π collapses "
+        "of the paper's groups and of a dimensionless set.",
+    )
     c.add_argument("material", nargs="?", help="a shipped powder (AlSi10Mg, Al2O3, PEEK)")
     c.add_argument("--all", action="store_true", help="calibrate the three shipped powders")
-    c.add_argument("--data", action="append", metavar="FILE",
-                   help="a dataset CSV in the sweep schema (repeatable); default: the "
-                        "powder's shipped datasets")
+    c.add_argument(
+        "--data",
+        action="append",
+        metavar="FILE",
+        help="a dataset CSV in the sweep schema (repeatable); default: the "
+        "powder's shipped datasets",
+    )
     c.add_argument("--alpha-s", type=float, help="target angle of repose [deg]")
     c.add_argument("--rho-s", type=float, help="target bulk density [kg/m^3]")
-    c.add_argument("--alpha-s-pm", type=float, default=None,
-                   help="95 %% half-width of the angle [deg] (default: Table 4's, or 2)")
-    c.add_argument("--rho-s-pm", type=float, default=None,
-                   help="95 %% half-width of the density [kg/m^3] (default: Table 4's, or 1 %%)")
-    c.add_argument("--mu-r", type=float, default=None,
-                   help="also solve w_jkr alone at this mu_r (the paper's route)")
-    c.add_argument("--fidelity", default=None, help="fidelity level of the rows (default: "
-                                                     "the finest with enough rows)")
+    c.add_argument(
+        "--alpha-s-pm",
+        type=float,
+        default=None,
+        help="95 %% half-width of the angle [deg] (default: Table 4's, or 2)",
+    )
+    c.add_argument(
+        "--rho-s-pm",
+        type=float,
+        default=None,
+        help="95 %% half-width of the density [kg/m^3] (default: Table 4's, or 1 %%)",
+    )
+    c.add_argument(
+        "--mu-r",
+        type=float,
+        default=None,
+        help="also solve w_jkr alone at this mu_r (the paper's route)",
+    )
+    c.add_argument(
+        "--fidelity",
+        default=None,
+        help="fidelity level of the rows (default: the finest with enough rows)",
+    )
     c.add_argument("--draws", type=int, default=300, help="Monte Carlo draws (default: 300)")
-    c.add_argument("--out", default=None, help="folder of the plots (default: "
-                                               "calibration-<material>)")
+    c.add_argument(
+        "--out", default=None, help="folder of the plots (default: calibration-<material>)"
+    )
     c.add_argument("--no-plots", action="store_true")
     c.add_argument("--json", action="store_true", help="print the record as JSON")
-    c.add_argument("--verify", action="store_true",
-                   help="run both DEM scenes at the estimate, at the data's fidelity")
-    c.add_argument("--adaptive", action="store_true",
-                   help="let the GP choose DEM runs until the estimate is sure or the "
-                        "budget is spent")
+    c.add_argument(
+        "--verify",
+        action="store_true",
+        help="run both DEM scenes at the estimate, at the data's fidelity",
+    )
+    c.add_argument(
+        "--adaptive",
+        action="store_true",
+        help="let the GP choose DEM runs until the estimate is sure or the budget is spent",
+    )
     c.add_argument("--budget", type=int, default=20, help="DEM runs of --adaptive (default 20)")
     c.add_argument("--workers", type=int, default=None, help="dask workers of the DEM runs")
     c.set_defaults(handler=run)
@@ -58,16 +85,24 @@ def _target(args, material):
 
     if args.alpha_s is None and args.rho_s is None:
         if material is None:
-            raise ValueError("give the targets (--alpha-s and --rho-s) for --data without a "
-                             "shipped material")
+            raise ValueError(
+                "give the targets (--alpha-s and --rho-s) for --data without a shipped material"
+            )
         t = Target.of(material)
-        return Target(t.alpha_s_deg, args.alpha_s_pm if args.alpha_s_pm is not None else
-                      t.alpha_s_pm, t.rho_s, args.rho_s_pm if args.rho_s_pm is not None else
-                      t.rho_s_pm)
+        return Target(
+            t.alpha_s_deg,
+            args.alpha_s_pm if args.alpha_s_pm is not None else t.alpha_s_pm,
+            t.rho_s,
+            args.rho_s_pm if args.rho_s_pm is not None else t.rho_s_pm,
+        )
     if args.alpha_s is None or args.rho_s is None:
         raise ValueError("give both --alpha-s and --rho-s (or neither, for Table 4's)")
-    return Target(args.alpha_s, 2.0 if args.alpha_s_pm is None else args.alpha_s_pm,
-                  args.rho_s, 0.01 * args.rho_s if args.rho_s_pm is None else args.rho_s_pm)
+    return Target(
+        args.alpha_s,
+        2.0 if args.alpha_s_pm is None else args.alpha_s_pm,
+        args.rho_s,
+        0.01 * args.rho_s if args.rho_s_pm is None else args.rho_s_pm,
+    )
 
 
 def run(args, out=None):
@@ -79,8 +114,7 @@ def run(args, out=None):
     out = out or sys.stdout
     if args.all:
         if args.material or args.data:
-            raise ValueError("--all calibrates the shipped powders; it takes no material or "
-                             "--data")
+            raise ValueError("--all calibrates the shipped powders; it takes no material or --data")
         names = ["AlSi10Mg", "Al2O3", "PEEK"]
     elif args.material or args.data:
         names = [args.material]
@@ -94,18 +128,19 @@ def run(args, out=None):
             target = _target(args, name if not args.data or name else None)
             folder = Path(args.out or f"calibration-{name or 'data'}")
 
-            def once(extra=(), plots=not args.no_plots, name=name, target=target,
-                     folder=folder):
+            def once(extra=(), plots=not args.no_plots, name=name, target=target, folder=folder):
                 data = list(args.data or []) + list(extra) or None
-                return calibrate(name, data, target, args.mu_r, args.fidelity,
-                                 args.draws, folder, plots)
+                return calibrate(
+                    name, data, target, args.mu_r, args.fidelity, args.draws, folder, plots
+                )
 
             if args.adaptive:
                 from .runs import adaptive
 
                 cal = once(plots=False)
-                cal, _ = adaptive(lambda extra: once(extra), cal.internals["data"], args.budget,
-                                  args.workers)
+                cal, _ = adaptive(
+                    lambda extra: once(extra), cal.internals["data"], args.budget, args.workers
+                )
             else:
                 cal = once()
             if args.verify:
@@ -114,9 +149,12 @@ def run(args, out=None):
                 cal.verify = verify(cal, folder, workers=args.workers)
             if cal.adaptive:
                 a = cal.adaptive
-                print(f"adaptive: {a['runs']} DEM runs of a budget of {a['budget']}, "
-                      f"{'converged' if a['converged'] else 'not converged'}; new rows in "
-                      f"{a['dataset']}", file=out)
+                print(
+                    f"adaptive: {a['runs']} DEM runs of a budget of {a['budget']}, "
+                    f"{'converged' if a['converged'] else 'not converged'}; new rows in "
+                    f"{a['dataset']}",
+                    file=out,
+                )
         except CalibrationError as exc:
             if len(names) == 1:
                 raise

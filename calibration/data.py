@@ -45,12 +45,17 @@ class Target:
     confidence: float = 0.95
 
     def __post_init__(self):
-        checks = (("alpha-s", self.alpha_s_deg, "0 < alpha-s < 90 [deg]",
-                   0 < self.alpha_s_deg < 90),
-                  ("rho-s", self.rho_s, "rho-s > 0 [kg/m^3]", self.rho_s > 0),
-                  ("alpha-s-pm", self.alpha_s_pm, "0 <= alpha-s-pm < 90 [deg]",
-                   0 <= self.alpha_s_pm < 90),
-                  ("rho-s-pm", self.rho_s_pm, "rho-s-pm >= 0 [kg/m^3]", self.rho_s_pm >= 0))
+        checks = (
+            ("alpha-s", self.alpha_s_deg, "0 < alpha-s < 90 [deg]", 0 < self.alpha_s_deg < 90),
+            ("rho-s", self.rho_s, "rho-s > 0 [kg/m^3]", self.rho_s > 0),
+            (
+                "alpha-s-pm",
+                self.alpha_s_pm,
+                "0 <= alpha-s-pm < 90 [deg]",
+                0 <= self.alpha_s_pm < 90,
+            ),
+            ("rho-s-pm", self.rho_s_pm, "rho-s-pm >= 0 [kg/m^3]", self.rho_s_pm >= 0),
+        )
         for name, value, allowed, ok in checks:
             if not (math.isfinite(value) and ok):
                 raise CalibrationError(f"--{name} = {value!r} is out of range: allowed {allowed}")
@@ -61,8 +66,13 @@ class Target:
         from dem.powders import powder
 
         p = powder(material)
-        return cls(p.angle_of_repose.value, p.angle_of_repose.u95, p.bulk_density.value,
-                   p.bulk_density.u95, p.angle_of_repose.p)
+        return cls(
+            p.angle_of_repose.value,
+            p.angle_of_repose.u95,
+            p.bulk_density.value,
+            p.bulk_density.u95,
+            p.angle_of_repose.p,
+        )
 
 
 @dataclass
@@ -131,7 +141,8 @@ class CalibrationData:
             if len(values) != 1 or not np.isclose(values.min(), values.max(), rtol=1e-9):
                 raise CalibrationError(
                     f"column {col} takes {len(values)} values in the {self.fidelity} rows of "
-                    f"{self.material}; a calibration needs one powder at one {col}")
+                    f"{self.material}; a calibration needs one powder at one {col}"
+                )
             out[col] = float(values[0])
         return out
 
@@ -141,15 +152,18 @@ class CalibrationData:
         evaluated."""
         rep = self.repose[self.repose["fidelity"] == self.base]
         a = rep[["point", "mu_r", "w_jkr", "tan_alpha_s", "alpha_s_deg"]]
-        b = self.scene("bulk-density", self.base)[["point", "rho_s", "mu_s", "c_res", "e_sim",
-                                                   "rho", "a_ref"]]
+        b = self.scene("bulk-density", self.base)[
+            ["point", "rho_s", "mu_s", "c_res", "e_sim", "rho", "a_ref"]
+        ]
         return a.merge(b, on="point", how="inner")
 
     def box(self):
         """The (mu_r, w_jkr) box the valid base-level rows of both scenes cover."""
         u = pd.concat([self.scene("repose", self.base), self.scene("bulk-density", self.base)])
-        return ((float(u["mu_r"].min()), float(u["mu_r"].max())),
-                (float(u["w_jkr"].min()), float(u["w_jkr"].max())))
+        return (
+            (float(u["mu_r"].min()), float(u["mu_r"].max())),
+            (float(u["w_jkr"].min()), float(u["w_jkr"].max())),
+        )
 
     def counts(self):
         """Rows per scene and status (a readable table)."""
@@ -185,32 +199,39 @@ def load(material=None, data=None, fidelity=None):
             raise CalibrationError("name a material or give --data FILE")
         files = default_files(material)
         if not files:
-            raise CalibrationError(f"no dataset for {material} in {GENERATED}; run "
-                                   f"`python datasets/regenerate.py {material.lower()}-quick` "
-                                   "or give --data FILE")
+            raise CalibrationError(
+                f"no dataset for {material} in {GENERATED}; run "
+                f"`python datasets/regenerate.py {material.lower()}-quick` "
+                "or give --data FILE"
+            )
     frames = [read_dataset(f) for f in files]
     rows = pd.concat(frames, ignore_index=True)
     materials = sorted(set(rows["material"]))
     if material is None:
         if len(materials) != 1:
-            raise CalibrationError(f"the data hold several materials ({', '.join(materials)}); "
-                                   "name one")
+            raise CalibrationError(
+                f"the data hold several materials ({', '.join(materials)}); name one"
+            )
         material = materials[0]
     rows = rows[rows["material"] == material]
     if rows.empty:
-        raise CalibrationError(f"no rows of {material} in {', '.join(map(str, files))} "
-                               f"(materials there: {', '.join(materials)})")
+        raise CalibrationError(
+            f"no rows of {material} in {', '.join(map(str, files))} "
+            f"(materials there: {', '.join(materials)})"
+        )
     rows = rows.drop_duplicates("key", keep="last")
     fidelity, cheap = (fidelity, None) if fidelity else _levels(rows)
-    cd = CalibrationData(material, fidelity, rows.reset_index(drop=True), [str(f) for f in files],
-                         cheap)
+    cd = CalibrationData(
+        material, fidelity, rows.reset_index(drop=True), [str(f) for f in files], cheap
+    )
     for scene in ("repose", "bulk-density"):
         n = len(cd.scene(scene, cd.base))
         if n < MIN_ROWS:
             raise CalibrationError(
                 f"{material} has {n} valid {scene} rows at fidelity {fidelity!r} (of "
                 f"{int(((rows['scene'] == scene) & (rows['fidelity'] == fidelity)).sum())} in "
-                f"the data); a surrogate needs at least {MIN_ROWS}: run more of the sweep")
+                f"the data); a surrogate needs at least {MIN_ROWS}: run more of the sweep"
+            )
     return cd
 
 
@@ -229,9 +250,11 @@ def _levels(rows):
         if least >= MIN_FINE_ROWS:
             fine.append((ratio, level))
     if not full:
-        raise CalibrationError(f"no fidelity level has {MIN_ROWS} valid rows of each scene yet "
-                               f"(rows per level and scene: "
-                               f"{ok.groupby(['fidelity', 'scene']).size().to_dict()})")
+        raise CalibrationError(
+            f"no fidelity level has {MIN_ROWS} valid rows of each scene yet "
+            f"(rows per level and scene: "
+            f"{ok.groupby(['fidelity', 'scene']).size().to_dict()})"
+        )
     base = max(full)
     finer = [f for f in fine if f[0] > base[0]]
     return (max(finer)[1], base[1]) if finer else (base[1], None)

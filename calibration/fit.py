@@ -51,8 +51,7 @@ def _xy(frame, output):
 def fit_gp(frame, output, random_state=0):
     """A :class:`pidim.GPSurrogate` of ``output`` over (mu_r, w_jkr), both logged."""
     X, y = _xy(frame, output)
-    return GPSurrogate(log_inputs=True, n_restarts_optimizer=4,
-                       random_state=random_state).fit(X, y)
+    return GPSurrogate(log_inputs=True, n_restarts_optimizer=4, random_state=random_state).fit(X, y)
 
 
 def _cv_rmse_log(frame, output, folds=5, random_state=0):
@@ -60,8 +59,7 @@ def _cv_rmse_log(frame, output, folds=5, random_state=0):
     k = min(folds, len(y))
     errs = []
     for train, test in KFold(k, shuffle=True, random_state=random_state).split(X):
-        gp = GPSurrogate(n_restarts_optimizer=1, random_state=random_state).fit(X[train],
-                                                                               y[train])
+        gp = GPSurrogate(n_restarts_optimizer=1, random_state=random_state).fit(X[train], y[train])
         errs.append(np.log(gp.predict(X[test])) - np.log(y[test]))
     return float(np.sqrt(np.mean(np.concatenate(errs) ** 2)))
 
@@ -72,16 +70,22 @@ def fit_surrogates(cd, random_state=0):
     when ``cd.cheap`` is set."""
     rep, cup = cd.repose, cd.cup
     if cd.cheap is None:
-        return Surrogates(fit_gp(rep, "tan_alpha_s", random_state),
-                          fit_gp(cup, "rho_s", random_state),
-                          _cv_rmse_log(rep, "tan_alpha_s"), _cv_rmse_log(cup, "rho_s"),
-                          len(rep), len(cup))
+        return Surrogates(
+            fit_gp(rep, "tan_alpha_s", random_state),
+            fit_gp(cup, "rho_s", random_state),
+            _cv_rmse_log(rep, "tan_alpha_s"),
+            _cv_rmse_log(cup, "rho_s"),
+            len(rep),
+            len(cup),
+        )
     out = []
     for frame, col in ((rep, "tan_alpha_s"), (cup, "rho_s")):
         X = np.column_stack([frame[["mu_r", "w_jkr"]].to_numpy(float), cd.level_of(frame)])
         y = frame[col].to_numpy(float)
-        model = TwoFidelity(GPSurrogate(n_restarts_optimizer=2, random_state=random_state),
-                            random_state=random_state)
+        model = TwoFidelity(
+            GPSurrogate(n_restarts_optimizer=2, random_state=random_state),
+            random_state=random_state,
+        )
         two, cheap_only = holdout_error(model, X, y)
         out.append((model.fit(X, y), _rms([two]), _rms([cheap_only])))
     (a, ae, ac), (r, re, rc) = out
@@ -91,11 +95,15 @@ def fit_surrogates(cd, random_state=0):
 # ----------------------------------------------------------------------------- collapses
 def _variables(pairs):
     """The paper's variables of each paired row, in SI."""
-    return {"E": pairs["e_sim"].to_numpy(float), "w": pairs["w_jkr"].to_numpy(float),
-            "rho": pairs["rho"].to_numpy(float), "A": pairs["a_ref"].to_numpy(float),
-            "rho_s": pairs["rho_s"].to_numpy(float),
-            "tan_alpha_s": pairs["tan_alpha_s"].to_numpy(float),
-            "K": (pairs["c_res"] * pairs["mu_s"] / pairs["mu_r"]).to_numpy(float)}
+    return {
+        "E": pairs["e_sim"].to_numpy(float),
+        "w": pairs["w_jkr"].to_numpy(float),
+        "rho": pairs["rho"].to_numpy(float),
+        "A": pairs["a_ref"].to_numpy(float),
+        "rho_s": pairs["rho_s"].to_numpy(float),
+        "tan_alpha_s": pairs["tan_alpha_s"].to_numpy(float),
+        "K": (pairs["c_res"] * pairs["mu_s"] / pairs["mu_r"]).to_numpy(float),
+    }
 
 
 def paper_columns(pairs):
@@ -151,11 +159,27 @@ def collapses(cd, folds=5, random_state=0):
     for tr, te in kf.split(xa):
         m = PowerLaw().fit(xa[tr, None], yr[tr])
         errs.append(np.log(_rho_s_paper(m, xa[te], K[te], per[te])) - np.log(rho_s[te]))
-    out.append(Collapse("paper groups, fitted", f"Pi_rho_sK = {law.c1_:.4g} Pi_alpha_sK^"
-                        f"{law.c2_:.4g}", law.r2_, _rms(errs), n, law))
+    out.append(
+        Collapse(
+            "paper groups, fitted",
+            f"Pi_rho_sK = {law.c1_:.4g} Pi_alpha_sK^{law.c2_:.4g}",
+            law.r2_,
+            _rms(errs),
+            n,
+            law,
+        )
+    )
     pub = np.log(_rho_s_paper(None, xa, K, per, C1, C2)) - np.log(rho_s)
-    out.append(Collapse("paper groups, published C1 C2", f"Pi_rho_sK = {C1} Pi_alpha_sK^{C2}",
-                        float("nan"), _rms([pub]), n, None))
+    out.append(
+        Collapse(
+            "paper groups, published C1 C2",
+            f"Pi_rho_sK = {C1} Pi_alpha_sK^{C2}",
+            float("nan"),
+            _rms([pub]),
+            n,
+            None,
+        )
+    )
     X, y = dimensionless_columns(pairs)
     dl = PowerLaw().fit(X, y)
     errs = []
@@ -163,12 +187,20 @@ def collapses(cd, folds=5, random_state=0):
         m = PowerLaw().fit(X[tr], y[tr])
         errs.append(np.log(m.predict(X[te])) - np.log(y[te]))
     a, b, c = dl.coef_
-    out.append(Collapse("dimensionless set", f"rho_s/rho = {dl.c1_:.4g} Pi_alpha^{a:.3g} "
-                        f"Pi_E^{b:.3g} K^{c:.3g}", dl.r2_, _rms(errs), n, dl))
+    out.append(
+        Collapse(
+            "dimensionless set",
+            f"rho_s/rho = {dl.c1_:.4g} Pi_alpha^{a:.3g} Pi_E^{b:.3g} K^{c:.3g}",
+            dl.r2_,
+            _rms(errs),
+            n,
+            dl,
+        )
+    )
     return out
 
 
 def _rms(errs):
     e = np.concatenate([np.atleast_1d(x) for x in errs])
     e = e[np.isfinite(e)]
-    return float(np.sqrt(np.mean(e ** 2))) if e.size else float("nan")
+    return float(np.sqrt(np.mean(e**2))) if e.size else float("nan")

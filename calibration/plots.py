@@ -42,9 +42,10 @@ def pi_diagram(path, cd, coll):
         grid = np.geomspace(xa.min(), xa.max(), 50)
         fitted = next((c for c in coll if c.name == "paper groups, fitted"), None)
         if fitted is not None:
-            ax.plot(grid, fitted.model.c1_ * grid ** fitted.model.c2_, "k-",
-                    label=f"fitted: {fitted.law}")
-        ax.plot(grid, C1 * grid ** C2, "r--", label=f"published: C1 = {C1}, C2 = {C2}")
+            ax.plot(
+                grid, fitted.model.c1_ * grid**fitted.model.c2_, "k-", label=f"fitted: {fitted.law}"
+            )
+        ax.plot(grid, C1 * grid**C2, "r--", label=f"published: C1 = {C1}, C2 = {C2}")
         ax.set_xscale("log")
         ax.set_yscale("log")
     ax.set_xlabel("Pi_alpha_sK (SI)")
@@ -85,27 +86,69 @@ def lines_vs_w(path, cd, sur, cal):
     cmap = plt.get_cmap("viridis")
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), dpi=120)
     for ax, scene, model, frame, col, to_y, label, tval, tpm in (
-            (axes[0], "bulk-density", sur.rho, cd.cup, "rho_s", lambda v: v, "rho_s [kg/m^3]",
-             cal.target.rho_s, cal.target.rho_s_pm),
-            (axes[1], "repose", sur.alpha, cd.repose, "alpha_s_deg",
-             lambda v: np.degrees(np.arctan(v)), "alpha_s [deg]", cal.target.alpha_s_deg,
-             cal.target.alpha_s_pm)):
+        (
+            axes[0],
+            "bulk-density",
+            sur.rho,
+            cd.cup,
+            "rho_s",
+            lambda v: v,
+            "rho_s [kg/m^3]",
+            cal.target.rho_s,
+            cal.target.rho_s_pm,
+        ),
+        (
+            axes[1],
+            "repose",
+            sur.alpha,
+            cd.repose,
+            "alpha_s_deg",
+            lambda v: np.degrees(np.arctan(v)),
+            "alpha_s [deg]",
+            cal.target.alpha_s_deg,
+            cal.target.alpha_s_pm,
+        ),
+    ):
         w = np.geomspace(frame["w_jkr"].min(), frame["w_jkr"].max(), 60)
         for mu in mus:
             c = cmap((mu - m0) / max(m1 - m0, 1e-12))
             X = np.column_stack([np.full_like(w, mu), w])
             mean, std = model.predict(X, return_std=True)
             ax.plot(w, to_y(mean), color=c, label=f"GP, mu_r = {mu:g}")
-            ax.fill_between(w, to_y(mean * np.exp(-1.96 * std)), to_y(mean * np.exp(1.96 * std)),
-                            color=c, alpha=0.15)
-        ax.scatter(frame["w_jkr"], frame[col], c=frame["mu_r"], cmap="viridis", vmin=m0,
-                   vmax=m1, s=16, edgecolors="k", linewidths=0.3, label="DEM rows (valid)")
+            ax.fill_between(
+                w,
+                to_y(mean * np.exp(-1.96 * std)),
+                to_y(mean * np.exp(1.96 * std)),
+                color=c,
+                alpha=0.15,
+            )
+        ax.scatter(
+            frame["w_jkr"],
+            frame[col],
+            c=frame["mu_r"],
+            cmap="viridis",
+            vmin=m0,
+            vmax=m1,
+            s=16,
+            edgecolors="k",
+            linewidths=0.3,
+            label="DEM rows (valid)",
+        )
         bad = _not_ok(cd, scene)
         bad = bad[np.isfinite(bad[col].to_numpy(float))]
         if len(bad):
             kinds = ", ".join(sorted(set(bad["status"])))
-            ax.scatter(bad["w_jkr"], bad[col], marker="x", c=bad["mu_r"], cmap="viridis",
-                       vmin=m0, vmax=m1, s=22, label=f"not valid ({kinds}): not fitted")
+            ax.scatter(
+                bad["w_jkr"],
+                bad[col],
+                marker="x",
+                c=bad["mu_r"],
+                cmap="viridis",
+                vmin=m0,
+                vmax=m1,
+                s=22,
+                label=f"not valid ({kinds}): not fitted",
+            )
         ax.axhspan(tval - tpm, tval + tpm, color="r", alpha=0.12, label="target (95 %)")
         ax.axvline(cal.w_jkr, color="r", lw=0.8, ls=":")
         ax.set_xscale("log")
@@ -126,16 +169,28 @@ def region_plot(path, cd, region, status="ok"):
     fig, ax = plt.subplots(figsize=(5.8, 4.6), dpi=120)
     plot_confidence_region(ax, region, color="C3")
     if not region.inside.all() and region.inside.any():
-        ax.contour(region.x, region.y, region.inside.astype(float), levels=[0.5],
-                   colors=["0.5"], linestyles="--", linewidths=0.8)
+        ax.contour(
+            region.x,
+            region.y,
+            region.inside.astype(float),
+            levels=[0.5],
+            colors=["0.5"],
+            linestyles="--",
+            linewidths=0.8,
+        )
         ax.plot([], [], "--", color="0.5", lw=0.8, label="edge of the data's coverage")
-    ax.scatter(cd.cup["mu_r"], cd.cup["w_jkr"], s=10, marker="s", color="0.6",
-               label="cup rows")
+    ax.scatter(cd.cup["mu_r"], cd.cup["w_jkr"], s=10, marker="s", color="0.6", label="cup rows")
     ax.scatter(cd.repose["mu_r"], cd.repose["w_jkr"], s=14, color="C0", label="heaps (valid)")
     bad = _not_ok(cd, "repose")
     if len(bad):
-        ax.scatter(bad["mu_r"], bad["w_jkr"], s=18, marker="x", color="C1",
-                   label=f"repose not valid ({', '.join(sorted(set(bad['status'])))})")
+        ax.scatter(
+            bad["mu_r"],
+            bad["w_jkr"],
+            s=18,
+            marker="x",
+            color="C1",
+            label=f"repose not valid ({', '.join(sorted(set(bad['status'])))})",
+        )
     ax.set_xlabel("mu_r [-]")
     ax.set_ylabel("w_jkr [J/m^2]")
     title = f"{cd.material}: {region.confidence:.0%} confidence region"

@@ -19,17 +19,25 @@ from dem.sweep import FIDELITY, RunSpec, Sweep, fidelity_settings
 from .data import CalibrationError
 
 #: the knobs a verification copies from the dataset's rows (column -> scene setting)
-KNOBS = {"scale": "scale", "coarse_graining": "coarse_graining", "e_scale": "e_scale",
-         "dt_fraction": "dt_fraction", "feed_rate": "feed_rate", "cohesion": "cohesion",
-         "rolling": "rolling"}
+KNOBS = {
+    "scale": "scale",
+    "coarse_graining": "coarse_graining",
+    "e_scale": "e_scale",
+    "dt_fraction": "dt_fraction",
+    "feed_rate": "feed_rate",
+    "cohesion": "cohesion",
+    "rolling": "rolling",
+}
 
 
 def run_settings(cd, scene):
     """The scene settings of the dataset's fidelity, knobs taken from its rows."""
     rows = cd.scene(scene, cd.fidelity)
     if cd.fidelity not in FIDELITY:
-        raise CalibrationError(f"fidelity {cd.fidelity!r} of the data is not one of dem's "
-                               f"levels ({', '.join(FIDELITY)}): cannot rerun it")
+        raise CalibrationError(
+            f"fidelity {cd.fidelity!r} of the data is not one of dem's "
+            f"levels ({', '.join(FIDELITY)}): cannot rerun it"
+        )
     settings = fidelity_settings(cd.fidelity, scene)
     for col, name in KNOBS.items():
         values = sorted(set(rows[col].dropna().tolist()) - {""})
@@ -43,8 +51,10 @@ def specs_at(cd, mu_r, w_jkr, seed=0):
     from dem.powders import load_powders
 
     if cd.material not in load_powders():
-        raise CalibrationError(f"{cd.material} is not a shipped powder: --verify and --adaptive "
-                               "need the powder's full record (PSD, solid) in datasets/powders")
+        raise CalibrationError(
+            f"{cd.material} is not a shipped powder: --verify and --adaptive "
+            "need the powder's full record (PSD, solid) in datasets/powders"
+        )
     specs = []
     for scene in ("repose", "bulk-density"):
         s = run_settings(cd, scene)
@@ -63,10 +73,16 @@ def verify(cal, out, workers=None, serial=False, progress=True):
     t = t[t["key"].isin(sweep.keys)]
     rep = t[t["scene"] == "repose"].iloc[0]
     cup = t[t["scene"] == "bulk-density"].iloc[0]
-    return dict(mu_r=cal.mu_r, w_jkr=cal.w_jkr, alpha_s_deg=float(rep["alpha_s_deg"]),
-                repose_status=str(rep["status"]), rho_s=float(cup["rho_s"]),
-                cup_status=str(cup["status"]), wall_s=time.perf_counter() - t0,
-                dataset=str(sweep.out))
+    return dict(
+        mu_r=cal.mu_r,
+        w_jkr=cal.w_jkr,
+        alpha_s_deg=float(rep["alpha_s_deg"]),
+        repose_status=str(rep["status"]),
+        rho_s=float(cup["rho_s"]),
+        cup_status=str(cup["status"]),
+        wall_s=time.perf_counter() - t0,
+        dataset=str(sweep.out),
+    )
 
 
 def next_point(cal):
@@ -74,8 +90,10 @@ def next_point(cal):
     calibrated parameters may lie), the one where the surrogates are least sure (largest
     sum of the two log-space stds, each over its target's log-space sd)."""
     sur, res = cal.internals["surrogates"], cal.internals["result"]
-    cand = np.vstack([res.estimate[None, :]] + ([res.samples] if res.samples is not None
-                                                 and len(res.samples) else []))
+    cand = np.vstack(
+        [res.estimate[None, :]]
+        + ([res.samples] if res.samples is not None and len(res.samples) else [])
+    )
     t = cal.target
     s_alpha = math.radians(t.alpha_s_pm / 1.96) / math.sin(2 * math.radians(t.alpha_s_deg)) * 2
     s_rho = t.rho_s_pm / 1.96 / t.rho_s
@@ -90,14 +108,18 @@ def converged(cal, fraction=0.5):
     """The predictions at the estimate lie inside the targets' +-, and their own 95 % +- is
     below ``fraction`` of the targets'."""
     t = cal.target
-    return (cal.status == "ok" and abs(cal.alpha_s_pred - t.alpha_s_deg) <= t.alpha_s_pm
-            and abs(cal.rho_s_pred - t.rho_s) <= t.rho_s_pm
-            and cal.alpha_s_pred_pm <= fraction * t.alpha_s_pm
-            and cal.rho_s_pred_pm <= fraction * t.rho_s_pm)
+    return (
+        cal.status == "ok"
+        and abs(cal.alpha_s_pred - t.alpha_s_deg) <= t.alpha_s_pm
+        and abs(cal.rho_s_pred - t.rho_s) <= t.rho_s_pm
+        and cal.alpha_s_pred_pm <= fraction * t.alpha_s_pm
+        and cal.rho_s_pred_pm <= fraction * t.rho_s_pm
+    )
 
 
-def adaptive(calibrate_fn, cd, budget, workers=None, serial=False, progress=True,
-             fraction=0.5, out=None):
+def adaptive(
+    calibrate_fn, cd, budget, workers=None, serial=False, progress=True, fraction=0.5, out=None
+):
     """Alternate calibration and DEM runs until :func:`converged` or ``budget`` runs (two
     per point) are spent.
 
@@ -121,9 +143,24 @@ def adaptive(calibrate_fn, cd, budget, workers=None, serial=False, progress=True
         sweep.run(workers=workers, serial=serial, progress=progress)
         used += 2
         cal = calibrate_fn(extra())
-        log.append(dict(mu_r=mu_r, w_jkr=w, score=score, runs=used, estimate_mu_r=cal.mu_r,
-                        estimate_w_jkr=cal.w_jkr, alpha_s_pred=cal.alpha_s_pred,
-                        rho_s_pred=cal.rho_s_pred))
-    cal.adaptive = dict(runs=used, budget=budget, converged=converged(cal, fraction),
-                        fraction=fraction, dataset=str(out), steps=log)
+        log.append(
+            dict(
+                mu_r=mu_r,
+                w_jkr=w,
+                score=score,
+                runs=used,
+                estimate_mu_r=cal.mu_r,
+                estimate_w_jkr=cal.w_jkr,
+                alpha_s_pred=cal.alpha_s_pred,
+                rho_s_pred=cal.rho_s_pred,
+            )
+        )
+    cal.adaptive = dict(
+        runs=used,
+        budget=budget,
+        converged=converged(cal, fraction),
+        fraction=fraction,
+        dataset=str(out),
+        steps=log,
+    )
     return cal, log

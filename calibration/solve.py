@@ -78,60 +78,78 @@ class Calibration:
         """The readable report."""
         t = self.target
         ci = f"{self.target.confidence:.0%}"
-        level = (f"fidelity {self.fidelity!r}" if not self.cheap else
-                 f"fidelity {self.fidelity!r} (two levels: the {self.cheap!r} rows corrected by "
-                 f"the {self.fidelity!r} ones)")
-        lines = [f"Calibration of {self.material}: {level}, "
-                 f"rolling {self.models['rolling']}, cohesion {self.models['cohesion']} "
-                 f"(values belong to this engine and these sub-models)",
-                 f"  data: {self.rows['repose']} repose + {self.rows['bulk-density']} cup rows "
-                 f"valid (of {self.rows['total']}), mu_r in [{self.box[0][0]:.3g}, "
-                 f"{self.box[0][1]:.3g}], w_jkr in [{self.box[1][0]:.3g}, "
-                 f"{self.box[1][1]:.3g}] J/m^2",
-                 f"  status: {self.status}" + (f": {self.message}" if self.message else ""),
-                 "",
-                 f"  {'parameter':<22}{'estimate':>12}{f'{ci} interval (MC)':>30}",
-                 f"  {'mu_r [-]':<22}{self.mu_r:>12.4g}{_iv(self.mu_r_interval):>30}",
-                 f"  {'w_jkr [J/m^2]':<22}{self.w_jkr:>12.4g}{_iv(self.w_jkr_interval):>30}",
-                 *_draws_line(self.draws, self.status),
-                 "",
-                 f"  {'quantity':<22}{'target':>18}{'predicted':>18}{'inside':>9}",
-                 f"  {'alpha_s [deg]':<22}{_pm(t.alpha_s_deg, t.alpha_s_pm):>18}"
-                 f"{_pm(self.alpha_s_pred, self.alpha_s_pred_pm):>18}"
-                 f"{_yes(self.alpha_s_pred, t.alpha_s_deg, t.alpha_s_pm):>9}",
-                 f"  {'rho_s [kg/m^3]':<22}{_pm(t.rho_s, t.rho_s_pm, 4):>18}"
-                 f"{_pm(self.rho_s_pred, self.rho_s_pred_pm, 4):>18}"
-                 f"{_yes(self.rho_s_pred, t.rho_s, t.rho_s_pm):>9}",
-                 "",
-                 f"  identifiability: {self.identifiability} (condition number "
-                 f"{self.condition_number:.3g})"]
+        level = (
+            f"fidelity {self.fidelity!r}"
+            if not self.cheap
+            else f"fidelity {self.fidelity!r} (two levels: the {self.cheap!r} rows corrected by "
+            f"the {self.fidelity!r} ones)"
+        )
+        lines = [
+            f"Calibration of {self.material}: {level}, "
+            f"rolling {self.models['rolling']}, cohesion {self.models['cohesion']} "
+            f"(values belong to this engine and these sub-models)",
+            f"  data: {self.rows['repose']} repose + {self.rows['bulk-density']} cup rows "
+            f"valid (of {self.rows['total']}), mu_r in [{self.box[0][0]:.3g}, "
+            f"{self.box[0][1]:.3g}], w_jkr in [{self.box[1][0]:.3g}, "
+            f"{self.box[1][1]:.3g}] J/m^2",
+            f"  status: {self.status}" + (f": {self.message}" if self.message else ""),
+            "",
+            f"  {'parameter':<22}{'estimate':>12}{f'{ci} interval (MC)':>30}",
+            f"  {'mu_r [-]':<22}{self.mu_r:>12.4g}{_iv(self.mu_r_interval):>30}",
+            f"  {'w_jkr [J/m^2]':<22}{self.w_jkr:>12.4g}{_iv(self.w_jkr_interval):>30}",
+            *_draws_line(self.draws, self.status),
+            "",
+            f"  {'quantity':<22}{'target':>18}{'predicted':>18}{'inside':>9}",
+            f"  {'alpha_s [deg]':<22}{_pm(t.alpha_s_deg, t.alpha_s_pm):>18}"
+            f"{_pm(self.alpha_s_pred, self.alpha_s_pred_pm):>18}"
+            f"{_yes(self.alpha_s_pred, t.alpha_s_deg, t.alpha_s_pm):>9}",
+            f"  {'rho_s [kg/m^3]':<22}{_pm(t.rho_s, t.rho_s_pm, 4):>18}"
+            f"{_pm(self.rho_s_pred, self.rho_s_pred_pm, 4):>18}"
+            f"{_yes(self.rho_s_pred, t.rho_s, t.rho_s_pm):>9}",
+            "",
+            f"  identifiability: {self.identifiability} (condition number "
+            f"{self.condition_number:.3g})",
+        ]
         f = self.fixed_mu_r
         if f:
-            lines.append(f"  at the chosen mu_r = {f['mu_r']:.4g}: w_jkr = {f['w_gp']:.4g} "
-                         f"[{_iv(f['w_gp_interval'])}] (GPs, {f['gp_status']}), "
-                         f"{f['w_power_law']:.4g} (paper's law fitted here, closed form, "
-                         f"{f['power_law_status']})")
+            lines.append(
+                f"  at the chosen mu_r = {f['mu_r']:.4g}: w_jkr = {f['w_gp']:.4g} "
+                f"[{_iv(f['w_gp_interval'])}] (GPs, {f['gp_status']}), "
+                f"{f['w_power_law']:.4g} (paper's law fitted here, closed form, "
+                f"{f['power_law_status']})"
+            )
         if self.collapses:
             lines += ["", f"  {'collapse':<32}{'law':<52}{'R2(log)':>8}{'CV RMSE ln rho_s':>18}"]
             for c in self.collapses:
-                lines.append(f"  {c['name']:<32}{c['law']:<52}{c['r2_log']:>8.3f}"
-                             f"{c['cv_rmse_ln_rho_s']:>18.3f}")
+                lines.append(
+                    f"  {c['name']:<32}{c['law']:<52}{c['r2_log']:>8.3f}"
+                    f"{c['cv_rmse_ln_rho_s']:>18.3f}"
+                )
         q = self.surrogate_quality
         if not self.cheap:
-            lines += ["", f"  surrogates (GP, 5-fold CV RMSE in log space): tan alpha_s "
-                          f"{q['alpha_cv_rmse_log']:.3f}, rho_s {q['rho_cv_rmse_log']:.3f}"]
+            lines += [
+                "",
+                f"  surrogates (GP, 5-fold CV RMSE in log space): tan alpha_s "
+                f"{q['alpha_cv_rmse_log']:.3f}, rho_s {q['rho_cv_rmse_log']:.3f}",
+            ]
         else:
-            lines += ["", f"  surrogates (two-level, leave-one-out RMSE in log space over the "
-                          f"{self.fidelity!r} rows): tan alpha_s {q['alpha_cv_rmse_log']:.3f} "
-                          f"(the {self.cheap!r} level alone: {q['alpha_cheap_only']:.3f}), "
-                          f"rho_s {q['rho_cv_rmse_log']:.3f} ({q['rho_cheap_only']:.3f})"]
+            lines += [
+                "",
+                f"  surrogates (two-level, leave-one-out RMSE in log space over the "
+                f"{self.fidelity!r} rows): tan alpha_s {q['alpha_cv_rmse_log']:.3f} "
+                f"(the {self.cheap!r} level alone: {q['alpha_cheap_only']:.3f}), "
+                f"rho_s {q['rho_cv_rmse_log']:.3f} ({q['rho_cheap_only']:.3f})",
+            ]
         if self.verify:
             v = self.verify
-            lines += ["", "  verify (DEM at the estimate, same fidelity): "
-                      f"alpha_s = {v['alpha_s_deg']:.4g} deg ({v['repose_status']}), "
-                      f"rho_s = {v['rho_s']:.5g} kg/m^3 ({v['cup_status']}); inside the "
-                      f"target's +-: alpha {_yes(v['alpha_s_deg'], t.alpha_s_deg, t.alpha_s_pm)}"
-                      f", rho {_yes(v['rho_s'], t.rho_s, t.rho_s_pm)}"]
+            lines += [
+                "",
+                "  verify (DEM at the estimate, same fidelity): "
+                f"alpha_s = {v['alpha_s_deg']:.4g} deg ({v['repose_status']}), "
+                f"rho_s = {v['rho_s']:.5g} kg/m^3 ({v['cup_status']}); inside the "
+                f"target's +-: alpha {_yes(v['alpha_s_deg'], t.alpha_s_deg, t.alpha_s_pm)}"
+                f", rho {_yes(v['rho_s'], t.rho_s, t.rho_s_pm)}",
+            ]
         for n in self.notes:
             lines.append(f"  note: {n}")
         for p in self.plots:
@@ -146,24 +164,32 @@ def _draws_line(draws, status):
         return []
     n, lost = draws["n"], draws["unreachable"]
     if not lost:
-        return [f"  (intervals: {n} Monte Carlo draws over the targets' +- and the "
-                f"surrogates' std, all met inside the data)"]
-    note = (" the estimate is the nearest reachable point, so it may lie outside them"
-            if status == "unreachable" else "")
-    return [f"  (intervals: of the {n - lost} of {n} Monte Carlo draws met inside the data; "
-            f"{lost} were unreachable and left out{';' + note if note else ''})"]
+        return [
+            f"  (intervals: {n} Monte Carlo draws over the targets' +- and the "
+            f"surrogates' std, all met inside the data)"
+        ]
+    note = (
+        " the estimate is the nearest reachable point, so it may lie outside them"
+        if status == "unreachable"
+        else ""
+    )
+    return [
+        f"  (intervals: of the {n - lost} of {n} Monte Carlo draws met inside the data; "
+        f"{lost} were unreachable and left out{';' + note if note else ''})"
+    ]
 
 
 def _gp_notes(sur):
     """Remarks on hyperparameters at a lower bound (a fit as wiggly as allowed)."""
     out = []
     for name, model in (("tan alpha_s", sur.alpha), ("rho_s", sur.rho)):
-        bad = [b for b in getattr(model, "at_bounds_", []) if "length_scale" in b
-               and "lower" in b]
+        bad = [b for b in getattr(model, "at_bounds_", []) if "length_scale" in b and "lower" in b]
         if bad:
-            out.append(f"the {name} GP has {', '.join(bad)} (inputs ln mu_r, ln w_jkr): "
-                       "it bends as sharply as allowed, a sign of too few rows or of seed "
-                       "noise fitted as signal; trust its std less")
+            out.append(
+                f"the {name} GP has {', '.join(bad)} (inputs ln mu_r, ln w_jkr): "
+                "it bends as sharply as allowed, a sign of too few rows or of seed "
+                "noise fitted as signal; trust its std less"
+            )
     return out
 
 
@@ -183,21 +209,34 @@ def _yes(v, target, pm):
 
 def _problem(sur, target, box, fixed_mu_r=None):
     """The inverse problem on the two GPs; one unknown (w) when mu_r is fixed."""
-    measured = {"alpha_s": Measurement(target.alpha_s_deg, target.alpha_s_pm, target.confidence),
-                "rho_s": Measurement(target.rho_s, target.rho_s_pm, target.confidence)}
+    measured = {
+        "alpha_s": Measurement(target.alpha_s_deg, target.alpha_s_pm, target.confidence),
+        "rho_s": Measurement(target.rho_s, target.rho_s_pm, target.confidence),
+    }
 
     def targets(values):
         return [math.tan(math.radians(values["alpha_s"])), values["rho_s"]]
 
     if fixed_mu_r is None:
-        return InverseProblem([sur.alpha, sur.rho],
-                              lambda p, v: ([p, p], targets(v)), measured, list(box),
-                              names=("mu_r", "w_jkr"), target_names=("tan_alpha_s", "rho_s"),
-                              confidence=target.confidence)
+        return InverseProblem(
+            [sur.alpha, sur.rho],
+            lambda p, v: ([p, p], targets(v)),
+            measured,
+            list(box),
+            names=("mu_r", "w_jkr"),
+            target_names=("tan_alpha_s", "rho_s"),
+            confidence=target.confidence,
+        )
     row = lambda p: np.array([fixed_mu_r, p[0]])  # noqa: E731
-    return InverseProblem([sur.alpha, sur.rho], lambda p, v: ([row(p), row(p)], targets(v)),
-                          measured, [box[1]], names=("w_jkr",),
-                          target_names=("tan_alpha_s", "rho_s"), confidence=target.confidence)
+    return InverseProblem(
+        [sur.alpha, sur.rho],
+        lambda p, v: ([row(p), row(p)], targets(v)),
+        measured,
+        [box[1]],
+        names=("w_jkr",),
+        target_names=("tan_alpha_s", "rho_s"),
+        confidence=target.confidence,
+    )
 
 
 def _predicted(sur, mu_r, w, confidence):
@@ -221,15 +260,28 @@ def _paper_route(cd, coll, target, mu_r):
     k = cd.constants()
     K = k["c_res"] * k["mu_s"] / mu_r
     g_rho, g_alpha = paper_groups()
-    data = {"E": k["e_sim"], "rho": k["rho"], "A": k["a_ref"],
-            "tan_alpha_s": Measurement(math.tan(math.radians(target.alpha_s_deg)), 0.0),
-            "rho_s": Measurement(target.rho_s, target.rho_s_pm)}
+    data = {
+        "E": k["e_sim"],
+        "rho": k["rho"],
+        "A": k["a_ref"],
+        "tan_alpha_s": Measurement(math.tan(math.radians(target.alpha_s_deg)), 0.0),
+        "rho_s": Measurement(target.rho_s, target.rho_s_pm),
+    }
     res = solve_power_law(law, [(g_alpha, K)], (g_rho, K), "w", data)
     return float(res.estimate[0]), res.status + (f" ({res.message})" if res.message else "")
 
 
-def calibrate(material=None, data=None, target=None, mu_r=None, fidelity=None, n_draws=300,
-              out_dir=None, plots=True, random_state=0):
+def calibrate(
+    material=None,
+    data=None,
+    target=None,
+    mu_r=None,
+    fidelity=None,
+    n_draws=300,
+    out_dir=None,
+    plots=True,
+    random_state=0,
+):
     """Calibrate ``material`` on its shipped datasets (or on ``data``).
 
     Args:
@@ -256,36 +308,66 @@ def calibrate(material=None, data=None, target=None, mu_r=None, fidelity=None, n
     fixed = {}
     if mu_r is not None:
         if not box[0][0] <= mu_r <= box[0][1]:
-            raise CalibrationError(f"--mu-r {mu_r:g} is outside the data's mu_r range "
-                                   f"[{box[0][0]:.3g}, {box[0][1]:.3g}]")
+            raise CalibrationError(
+                f"--mu-r {mu_r:g} is outside the data's mu_r range "
+                f"[{box[0][0]:.3g}, {box[0][1]:.3g}]"
+            )
         p1 = _problem(sur, target, box, fixed_mu_r=mu_r)
         r1 = solve_inverse(p1, n_draws=n_draws, random_state=random_state)
         w_pl, pl_status = _paper_route(cd, coll, target, mu_r)
         iv = r1.interval[0] if r1.interval is not None else (np.nan, np.nan)
-        fixed = dict(mu_r=mu_r, w_gp=float(r1.estimate[0]), w_gp_interval=tuple(map(float, iv)),
-                     gp_status=r1.status, gp_message=r1.message, w_power_law=w_pl,
-                     power_law_status=pl_status)
+        fixed = dict(
+            mu_r=mu_r,
+            w_gp=float(r1.estimate[0]),
+            w_gp_interval=tuple(map(float, iv)),
+            gp_status=r1.status,
+            gp_message=r1.message,
+            w_power_law=w_pl,
+            power_law_status=pl_status,
+        )
     counts = cd.rows[cd.rows["fidelity"].isin([cd.fidelity, cd.cheap])]
     cal = Calibration(
-        material=cd.material, fidelity=cd.fidelity, cheap=cd.cheap, target=target,
+        material=cd.material,
+        fidelity=cd.fidelity,
+        cheap=cd.cheap,
+        target=target,
         status=res.status,
-        message=res.message, mu_r=float(res.estimate[0]), w_jkr=float(res.estimate[1]),
-        mu_r_interval=tuple(map(float, interval[0])), w_jkr_interval=tuple(map(float, interval[1])),
-        alpha_s_pred=a, alpha_s_pred_pm=apm, rho_s_pred=r, rho_s_pred_pm=rpm,
-        identifiability=ident.verdict, condition_number=float(ident.condition_number),
+        message=res.message,
+        mu_r=float(res.estimate[0]),
+        w_jkr=float(res.estimate[1]),
+        mu_r_interval=tuple(map(float, interval[0])),
+        w_jkr_interval=tuple(map(float, interval[1])),
+        alpha_s_pred=a,
+        alpha_s_pred_pm=apm,
+        rho_s_pred=r,
+        rho_s_pred_pm=rpm,
+        identifiability=ident.verdict,
+        condition_number=float(ident.condition_number),
         fixed_mu_r=fixed,
-        collapses=[dict(name=c.name, law=c.law, r2_log=c.r2_log,
-                        cv_rmse_ln_rho_s=c.cv_rmse_ln_rho_s, n=c.n) for c in coll],
-        surrogate_quality=dict(alpha_cv_rmse_log=sur.alpha_cv_rmse_log,
-                               rho_cv_rmse_log=sur.rho_cv_rmse_log,
-                               alpha_cheap_only=sur.alpha_cheap_only,
-                               rho_cheap_only=sur.rho_cheap_only),
+        collapses=[
+            dict(
+                name=c.name, law=c.law, r2_log=c.r2_log, cv_rmse_ln_rho_s=c.cv_rmse_ln_rho_s, n=c.n
+            )
+            for c in coll
+        ],
+        surrogate_quality=dict(
+            alpha_cv_rmse_log=sur.alpha_cv_rmse_log,
+            rho_cv_rmse_log=sur.rho_cv_rmse_log,
+            alpha_cheap_only=sur.alpha_cheap_only,
+            rho_cheap_only=sur.rho_cheap_only,
+        ),
         rows={"repose": sur.n_alpha, "bulk-density": sur.n_rho, "total": len(counts)},
-        models=cd.models(), box=box, wall_s=0.0, sources=cd.sources,
-        draws=dict(n=int(getattr(res, "n_draws", 0) or 0),
-                   unreachable=int(getattr(res, "n_unreachable_draws", 0) or 0)),
+        models=cd.models(),
+        box=box,
+        wall_s=0.0,
+        sources=cd.sources,
+        draws=dict(
+            n=int(getattr(res, "n_draws", 0) or 0),
+            unreachable=int(getattr(res, "n_unreachable_draws", 0) or 0),
+        ),
         notes=_gp_notes(sur),
-        internals=dict(data=cd, surrogates=sur, problem=problem, result=res))
+        internals=dict(data=cd, surrogates=sur, problem=problem, result=res),
+    )
     if plots:
         from .plots import write_plots
 
@@ -298,6 +380,7 @@ def calibrate(material=None, data=None, target=None, mu_r=None, fidelity=None, n
 
 def to_json(cal):
     """The record as JSON text (NaN written as null)."""
+
     def clean(o):
         if isinstance(o, float) and not math.isfinite(o):
             return None
@@ -308,6 +391,7 @@ def to_json(cal):
         if isinstance(o, (np.floating, np.integer)):
             return clean(o.item())
         return o
+
     return json.dumps(clean(cal.to_dict()), indent=2)
 
 

@@ -24,17 +24,17 @@ HERE = Path(__file__).resolve().parent
 #: name -> the arguments of ``dem sweep`` (the output file is datasets/generated/<name>.csv)
 DATASETS = {
     "alsi10mg-quick": "--material AlSi10Mg --scene both --design lhs --n 30 "
-                      "--mu-r 0.02:0.3 --w-jkr 5e-5:3e-3:log --fidelity quick --replicate 3",
+    "--mu-r 0.02:0.3 --w-jkr 5e-5:3e-3:log --fidelity quick --replicate 3",
     "al2o3-quick": "--material Al2O3 --scene both --design lhs --n 30 "
-                   "--mu-r 0.014:0.3 --w-jkr 1e-4:1e-2:log --fidelity quick --replicate 3",
+    "--mu-r 0.014:0.3 --w-jkr 1e-4:1e-2:log --fidelity quick --replicate 3",
     "peek-quick": "--material PEEK --scene both --design lhs --n 30 "
-                  "--mu-r 0.05:0.52 --w-jkr 5e-5:4e-3:log --fidelity quick --replicate 3",
+    "--mu-r 0.05:0.52 --w-jkr 5e-5:4e-3:log --fidelity quick --replicate 3",
     # the higher fidelity: half the paper's size, k = 1 (size ratio ~ 28), overlapping the
     # cheap designs around the targets
     "alsi10mg-half": "--material AlSi10Mg --scene both --design lhs --n 6 "
-                     "--mu-r 0.05:0.25 --w-jkr 1e-4:1e-3:log --fidelity half --design-seed 1",
+    "--mu-r 0.05:0.25 --w-jkr 1e-4:1e-3:log --fidelity half --design-seed 1",
     "al2o3-half": "--material Al2O3 --scene both --design lhs --n 6 "
-                  "--mu-r 0.05:0.25 --w-jkr 2e-4:3e-3:log --fidelity half --design-seed 1",
+    "--mu-r 0.05:0.25 --w-jkr 2e-4:3e-3:log --fidelity half --design-seed 1",
 }
 
 
@@ -45,8 +45,13 @@ def command(name, extra=()):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("names", nargs="*", choices=sorted(DATASETS) + [[]], metavar="NAME",
-                    help=f"datasets: {', '.join(DATASETS)}")
+    ap.add_argument(
+        "names",
+        nargs="*",
+        choices=sorted(DATASETS) + [[]],
+        metavar="NAME",
+        help=f"datasets: {', '.join(DATASETS)}",
+    )
     ap.add_argument("--all", action="store_true", help="every dataset, in the order above")
     ap.add_argument("--print", action="store_true", help="print the commands only")
     ap.add_argument("--workers", default=None, help="dask LocalCluster workers")

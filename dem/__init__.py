@@ -3,7 +3,7 @@
 Hertz normal force, Tsuji damping, Mindlin tangential spring with Coulomb cap, JKR cohesion,
 rolling friction (CDT, relative, elastic-plastic spring-dashpot), analytic walls, a cell +
 Verlet neighbour list, leapfrog integration on all cores, stability guards and checkpoints.
-The physics and its corrections of Girnth et al. 2024 are in ``shared/SPEC.md``.
+The physics and its corrections of Girnth et al. 2024 are in ``docs/physics.md``.
 
 ``dem`` knows nothing of Π groups: it simulates and measures.
 """
@@ -18,11 +18,11 @@ os.environ.setdefault("GOMP_SPINCOUNT", "10000")
 
 from .errors import DemInputError, InstabilityError  # noqa: E402
 from .materials import (  # noqa: E402
-                        Interaction,
-                        Material,
-                        MaterialSet,
-                        effective_modulus,
-                        effective_shear_modulus,
+    Interaction,
+    Material,
+    MaterialSet,
+    effective_modulus,
+    effective_shear_modulus,
 )
 from .models import ContactModel  # noqa: E402
 from .particles import Particles, insert_random  # noqa: E402
@@ -34,8 +34,24 @@ from .walls import Cone, Cylinder, Disc, Plane  # noqa: E402
 __version__ = "0.1.0"
 
 __all__ = [
-    "Cone", "ContactModel", "Cylinder", "DemInputError", "Disc", "InstabilityError",
-    "Interaction", "LogNormalPSD", "Material", "MaterialSet", "Particles", "Plane",
-    "Simulation", "effective_modulus", "effective_shear_modulus", "hertz_contact_time",
-    "hertz_peak_overlap", "insert_random", "rayleigh_time", "time_step",
+    "Cone",
+    "ContactModel",
+    "Cylinder",
+    "DemInputError",
+    "Disc",
+    "InstabilityError",
+    "Interaction",
+    "LogNormalPSD",
+    "Material",
+    "MaterialSet",
+    "Particles",
+    "Plane",
+    "Simulation",
+    "effective_modulus",
+    "effective_shear_modulus",
+    "hertz_contact_time",
+    "hertz_peak_overlap",
+    "insert_random",
+    "rayleigh_time",
+    "time_step",
 ]

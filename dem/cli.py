@@ -29,12 +29,19 @@ def _timestep(args):
     from .powders import powder
 
     pw = powder(args.material)  # the shipped tables; the flags below override
-    values = dict(youngs_modulus=pw.material.youngs_modulus,
-                  poisson_ratio=pw.material.poisson_ratio, density=pw.material.density,
-                  r_min=pw.psd.d_min / 2)
+    values = dict(
+        youngs_modulus=pw.material.youngs_modulus,
+        poisson_ratio=pw.material.poisson_ratio,
+        density=pw.material.density,
+        r_min=pw.psd.d_min / 2,
+    )
     values.update({k: getattr(args, k) for k in values if getattr(args, k) is not None})
-    mat = Material(args.material, values["youngs_modulus"] * args.e_scale,
-                   values["poisson_ratio"], values["density"])
+    mat = Material(
+        args.material,
+        values["youngs_modulus"] * args.e_scale,
+        values["poisson_ratio"],
+        values["density"],
+    )
     args.r_min = values["r_min"]
     tr = rayleigh_time(args.r_min, mat)
     dt = time_step(args.dt_fraction, args.r_min, mat, force=args.force)
@@ -46,6 +53,7 @@ def _timestep(args):
 
 def _finite(kind):
     """An argparse type: a finite number of ``kind`` (``inf`` and ``nan`` are refused)."""
+
     def convert(text):
         try:
             value = kind(text)
@@ -54,12 +62,12 @@ def _finite(kind):
         if not math.isfinite(value):
             raise argparse.ArgumentTypeError(f"{text!r} is not finite")
         return value
+
     convert.__name__ = kind.__name__
     return convert
 
 
-def scene_options(scene: str, quick: bool = False, given: dict | None = None,
-                  settings=()) -> dict:
+def scene_options(scene: str, quick: bool = False, given: dict | None = None, settings=()) -> dict:
     """The config fields of a run: the config's defaults, then the ``QUICK`` sizes when
     ``quick``, then what the user gave (flags in ``given``, ``--set`` items in
     ``settings``), which always win. A field given twice is refused."""
@@ -71,8 +79,9 @@ def scene_options(scene: str, quick: bool = False, given: dict | None = None,
     extra = _settings(config_cls, settings)
     both = sorted(set(given) & set(extra))
     if both:
-        raise DemInputError(f"--set {both[0]}: also given as --{both[0].replace('_', '-')}; "
-                            "give it once")
+        raise DemInputError(
+            f"--set {both[0]}: also given as --{both[0].replace('_', '-')}; give it once"
+        )
     opts.update(given)
     opts.update(extra)
     return opts
@@ -93,29 +102,39 @@ def _run(args):
     scene = scene_cls(config)
     out = Path(args.out or f"runs/{args.scene}-{args.material}-{scene.key()}")
     c = scene.config
-    print(f"{args.scene}: {args.material}, mu_r = {c.mu_r:g}, w_jkr = {c.w_jkr:g} J/m^2, "
-          f"scale {c.scale:g}, k {c.coarse_graining:g}, seed {c.seed}, key {scene.key()}")
+    print(
+        f"{args.scene}: {args.material}, mu_r = {c.mu_r:g}, w_jkr = {c.w_jkr:g} J/m^2, "
+        f"scale {c.scale:g}, k {c.coarse_graining:g}, seed {c.seed}, key {scene.key()}"
+    )
     print(f"  folder: {out}", flush=True)
     record = scene.run(out, resume=not args.fresh, progress=not args.no_progress)
     res = record["result"]
     status = record.get("status", "ok")
     if status != "ok":
-        print(f"  STATUS {status}: {record.get('status_reason', '')} (the number below is "
-              "not a valid measurement)")
+        print(
+            f"  STATUS {status}: {record.get('status_reason', '')} (the number below is "
+            "not a valid measurement)"
+        )
     for key, value in res.items():
         if key in ("status", "status_reason"):
             continue
         if isinstance(value, float):
-            print(f"  {key:<28} {value:.6g}" + (f"   [{status}]" if status != "ok" and
-                                               key in _MAIN_RESULTS else ""))
+            print(
+                f"  {key:<28} {value:.6g}"
+                + (f"   [{status}]" if status != "ok" and key in _MAIN_RESULTS else "")
+            )
         elif not isinstance(value, (list, dict)):
             print(f"  {key:<28} {value}")
-    print(f"  {'particles (inserted/left)':<28} {record['particles_inserted']}/"
-          f"{record['particles_left']}")
+    print(
+        f"  {'particles (inserted/left)':<28} {record['particles_inserted']}/"
+        f"{record['particles_left']}"
+    )
     print(f"  {'steps, simulated time':<28} {record['steps']}, {record['simulated_time_s']:.4g} s")
     rate = record["particle_steps"] / max(record["wall_time_s"], 1e-9)
-    print(f"  {'wall time':<28} {record['wall_time_s']:.1f} s "
-          f"({record['particle_steps']:.3g} particle-steps, {rate:.3g} per s)")
+    print(
+        f"  {'wall time':<28} {record['wall_time_s']:.1f} s "
+        f"({record['particle_steps']:.3g} particle-steps, {rate:.3g} per s)"
+    )
     print(f"  record: {out / 'result.json'}")
     if args.json:
         print(json.dumps(record))
@@ -135,8 +154,9 @@ def _settings(config_cls, items) -> dict:
         name, sep, text = item.partition("=")
         name = name.strip().replace("-", "_")
         if not sep or name not in known:
-            raise DemInputError(f"--set {item!r}: expected name=value with name one of "
-                                f"{sorted(known)}")
+            raise DemInputError(
+                f"--set {item!r}: expected name=value with name one of {sorted(known)}"
+            )
         if name in out:
             raise DemInputError(f"--set {name}: given twice")
         kind = field_kind(known[name])
@@ -177,15 +197,20 @@ def _add_scene_parser(scenes, name, scene_cls, config_cls, quick):
     doc = (scene_cls.__doc__ or name).strip().splitlines()[0]
     shown = ", ".join(f"{k}={_shown(v)}" for k, v in quick.items())
     p = scenes.add_parser(
-        name, help=doc,
+        name,
+        help=doc,
         description=f"{doc} Every flag below is a field of {config_cls.__name__} (its "
-                    "default is the paper's value). A run writes into its folder (default: "
-                    f"runs/{name}-<material>-<key>, the key a hash of every input) and "
-                    "resumes from it when started again with the same inputs; a folder "
-                    "holding other inputs is refused.",
-        epilog=f"--quick sets these defaults (explicit flags win): {shown}")
-    p.add_argument("--material", default=DEFAULT_POWDER,
-                   help="powder from datasets/powders (default: %(default)s)")
+        "default is the paper's value). A run writes into its folder (default: "
+        f"runs/{name}-<material>-<key>, the key a hash of every input) and "
+        "resumes from it when started again with the same inputs; a folder "
+        "holding other inputs is refused.",
+        epilog=f"--quick sets these defaults (explicit flags win): {shown}",
+    )
+    p.add_argument(
+        "--material",
+        default=DEFAULT_POWDER,
+        help="powder from datasets/powders (default: %(default)s)",
+    )
     for f in settings_of(config_cls):
         flag = "--" + f.name.replace("_", "-")
         slot = f.metadata.get("slot")
@@ -194,17 +219,31 @@ def _add_scene_parser(scenes, name, scene_cls, config_cls, quick):
             p.add_argument(flag, default=None, choices=choices, help=_flag_help(f, quick))
         else:
             kind = field_kind(f)
-            p.add_argument(flag, type=_finite(kind) if kind in (int, float) else kind,
-                           default=None, metavar=kind.__name__.upper(),
-                           help=_flag_help(f, quick))
-    p.add_argument("--set", action="append", metavar="NAME=VALUE",
-                   help="a setting by its field name, e.g. --set table_diameter=3e-3 (the "
-                        "same as its flag; give each once)")
+            p.add_argument(
+                flag,
+                type=_finite(kind) if kind in (int, float) else kind,
+                default=None,
+                metavar=kind.__name__.upper(),
+                help=_flag_help(f, quick),
+            )
+    p.add_argument(
+        "--set",
+        action="append",
+        metavar="NAME=VALUE",
+        help="a setting by its field name, e.g. --set table_diameter=3e-3 (the "
+        "same as its flag; give each once)",
+    )
     p.add_argument("--out", default=None, help="output folder")
-    p.add_argument("--quick", action="store_true",
-                   help="small smoke scene (sizes in the epilog); explicit flags win")
-    p.add_argument("--fresh", action="store_true",
-                   help="start over, replacing the folder's checkpoint and result")
+    p.add_argument(
+        "--quick",
+        action="store_true",
+        help="small smoke scene (sizes in the epilog); explicit flags win",
+    )
+    p.add_argument(
+        "--fresh",
+        action="store_true",
+        help="start over, replacing the folder's checkpoint and result",
+    )
     p.add_argument("--no-progress", action="store_true")
     p.add_argument("--json", action="store_true", help="also print the record as JSON")
     p.set_defaults(func=_run, scene=name)
@@ -215,9 +254,11 @@ def _run_parser(sub):
     from .scenes import QUICK, SCENES
 
     r = sub.add_parser(
-        "run", help="run a virtual experiment",
+        "run",
+        help="run a virtual experiment",
         description="Run a virtual experiment: " + ", ".join(SCENES) + ". `dem run SCENE "
-                    "--help` lists its settings, each a flag with the paper's default.")
+        "--help` lists its settings, each a flag with the paper's default.",
+    )
     scenes = r.add_subparsers(dest="scene", required=True, metavar="scene")
     for name, (scene_cls, config_cls) in SCENES.items():
         _add_scene_parser(scenes, name, scene_cls, config_cls, QUICK.get(name, {}))
@@ -238,28 +279,51 @@ class _Parser(argparse.ArgumentParser):
 def build_parser():
     from .scenes.powder import DEFAULT_POWDER
 
-    p = _Parser(prog="dem", description="numba DEM engine for spheres",
-                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = _Parser(
+        prog="dem",
+        description="numba DEM engine for spheres",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     p.add_argument("--version", action="version", version=f"dem {__version__}")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    sub.add_parser("models", help="list the contact sub-models per slot").set_defaults(
-        func=_models)
+    sub.add_parser("models", help="list the contact sub-models per slot").set_defaults(func=_models)
     t = sub.add_parser("timestep", help="Rayleigh time and the time step f T_r")
-    t.add_argument("--material", default=DEFAULT_POWDER,
-                   help="take E_real, nu, density and r_min (= c_low / 2) from this powder "
-                        "of datasets/powders (default: %(default)s); the flags below override")
-    t.add_argument("--youngs-modulus", type=_finite(float), default=None,
-                   help="E_real [Pa] (default: the powder's)")
-    t.add_argument("--e-scale", type=_finite(float), default=1e-3,
-                   help="E_sim / E_real (default: %(default)g)")
-    t.add_argument("--poisson-ratio", type=_finite(float), default=None,
-                   help="nu (default: the powder's)")
-    t.add_argument("--density", type=_finite(float), default=None,
-                   help="solid density [kg/m^3] (default: the powder's)")
-    t.add_argument("--r-min", type=_finite(float), default=None,
-                   help="smallest radius [m] (default: the powder's c_low / 2)")
-    t.add_argument("--dt-fraction", type=_finite(float), default=0.4,
-                   help="f = T_sim/T_r (default: %(default)g)")
+    t.add_argument(
+        "--material",
+        default=DEFAULT_POWDER,
+        help="take E_real, nu, density and r_min (= c_low / 2) from this powder "
+        "of datasets/powders (default: %(default)s); the flags below override",
+    )
+    t.add_argument(
+        "--youngs-modulus",
+        type=_finite(float),
+        default=None,
+        help="E_real [Pa] (default: the powder's)",
+    )
+    t.add_argument(
+        "--e-scale", type=_finite(float), default=1e-3, help="E_sim / E_real (default: %(default)g)"
+    )
+    t.add_argument(
+        "--poisson-ratio", type=_finite(float), default=None, help="nu (default: the powder's)"
+    )
+    t.add_argument(
+        "--density",
+        type=_finite(float),
+        default=None,
+        help="solid density [kg/m^3] (default: the powder's)",
+    )
+    t.add_argument(
+        "--r-min",
+        type=_finite(float),
+        default=None,
+        help="smallest radius [m] (default: the powder's c_low / 2)",
+    )
+    t.add_argument(
+        "--dt-fraction",
+        type=_finite(float),
+        default=0.4,
+        help="f = T_sim/T_r (default: %(default)g)",
+    )
     t.add_argument("--force", action="store_true", help="allow f > 1")
     t.set_defaults(func=_timestep)
     _run_parser(sub)

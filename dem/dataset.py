@@ -21,7 +21,7 @@ import numpy as np
 
 from .errors import DemInputError
 
-_POS = (0.0, math.inf, True)     # > 0
+_POS = (0.0, math.inf, True)  # > 0
 _NONNEG = (0.0, math.inf, False)  # >= 0
 
 #: column -> (SI unit or "" for dimensionless, range (low, high, low_open) or None for text,
@@ -93,8 +93,10 @@ def _convert_units(frame, path):
         try:
             factor = ureg.Quantity(1.0, unit).to(si or "dimensionless").magnitude
         except Exception as exc:  # pint: undefined unit or wrong dimension
-            raise DatasetError(f"{path}: column {col!r}: unit {unit!r} cannot be read as "
-                               f"{si or 'dimensionless'} ({type(exc).__name__})") from None
+            raise DatasetError(
+                f"{path}: column {col!r}: unit {unit!r} cannot be read as "
+                f"{si or 'dimensionless'} ({type(exc).__name__})"
+            ) from None
         frame[col] = frame[col] * factor
         renames[col] = base
     return frame.rename(columns=renames)
@@ -107,14 +109,18 @@ def check_dataset(frame, path="dataset"):
 
     missing = [c for c in SCHEMA if c not in frame.columns]
     if missing:
-        raise DatasetError(f"{path}: missing column{'s' if len(missing) > 1 else ''} "
-                           f"{', '.join(missing)} (see dem.dataset.SCHEMA)")
+        raise DatasetError(
+            f"{path}: missing column{'s' if len(missing) > 1 else ''} "
+            f"{', '.join(missing)} (see dem.dataset.SCHEMA)"
+        )
     frame = frame.copy()
     bad_scene = ~frame["scene"].isin(SCENES)
     if bad_scene.any():
         i = int(np.flatnonzero(bad_scene.to_numpy())[0])
-        raise DatasetError(f"{path}: row {i + 2}: scene {frame['scene'].iloc[i]!r} is not one "
-                           f"of {', '.join(SCENES)}")
+        raise DatasetError(
+            f"{path}: row {i + 2}: scene {frame['scene'].iloc[i]!r} is not one "
+            f"of {', '.join(SCENES)}"
+        )
     ok = frame["status"].astype(str) == "ok"
     for col, (unit, rng, need) in SCHEMA.items():
         if rng is None:
@@ -132,20 +138,21 @@ def check_dataset(frame, path="dataset"):
         finite = np.isfinite(v)
         lo, hi, lo_open = rng
         inside = (v > lo if lo_open else v >= lo) & (v <= hi)
-        bad = text_bad.to_numpy() | (needed.to_numpy() & ~(finite & inside)) | (
-            finite & ~inside)
+        bad = text_bad.to_numpy() | (needed.to_numpy() & ~(finite & inside)) | (finite & ~inside)
         if bad.any():
             i = int(np.flatnonzero(bad)[0])
-            allowed = f"{'>' if lo_open else '>='} {lo:g}" + ("" if hi == math.inf else
-                                                            f" and <= {hi:g}")
-            raise DatasetError(f"{path}: row {i + 2}, column {col}: {_show(frame[col].iloc[i])} "
-                               f"is not a finite number {allowed}"
-                               + (f" [{unit}]" if unit not in ("", "int") else ""))
+            allowed = f"{'>' if lo_open else '>='} {lo:g}" + (
+                "" if hi == math.inf else f" and <= {hi:g}"
+            )
+            raise DatasetError(
+                f"{path}: row {i + 2}, column {col}: {_show(frame[col].iloc[i])} "
+                f"is not a finite number {allowed}"
+                + (f" [{unit}]" if unit not in ("", "int") else "")
+            )
         if unit == "int":
             if np.any(finite & (v != np.round(v))):
                 i = int(np.flatnonzero(finite & (v != np.round(v)))[0])
-                raise DatasetError(f"{path}: row {i + 2}, column {col}: {v[i]:g} is not an "
-                                   "integer")
+                raise DatasetError(f"{path}: row {i + 2}, column {col}: {v[i]:g} is not an integer")
             values = values.astype("int64")
         frame[col] = values
     for col in EXTRA:
@@ -172,8 +179,9 @@ def read_dataset(path, check=True):
     try:
         frame = pd.read_csv(path, keep_default_na=True)
     except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
-        raise DatasetError(f"{path}: not a readable CSV table "
-                           f"({' '.join(str(exc).split())[:120]})") from None
+        raise DatasetError(
+            f"{path}: not a readable CSV table ({' '.join(str(exc).split())[:120]})"
+        ) from None
     frame = _convert_units(frame, path)
     if not check:
         for col in COLUMNS:
@@ -189,10 +197,12 @@ def write_dataset(frame, path):
     sorted (material, scene, fidelity, mu_r, w_jkr, seed) so the file diffs well."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    cols = [c for c in COLUMNS if c in frame.columns] + [c for c in frame.columns
-                                                         if c not in COLUMNS]
-    frame = frame[cols].sort_values(["material", "scene", "fidelity", "mu_r", "w_jkr", "seed",
-                                     "key"], kind="stable")
+    cols = [c for c in COLUMNS if c in frame.columns] + [
+        c for c in frame.columns if c not in COLUMNS
+    ]
+    frame = frame[cols].sort_values(
+        ["material", "scene", "fidelity", "mu_r", "w_jkr", "seed", "key"], kind="stable"
+    )
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
     try:
         with os.fdopen(fd, "w", newline="") as f:
@@ -212,25 +222,31 @@ def summary(frame, target=None):
     angle of repose and bulk density lie inside that range."""
     lines = []
     counts = frame.groupby(["scene", "status"]).size()
-    lines.append(f"{len(frame)} rows, {frame['wall_s'].sum() / 3600:.2f} CPU-hours; "
-                 + ", ".join(f"{s} {st}: {n}" for (s, st), n in counts.items()))
+    lines.append(
+        f"{len(frame)} rows, {frame['wall_s'].sum() / 3600:.2f} CPU-hours; "
+        + ", ".join(f"{s} {st}: {n}" for (s, st), n in counts.items())
+    )
     ok = frame[frame["status"] == "ok"]
-    for scene, col, unit in (("repose", "alpha_s_deg", "deg"), ("bulk-density", "rho_s",
-                                                                 "kg/m^3")):
+    for scene, col, unit in (("repose", "alpha_s_deg", "deg"), ("bulk-density", "rho_s", "kg/m^3")):
         rows = ok[ok["scene"] == scene]
         if rows.empty:
             lines.append(f"  {scene}: no valid rows")
             continue
         spread = rows.groupby(["mu_r", "w_jkr"])[col].agg(["std", "count"])
         spread = spread[spread["count"] > 1]
-        sd = (f"seed sd {spread['std'].mean():.3g} {unit} (mean over {len(spread)} points "
-              f"with {int(spread['count'].max())} seeds)" if len(spread) else
-              "no repeated point yet")
+        sd = (
+            f"seed sd {spread['std'].mean():.3g} {unit} (mean over {len(spread)} points "
+            f"with {int(spread['count'].max())} seeds)"
+            if len(spread)
+            else "no repeated point yet"
+        )
         text = f"  {scene}: {col} {rows[col].min():.4g} to {rows[col].max():.4g} {unit}; {sd}"
         if target is not None:
             m = target.angle_of_repose if scene == "repose" else target.bulk_density
             inside = rows[col].min() <= m.value <= rows[col].max()
-            text += (f"; target {m.value:g} +- {m.u95:g} "
-                     f"{'inside' if inside else 'OUTSIDE'} the valid range")
+            text += (
+                f"; target {m.value:g} +- {m.u95:g} "
+                f"{'inside' if inside else 'OUTSIDE'} the valid range"
+            )
         lines.append(text)
     return "\n".join(lines)

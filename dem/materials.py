@@ -1,4 +1,4 @@
-"""Materials, per-pair interaction coefficients and the mixing rules (SPEC section 2).
+"""Materials, per-pair coefficients and mixing rules (docs/physics.md, "Effective properties").
 
 A :class:`Material` holds bulk properties (E, nu, density); an :class:`Interaction` holds the
 coefficients of one material pair (mu_s, mu_r, c_res, w_jkr), which may differ per pair as in
@@ -106,14 +106,18 @@ class Interaction:
 
 def effective_modulus(a, b):
     """E* [Pa]: 1/E* = (1 - nu_a^2)/E_a + (1 - nu_b^2)/E_b (the standard Hertz form)."""
-    return 1.0 / ((1.0 - a.poisson_ratio ** 2) / a.youngs_modulus
-                  + (1.0 - b.poisson_ratio ** 2) / b.youngs_modulus)
+    return 1.0 / (
+        (1.0 - a.poisson_ratio**2) / a.youngs_modulus
+        + (1.0 - b.poisson_ratio**2) / b.youngs_modulus
+    )
 
 
 def effective_shear_modulus(a, b):
     """G* [Pa]: 1/G* = 2(2 - nu_a)(1 + nu_a)/E_a + 2(2 - nu_b)(1 + nu_b)/E_b (Mindlin)."""
+
     def part(m):
         return 2.0 * (2.0 - m.poisson_ratio) * (1.0 + m.poisson_ratio) / m.youngs_modulus
+
     return 1.0 / (part(a) + part(b))
 
 
@@ -130,14 +134,16 @@ class MaterialSet:
 
     def __post_init__(self):
         if isinstance(self.materials, Material) or not isinstance(self.materials, (list, tuple)):
-            raise DemInputError(f"materials must be a list of dem.Material, got "
-                                f"{type(self.materials).__name__}")
+            raise DemInputError(
+                f"materials must be a list of dem.Material, got {type(self.materials).__name__}"
+            )
         if not self.materials:
             raise DemInputError("materials: the list is empty; give at least one dem.Material")
         bad = [i for i, m in enumerate(self.materials) if not isinstance(m, Material)]
         if bad:
-            raise DemInputError(f"materials[{bad[0]}] = {self.materials[bad[0]]!r} is not a "
-                                "dem.Material")
+            raise DemInputError(
+                f"materials[{bad[0]}] = {self.materials[bad[0]]!r} is not a dem.Material"
+            )
         if not isinstance(self.interactions, dict):
             raise DemInputError("interactions must be a dict {(name_a, name_b): Interaction}")
         names = [m.name for m in self.materials]
@@ -145,10 +151,14 @@ class MaterialSet:
             raise DemInputError(f"materials: duplicate names in {names}")
         self._pairs = {}
         for key, inter in self.interactions.items():
-            if not isinstance(key, (tuple, list)) or len(key) != 2 or any(
-                    k not in names for k in key):
+            if (
+                not isinstance(key, (tuple, list))
+                or len(key) != 2
+                or any(k not in names for k in key)
+            ):
                 raise DemInputError(
-                    f"interactions: {key!r} must be a pair of material names from {names}")
+                    f"interactions: {key!r} must be a pair of material names from {names}"
+                )
             if not isinstance(inter, Interaction):
                 raise DemInputError(f"interactions[{key!r}] must be an Interaction")
             self._pairs[frozenset(key)] = inter
@@ -167,7 +177,8 @@ class MaterialSet:
             k = int(bad[0])
             raise DemInputError(
                 f"{what} {int(ids.flat[k])} (at index {k}) is out of range: allowed 0 <= id "
-                f"<= {n - 1} (materials {[m.name for m in self.materials]})")
+                f"<= {n - 1} (materials {[m.name for m in self.materials]})"
+            )
 
     def index(self, name):
         """Integer id of a material by name."""
@@ -182,7 +193,8 @@ class MaterialSet:
             return self._pairs[frozenset((a, b))]
         except KeyError:
             raise DemInputError(
-                f"no interaction defined for the material pair ({a}, {b})") from None
+                f"no interaction defined for the material pair ({a}, {b})"
+            ) from None
 
     def pairs_of(self, particle_mats, wall_mats=()):
         """The (i, j, Interaction) triples that can meet: every pair of particle materials,

@@ -40,7 +40,8 @@ from .kernels.registry import SLOTS, SubModel
 
 #: (slot, keyword) -> the sub-model's row, in slot order and id order
 REGISTRY: dict[tuple[str, str], SubModel] = {
-    (slot, row.keyword): row for slot in SLOTS for row in registry.ROWS[slot]}
+    (slot, row.keyword): row for slot in SLOTS for row in registry.ROWS[slot]
+}
 
 #: the ``cohesion`` keywords of ``dem-inputs-1``: keyword -> (normal, friction_load); None:
 #: any load (without adhesion every load is |F_n|)
@@ -52,7 +53,6 @@ COHESION: dict[str, tuple[str, str | None]] = {
 }
 
 
-
 def keywords(slot: str) -> list[str]:
     """The model keywords of ``slot``, sorted; ``"cohesion"`` (the earlier keyword for
     ``normal`` and ``friction_load`` together) gives those of :data:`COHESION`."""
@@ -61,8 +61,9 @@ def keywords(slot: str) -> list[str]:
     return sorted(k for s, k in REGISTRY if s == slot)
 
 
-_DEFAULTS = dict(normal="jkr", damping="tsuji", tangential="mindlin", friction_load="thornton",
-                 rolling="cdt")
+_DEFAULTS = dict(
+    normal="jkr", damping="tsuji", tangential="mindlin", friction_load="thornton", rolling="cdt"
+)
 
 
 def _row(slot: str, keyword: str) -> SubModel:
@@ -70,8 +71,9 @@ def _row(slot: str, keyword: str) -> SubModel:
         return REGISTRY[(slot, keyword)]
     except (KeyError, TypeError):
         allowed = [k for s, k in REGISTRY if s == slot]
-        raise DemInputError(f"{slot} model {keyword!r} is unknown; allowed: {sorted(allowed)}")\
-            from None
+        raise DemInputError(
+            f"{slot} model {keyword!r} is unknown; allowed: {sorted(allowed)}"
+        ) from None
 
 
 @dataclass(frozen=True, init=False)
@@ -99,27 +101,41 @@ class ContactModel:
     friction_load: str
     rolling: str
 
-    def __init__(self, normal: str | None = None, damping: str = "tsuji",
-                 tangential: str = "mindlin", cohesion: str | None = None, rolling: str = "cdt",
-                 *, friction_load: str | None = None):
+    def __init__(
+        self,
+        normal: str | None = None,
+        damping: str = "tsuji",
+        tangential: str = "mindlin",
+        cohesion: str | None = None,
+        rolling: str = "cdt",
+        *,
+        friction_load: str | None = None,
+    ):
         if cohesion is not None:
             if cohesion not in COHESION:
-                raise DemInputError(f"cohesion model {cohesion!r} is unknown; allowed: "
-                                    f"{sorted(COHESION)}")
+                raise DemInputError(
+                    f"cohesion model {cohesion!r} is unknown; allowed: {sorted(COHESION)}"
+                )
             legacy_normal, legacy_load = COHESION[cohesion]
             if normal not in (None, "hertz", legacy_normal):
                 raise DemInputError(
                     f"cohesion={cohesion!r} sets normal={legacy_normal!r}; got normal="
-                    f"{normal!r} too: give one of them")
+                    f"{normal!r} too: give one of them"
+                )
             if legacy_load is not None and friction_load not in (None, legacy_load):
                 raise DemInputError(
                     f"cohesion={cohesion!r} sets friction_load={legacy_load!r}; got "
-                    f"friction_load={friction_load!r} too: give one of them")
+                    f"friction_load={friction_load!r} too: give one of them"
+                )
             normal = legacy_normal
             friction_load = friction_load if legacy_load is None else legacy_load
-        values = dict(normal=normal or _DEFAULTS["normal"], damping=damping,
-                      tangential=tangential, friction_load=friction_load or
-                      _DEFAULTS["friction_load"], rolling=rolling)
+        values = dict(
+            normal=normal or _DEFAULTS["normal"],
+            damping=damping,
+            tangential=tangential,
+            friction_load=friction_load or _DEFAULTS["friction_load"],
+            rolling=rolling,
+        )
         for slot in SLOTS:
             _row(slot, values[slot])
         if not REGISTRY[("normal", values["normal"])].adhesive:
@@ -187,6 +203,11 @@ class ContactModel:
         key, of every configuration that existed then is unchanged; others name every slot."""
         legacy = self.cohesion
         if legacy is not None:
-            return dict(normal="hertz", damping=self.damping, tangential=self.tangential,
-                        cohesion=legacy, rolling=self.rolling)
+            return dict(
+                normal="hertz",
+                damping=self.damping,
+                tangential=self.tangential,
+                cohesion=legacy,
+                rolling=self.rolling,
+            )
         return {f.name: getattr(self, f.name) for f in fields(self)}

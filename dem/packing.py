@@ -107,7 +107,8 @@ def deposit(radii, width, rng, candidates=24, gap=1e-9, depth=None):
     if r.size and not (2.0 * r.max() <= width and 2.0 * r.max() <= depth):
         raise DemInputError(
             f"footprint {width!r} x {depth!r} m is narrower than the largest sphere "
-            f"(d = {2.0 * float(r.max())!r} m)")
+            f"(d = {2.0 * float(r.max())!r} m)"
+        )
     if r.size == 0:
         return np.zeros((0, 3))
     rng = np.random.default_rng(rng)

@@ -57,8 +57,8 @@ class Particles:
         _check_positive(r, "r", "radii must be > 0 [m]")
         materials.check_ids(mat)
         rho = np.array([materials.materials[k].density for k in mat]) if n else np.zeros(0)
-        m = rho * 4.0 / 3.0 * np.pi * r ** 3
-        inertia = 0.4 * m * r ** 2
+        m = rho * 4.0 / 3.0 * np.pi * r**3
+        inertia = 0.4 * m * r**2
         return cls(x, v.copy(), w.copy(), r, m, inertia, mat, ids)
 
     def check(self, materials=None):
@@ -73,8 +73,10 @@ class Particles:
             arr = getattr(self, name)
             want = (n, 3) if name in ("x", "v", "w") else (n,)
             if np.shape(arr) != want:
-                raise DemInputError(f"particles: {name} has shape {np.shape(arr)}, expected "
-                                    f"{want} for {n} particles")
+                raise DemInputError(
+                    f"particles: {name} has shape {np.shape(arr)}, expected "
+                    f"{want} for {n} particles"
+                )
         for name in ("x", "v", "w", "r", "m", "inertia"):
             _check_finite(getattr(self, name), name)
         _check_positive(self.r, "r", "radii must be > 0 [m]")
@@ -94,14 +96,19 @@ class Particles:
 
     def concat(self, other):
         """These particles followed by ``other``'s."""
-        return Particles(*(np.ascontiguousarray(np.concatenate([getattr(self, f),
-                                                                getattr(other, f)]))
-                           for f in FIELDS))
+        return Particles(
+            *(
+                np.ascontiguousarray(np.concatenate([getattr(self, f), getattr(other, f)]))
+                for f in FIELDS
+            )
+        )
 
     def kinetic_energy(self):
         """Translational + rotational kinetic energy [J]."""
-        return 0.5 * float(np.sum(self.m * np.sum(self.v ** 2, axis=1))
-                           + np.sum(self.inertia * np.sum(self.w ** 2, axis=1)))
+        return 0.5 * float(
+            np.sum(self.m * np.sum(self.v**2, axis=1))
+            + np.sum(self.inertia * np.sum(self.w**2, axis=1))
+        )
 
 
 FIELDS = ("x", "v", "w", "r", "m", "inertia", "mat", "ids")
@@ -120,22 +127,25 @@ def _array(value, name, shape):
         arr = arr.reshape(shape)
     except ValueError:
         want = "(N, 3)" if shape == (-1, 3) else str(shape)
-        raise DemInputError(f"particles: {name} has shape {np.shape(value)}, expected "
-                            f"{want}") from None
+        raise DemInputError(
+            f"particles: {name} has shape {np.shape(value)}, expected {want}"
+        ) from None
     return np.ascontiguousarray(arr)
 
 
 def _ids(value, name, n, broadcast=True):
     """Integer ids of length ``n`` (a scalar is broadcast); refuses non-integral values."""
     arr = np.asarray(value)
-    if arr.dtype == bool or not (np.issubdtype(arr.dtype, np.integer)
-                                 or np.issubdtype(arr.dtype, np.floating)):
+    if arr.dtype == bool or not (
+        np.issubdtype(arr.dtype, np.integer) or np.issubdtype(arr.dtype, np.floating)
+    ):
         raise DemInputError(f"particles: {name} must be integers, got {value!r:.60}")
     if np.issubdtype(arr.dtype, np.floating):
         bad = np.flatnonzero(~np.isfinite(arr) | (arr != np.round(arr)))
         if bad.size:
-            raise DemInputError(f"particles: {name}[{int(bad[0])}] = {float(arr.flat[bad[0]])!r} "
-                                "is not an integer")
+            raise DemInputError(
+                f"particles: {name}[{int(bad[0])}] = {float(arr.flat[bad[0]])!r} is not an integer"
+            )
     try:
         arr = np.broadcast_to(arr, (n,)) if broadcast else arr.reshape(n)
     except ValueError:
@@ -150,15 +160,15 @@ def _check_finite(arr, name):
         value = arr[k].tolist()
         raise DemInputError(
             f"particles: {name}[{k}] = {value} [{_UNITS.get(name, '')}] is not finite (first bad "
-            f"index {k}); every particle's {name} must be finite")
+            f"index {k}); every particle's {name} must be finite"
+        )
 
 
 def _check_positive(arr, name, rule):
     bad = ~(arr > 0)
     if bad.any():
         k = int(np.flatnonzero(bad)[0])
-        raise DemInputError(f"particles: {name}[{k}] = {float(arr[k])!r} is out of range: "
-                            f"{rule}")
+        raise DemInputError(f"particles: {name}[{k}] = {float(arr[k])!r} is out of range: {rule}")
 
 
 @njit(cache=True)
@@ -216,8 +226,11 @@ def _place(lo, hi, radii, old_x, old_r, gap, cylinder, max_tries, seed):
                     for e in range(max(c[2] - 1, 0), min(c[2] + 2, dims[2])):
                         q = head[(a * dims[1] + b) * dims[2] + e]
                         while q >= 0 and ok:
-                            dd = ((p[0] - px[q, 0]) ** 2 + (p[1] - px[q, 1]) ** 2
-                                  + (p[2] - px[q, 2]) ** 2)
+                            dd = (
+                                (p[0] - px[q, 0]) ** 2
+                                + (p[1] - px[q, 1]) ** 2
+                                + (p[2] - px[q, 2]) ** 2
+                            )
                             if dd < (rk + pr[q] + gap) ** 2:
                                 ok = False
                             q = nxt[q]
@@ -232,11 +245,21 @@ def _place(lo, hi, radii, old_x, old_r, gap, cylinder, max_tries, seed):
         head[lin] = count
         count += 1
         placed += 1
-    return px[old_r.size:old_r.size + placed].copy(), placed
+    return px[old_r.size : old_r.size + placed].copy(), placed
 
 
-def insert_random(lo, hi, diameters, rng, existing_x=None, existing_r=None, gap=0.0,
-                  cylinder=False, max_tries=2000, require_all=True):
+def insert_random(
+    lo,
+    hi,
+    diameters,
+    rng,
+    existing_x=None,
+    existing_r=None,
+    gap=0.0,
+    cylinder=False,
+    max_tries=2000,
+    require_all=True,
+):
     """Positions for spheres of ``diameters`` [m] placed at random, non-overlapping, in the
     box ``[lo, hi]`` [m] (or its inscribed z-cylinder), away from existing spheres.
 
@@ -250,10 +273,11 @@ def insert_random(lo, hi, diameters, rng, existing_x=None, existing_r=None, gap=
         raise DemInputError(f"insertion region {lo}..{hi} [m] is smaller than a particle")
     ox = np.zeros((0, 3)) if existing_x is None else np.ascontiguousarray(existing_x, float)
     orr = np.zeros(0) if existing_r is None else np.ascontiguousarray(existing_r, float)
-    seed = int(rng.integers(0, 2 ** 31 - 1))
+    seed = int(rng.integers(0, 2**31 - 1))
     x, placed = _place(lo, hi, r, ox, orr, float(gap), bool(cylinder), int(max_tries), seed)
     if require_all and placed < r.size:
         raise DemInputError(
             f"insertion region {lo}..{hi} [m] holds only {placed} of {r.size} particles; "
-            "enlarge the region or insert fewer")
+            "enlarge the region or insert fewer"
+        )
     return x, r[:placed].copy()

@@ -1,4 +1,4 @@
-"""Particle size distributions: number-based log-normal with caps (SPEC section 4).
+"""Number-based log-normal size distributions with caps (docs/physics.md, "Powders and their data").
 
 Sizes are *diameters* in metres, as the paper tabulates them; the engine works with radii.
 ``median`` is the number-based mu_N (taken as the median, exp of the mean of ln d) and
@@ -33,7 +33,8 @@ class LogNormalPSD:
         if not 0 < self.d_min < self.d_max:
             raise DemInputError(
                 f"caps must satisfy 0 < d_min < d_max, got d_min={self.d_min!r}, "
-                f"d_max={self.d_max!r} [m]")
+                f"d_max={self.d_max!r} [m]"
+            )
 
     @property
     def _dist(self):
@@ -76,8 +77,11 @@ class LogNormalPSD:
         def phi(z):
             return 0.5 * math.erfc(-z / math.sqrt(2.0))
 
-        return (math.exp(k * mu + 0.5 * (k * s) ** 2) * (phi(b - k * s) - phi(a - k * s))
-                / (phi(b) - phi(a)))
+        return (
+            math.exp(k * mu + 0.5 * (k * s) ** 2)
+            * (phi(b - k * s) - phi(a - k * s))
+            / (phi(b) - phi(a))
+        )
 
     def reference_radius(self):
         """Number-weighted mean radius r_ref [m] (eq. 28)."""

@@ -50,15 +50,17 @@ def _vector(value, name, unit):
     try:
         a = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
-        raise DemInputError(f"{name} must be a 3-vector of numbers [{unit}], got "
-                            f"{value!r:.60}") from None
+        raise DemInputError(
+            f"{name} must be a 3-vector of numbers [{unit}], got {value!r:.60}"
+        ) from None
     if a.size != 3:
         raise DemInputError(f"{name} must be a 3-vector [{unit}], got shape {a.shape}")
     a = a.reshape(3)
     if not np.all(np.isfinite(a)):
         k = int(np.flatnonzero(~np.isfinite(a))[0])
-        raise DemInputError(f"{name} = {a.tolist()} [{unit}] is not finite (component {k}): "
-                            "give finite numbers")
+        raise DemInputError(
+            f"{name} = {a.tolist()} [{unit}] is not finite (component {k}): give finite numbers"
+        )
     return a
 
 
@@ -107,13 +109,23 @@ class Simulation:
 
     """
 
-    def __init__(self, particles: Particles, materials: MaterialSet, dt: float,
-                 domain: tuple[Sequence[float], Sequence[float]], walls: Sequence = (),
-                 model: ContactModel | None = None,
-                 gravity: Sequence[float] = (0.0, 0.0, -9.81), skin: float | None = None,
-                 max_overlap: float = 0.05, energy_guard: float | None = 0.05,
-                 force_dt: bool = False, specialise: bool | None = None,
-                 check_start: bool = True, parallel_threshold: int | None = None):
+    def __init__(
+        self,
+        particles: Particles,
+        materials: MaterialSet,
+        dt: float,
+        domain: tuple[Sequence[float], Sequence[float]],
+        walls: Sequence = (),
+        model: ContactModel | None = None,
+        gravity: Sequence[float] = (0.0, 0.0, -9.81),
+        skin: float | None = None,
+        max_overlap: float = 0.05,
+        energy_guard: float | None = 0.05,
+        force_dt: bool = False,
+        specialise: bool | None = None,
+        check_start: bool = True,
+        parallel_threshold: int | None = None,
+    ):
         if not isinstance(materials, MaterialSet):
             raise DemInputError("materials must be a dem.MaterialSet")
         if not isinstance(particles, Particles):
@@ -125,8 +137,9 @@ class Simulation:
             raise DemInputError(f"walls must be a sequence of walls, got {walls!r:.60}") from None
         for k, wall in enumerate(self.walls):
             if not isinstance(wall, (Plane, Disc, Cylinder, Cone)):
-                raise DemInputError(f"walls[{k}] = {wall!r:.60} is not a dem wall (Plane, Disc, "
-                                    "Cylinder or Cone)")
+                raise DemInputError(
+                    f"walls[{k}] = {wall!r:.60} is not a dem wall (Plane, Disc, Cylinder or Cone)"
+                )
         if model is not None and not isinstance(model, ContactModel):
             raise DemInputError(f"model must be a dem.ContactModel, got {type(model).__name__}")
         self.requested_model = model or ContactModel()
@@ -139,29 +152,42 @@ class Simulation:
         try:
             lo, hi = domain
         except (TypeError, ValueError):
-            raise DemInputError(f"domain must be a pair (lo, hi) of 3-vectors [m], got "
-                                f"{domain!r:.60}") from None
+            raise DemInputError(
+                f"domain must be a pair (lo, hi) of 3-vectors [m], got {domain!r:.60}"
+            ) from None
         lo, hi = _vector(lo, "domain lo", "m"), _vector(hi, "domain hi", "m")
         if not np.all(hi > lo):
             k = int(np.flatnonzero(~(hi > lo))[0])
-            raise DemInputError(f"domain must have hi > lo in every axis, got {lo}, {hi} "
-                                f"(axis {k}: {hi[k]} <= {lo[k]})")
+            raise DemInputError(
+                f"domain must have hi > lo in every axis, got {lo}, {hi} "
+                f"(axis {k}: {hi[k]} <= {lo[k]})"
+            )
         self.lo, self.hi = lo, hi
-        self.max_overlap = float(check_range(to_si(max_overlap, "", "max_overlap"),
-                                             "max_overlap", 0.0, low_open=True, finite=False))
+        self.max_overlap = float(
+            check_range(
+                to_si(max_overlap, "", "max_overlap"),
+                "max_overlap",
+                0.0,
+                low_open=True,
+                finite=False,
+            )
+        )
         if energy_guard is not None:
-            check_range(to_si(energy_guard, "", "energy_guard"), "energy_guard", 0.0,
-                        low_open=True)
+            check_range(to_si(energy_guard, "", "energy_guard"), "energy_guard", 0.0, low_open=True)
         self.energy_guard = energy_guard
         if skin is not None:
             check_range(to_si(skin, "m", "skin"), "skin [m]", 0.0, low_open=True)
         self._skin = skin
         if parallel_threshold is not None:
-            if (isinstance(parallel_threshold, bool)
-                    or not isinstance(parallel_threshold, (int, np.integer))
-                    or parallel_threshold < 0):
-                raise DemInputError(f"parallel_threshold = {parallel_threshold!r} must be an "
-                                    "integer >= 0 [particles]")
+            if (
+                isinstance(parallel_threshold, bool)
+                or not isinstance(parallel_threshold, (int, np.integer))
+                or parallel_threshold < 0
+            ):
+                raise DemInputError(
+                    f"parallel_threshold = {parallel_threshold!r} must be an "
+                    "integer >= 0 [particles]"
+                )
             self.parallel_threshold = int(parallel_threshold)
         particles.check(materials)
         self.p = particles
@@ -172,7 +198,7 @@ class Simulation:
         #: numba threads the last chunk ran on
         self.threads_used = 0
         self._energy_min = None
-        self._energy_checked = -10 ** 18
+        self._energy_checked = -(10**18)
         self.extra = None
         self._configure()
         if check_start:
@@ -204,7 +230,8 @@ class Simulation:
             raise DemInputError(
                 f"w_jkr is so large that a JKR contact would hold to a gap of {jkr_range:.3g} m "
                 f"(> 0.1 of the smallest radius {rmin:.3g} m), beyond the model's validity; "
-                "lower w_jkr or raise E (youngs_modulus)")
+                "lower w_jkr or raise E (youngs_modulus)"
+            )
         if jkr_range >= 0.5 * self.skin:
             self.skin = 4.0 * jkr_range
         self.reach = self.skin
@@ -220,7 +247,8 @@ class Simulation:
                 f"domain {size} m is too large for the neighbour grid: {cells} = {total:.3g} "
                 f"cells of {self.cell:.3g} m (2 x largest radius {rmax:.3g} m + skin "
                 f"{self.reach:.3g} m), more than {MAX_CELLS:.3g}; shrink the domain to where "
-                "the particles can go, or use larger particles")
+                "the particles can go, or use larger particles"
+            )
         self.dims = per_axis.astype(np.int64)
 
     def _check_inside(self, x, first):
@@ -232,7 +260,8 @@ class Simulation:
             raise DemInputError(
                 f"particle {k} at {x[int(out[0])].tolist()} [m] is outside the domain "
                 f"{self.lo.tolist()}..{self.hi.tolist()} [m] ({out.size} particle(s) outside): "
-                "it would be deleted at once; move it inside or enlarge the domain")
+                "it would be deleted at once; move it inside or enlarge the domain"
+            )
 
     def _check_overlaps(self, x, r, first):
         """No two particles of positions ``x`` and radii ``r`` (at least one of index >=
@@ -258,42 +287,54 @@ class Simulation:
         i, j = np.minimum(i, j), np.maximum(i, j)
         d = np.sqrt(np.sum((x[i] - x[j]) ** 2, axis=1))
         rmin = np.minimum(r[i], r[j])
-        when = "at the start" if first == 0 else (
-            f"on insertion (particles {first}..{n - 1} were just added)")
+        when = (
+            "at the start"
+            if first == 0
+            else (f"on insertion (particles {first}..{n - 1} were just added)")
+        )
         same = np.flatnonzero(d < COINCIDENT * rmin)
         if same.size:
             k = same[np.lexsort((j[same], i[same]))[0]]
             raise DemInputError(
                 f"particles {i[k]} and {j[k]} are coincident {when} (centres "
                 f"{d[k]:.3g} m apart, radii {r[i[k]]:.3g} and {r[j[k]]:.3g} m); "
-                "separate them")
+                "separate them"
+            )
         over = (r[i] + r[j] - d) / rmin
         k = int(np.argmax(over))
         if over[k] > self.max_overlap:
             raise DemInputError(
                 f"particles {i[k]} and {j[k]} overlap by {over[k]:.3g} of the smaller radius "
                 f"{when}, beyond max_overlap = {self.max_overlap}; separate them "
-                "(or raise max_overlap)")
+                "(or raise max_overlap)"
+            )
 
     def _check_dt(self):
         if self.p.n == 0 or self.force_dt:
             return
-        tr = min(rayleigh_time(float(self.p.r[self.p.mat == k].min()),
-                               self.materials.materials[k])
-                 for k in np.unique(self.p.mat))
+        tr = min(
+            rayleigh_time(float(self.p.r[self.p.mat == k].min()), self.materials.materials[k])
+            for k in np.unique(self.p.mat)
+        )
         if self.dt > tr:
             raise DemInputError(
                 f"dt = {self.dt:.3e} s exceeds the Rayleigh time T_r = {tr:.3e} s of the "
                 f"smallest particle (f = T_sim/T_r = {self.dt / tr:.2f} > 1); lower dt "
-                "(allowed 0 < f <= 1) or pass force_dt=True")
+                "(allowed 0 < f <= 1) or pass force_dt=True"
+            )
 
     def _new_pair_list(self):
         n = self.p.n
         h = self.model.history_size
-        self._nl = dict(row=np.zeros(n + 1, dtype=np.int64), pj=np.zeros(0, dtype=np.int64),
-                        pi=np.zeros(0, dtype=np.int64), rev_row=np.zeros(n + 1, dtype=np.int64),
-                        rev=np.zeros(0, dtype=np.int64), hist=np.zeros((0, h)),
-                        active=np.zeros(0, dtype=np.uint8))
+        self._nl = dict(
+            row=np.zeros(n + 1, dtype=np.int64),
+            pj=np.zeros(0, dtype=np.int64),
+            pi=np.zeros(0, dtype=np.int64),
+            rev_row=np.zeros(n + 1, dtype=np.int64),
+            rev=np.zeros(0, dtype=np.int64),
+            hist=np.zeros((0, h)),
+            active=np.zeros(0, dtype=np.uint8),
+        )
         self._x_ref = self.p.x.copy()
         self._need_rebuild = True
 
@@ -302,8 +343,12 @@ class Simulation:
     def particles(self) -> Particles:
         return self.p
 
-    def run(self, steps: int, chunk: int = 1000,
-            callback: Callable[[Simulation], bool | None] | None = None) -> int:
+    def run(
+        self,
+        steps: int,
+        chunk: int = 1000,
+        callback: Callable[[Simulation], bool | None] | None = None,
+    ) -> int:
         """Advance ``steps`` time steps, in chunks; between chunks particles that left the
         domain are deleted, guards are checked and ``callback(sim)`` is called (return True
         from it to stop early). Returns the number of steps done."""
@@ -346,12 +391,38 @@ class Simulation:
         with self._threads() as use:
             self.threads_used = use
             out = step(
-                n, p.x, p.v, p.w, p.r, p.m, p.inertia, p.mat, self.params, self.wall_table,
-                self._whist, self._wactive, nl["row"], nl["pj"], nl["pi"], nl["rev_row"],
-                nl["rev"], nl["hist"], nl["active"], self._x_ref, self.gravity, self.dt,
-                self.reach, self.trigger ** 2, self.lo, self.cell, self.dims,
-                self.max_overlap, 4 * use, ids.encode(*self.model.ids, self.wall_mask),
-                self._need_rebuild)
+                n,
+                p.x,
+                p.v,
+                p.w,
+                p.r,
+                p.m,
+                p.inertia,
+                p.mat,
+                self.params,
+                self.wall_table,
+                self._whist,
+                self._wactive,
+                nl["row"],
+                nl["pj"],
+                nl["pi"],
+                nl["rev_row"],
+                nl["rev"],
+                nl["hist"],
+                nl["active"],
+                self._x_ref,
+                self.gravity,
+                self.dt,
+                self.reach,
+                self.trigger**2,
+                self.lo,
+                self.cell,
+                self.dims,
+                self.max_overlap,
+                4 * use,
+                ids.encode(*self.model.ids, self.wall_mask),
+                self._need_rebuild,
+            )
         done, status, value, rebuilds, need = out[:5]
         for key, arr in zip(("row", "pj", "pi", "rev_row", "rev", "hist", "active"), out[5:]):
             nl[key] = arr
@@ -363,28 +434,43 @@ class Simulation:
             raise InstabilityError(
                 f"non-finite positions or velocities at step {self.steps}: the time step "
                 f"dt = {self.dt:.3e} s is too large for the contact stiffness; lower dt or E "
-                "(youngs_modulus)", "nonfinite", self.steps, "dt")
+                "(youngs_modulus)",
+                "nonfinite",
+                self.steps,
+                "dt",
+            )
         if status == ids.OVERLAP:
             # fewer than ~10 steps per Hertz contact at the fastest relative speed means the
             # time step, not the stiffness, is at fault
             steps_per_contact = self._steps_per_contact()
             if steps_per_contact < 10.0:
-                knob, advice = "dt", (
-                    f"the fastest contacts last only {steps_per_contact:.2g} steps: lower "
-                    f"dt (dt = {self.dt:.3e} s)")
+                knob, advice = (
+                    "dt",
+                    (
+                        f"the fastest contacts last only {steps_per_contact:.2g} steps: lower "
+                        f"dt (dt = {self.dt:.3e} s)"
+                    ),
+                )
             else:
-                knob, advice = "youngs_modulus", (
-                    "contacts are too soft for the impact speeds: raise E (youngs_modulus) "
-                    "or lower the impact speeds")
+                knob, advice = (
+                    "youngs_modulus",
+                    (
+                        "contacts are too soft for the impact speeds: raise E (youngs_modulus) "
+                        "or lower the impact speeds"
+                    ),
+                )
             raise InstabilityError(
                 f"overlap {value:.3g} of the smaller radius at step {self.steps} exceeds "
                 f"max_overlap = {self.max_overlap}; {advice} (or raise max_overlap)",
-                "overlap", self.steps, knob)
+                "overlap",
+                self.steps,
+                knob,
+            )
         return done
 
     def _steps_per_contact(self):
         """Time steps per Hertz impact of the smallest particles at twice the top speed."""
-        vmax = 2.0 * float(np.sqrt((self.p.v ** 2).sum(axis=1)).max())
+        vmax = 2.0 * float(np.sqrt((self.p.v**2).sum(axis=1)).max())
         if not vmax > 0.0 or not np.isfinite(vmax):
             return 0.0 if not np.isfinite(vmax) else np.inf
         k = int(np.argmin(self.p.r))
@@ -404,8 +490,7 @@ class Simulation:
         keep = ~mask
         new_index = np.where(keep, np.cumsum(keep) - 1, -1).astype(np.int64)
         nl = self._nl
-        row, pj, hist, act = remap_pairs(nl["row"], nl["pj"], nl["hist"], nl["active"],
-                                         new_index)
+        row, pj, hist, act = remap_pairs(nl["row"], nl["pj"], nl["hist"], nl["active"], new_index)
         self.removed += int(mask.sum())
         self.p = self.p.take(keep)
         self._whist = np.ascontiguousarray(self._whist[keep])
@@ -424,22 +509,24 @@ class Simulation:
         particles.check(self.materials)
         old_n = self.p.n
         self._check_inside(particles.x, old_n)
-        self._check_overlaps(np.concatenate([self.p.x, particles.x]),
-                             np.concatenate([self.p.r, particles.r]), old_n)
+        self._check_overlaps(
+            np.concatenate([self.p.x, particles.x]), np.concatenate([self.p.r, particles.r]), old_n
+        )
         particles.ids = particles.ids + (int(self.p.ids.max()) + 1 if old_n else 0)
         self.p = self.p.concat(particles)
         nw, h = len(self.walls), self.model.history_size
         self._whist = np.concatenate([self._whist, np.zeros((particles.n, nw, h))])
-        self._wactive = np.concatenate([self._wactive,
-                                        np.zeros((particles.n, nw), dtype=np.uint8)])
+        self._wactive = np.concatenate([self._wactive, np.zeros((particles.n, nw), dtype=np.uint8)])
         nl = self._nl
         nl["row"] = np.concatenate([nl["row"], np.full(particles.n, nl["row"][-1])])
         self._x_ref = np.concatenate([self._x_ref, particles.x])
         old_model = self.model
         self._configure()
         if self.model != old_model:
-            raise DemInputError("added particles change the contact model in use; create "
-                                "the simulation with all materials present")
+            raise DemInputError(
+                "added particles change the contact model in use; create "
+                "the simulation with all materials present"
+            )
         self._need_rebuild = True
         self._energy_min = None
 
@@ -462,27 +549,48 @@ class Simulation:
         """
         p = self.p
         with self._threads():
-            pot, f = potential_and_forces(p.x, p.r, self.params, p.mat, self.wall_table,
-                                          self.reach, self.lo, self.cell, self.dims)
+            pot, f = potential_and_forces(
+                p.x,
+                p.r,
+                self.params,
+                p.mat,
+                self.wall_table,
+                self.reach,
+                self.lo,
+                self.cell,
+                self.dims,
+            )
         f = f + p.m[:, None] * self.gravity
         vs = p.v + 0.5 * self.dt * f / p.m[:, None]
-        kin = 0.5 * float(np.sum(p.m * np.sum(vs ** 2, axis=1)))
-        rot = 0.5 * float(np.sum(p.inertia * np.sum(p.w ** 2, axis=1)))
+        kin = 0.5 * float(np.sum(p.m * np.sum(vs**2, axis=1)))
+        rot = 0.5 * float(np.sum(p.inertia * np.sum(p.w**2, axis=1)))
         grav = -float(np.sum(p.m * (p.x @ self.gravity)))
-        return dict(kinetic=kin, rotational=rot, gravitational=grav, elastic=float(pot),
-                    total=kin + rot + grav + float(pot))
+        return dict(
+            kinetic=kin,
+            rotational=rot,
+            gravitational=grav,
+            elastic=float(pot),
+            total=kin + rot + grav + float(pot),
+        )
 
     #: steps between two evaluations of the energy guard
     energy_check_interval = 500
 
     def _check_energy(self):
-        if (self.energy_guard is None or not self.model.energy_guarded or self.p.n == 0
-                or self.steps - self._energy_checked < self.energy_check_interval):
+        if (
+            self.energy_guard is None
+            or not self.model.energy_guarded
+            or self.p.n == 0
+            or self.steps - self._energy_checked < self.energy_check_interval
+        ):
             return
         self._energy_checked = self.steps
         e = self.energy()
-        span = float(np.sum(self.p.m)) * float(np.linalg.norm(self.gravity)) * float(
-            np.max(self.hi - self.lo))
+        span = (
+            float(np.sum(self.p.m))
+            * float(np.linalg.norm(self.gravity))
+            * float(np.max(self.hi - self.lo))
+        )
         scale = e["kinetic"] + e["rotational"] + e["elastic"] + span
         if self._energy_min is None or e["total"] < self._energy_min[0]:
             self._energy_min = (e["total"], scale)
@@ -493,26 +601,45 @@ class Simulation:
                 f"total energy grew by {e['total'] - emin:.3e} J (> {self.energy_guard} of the "
                 f"energy scale {max(scale0, scale):.3e} J) at step {self.steps} in a system "
                 "without energy sources: the integration is unstable; lower dt (dt = "
-                f"{self.dt:.3e} s) or E (youngs_modulus)", "energy", self.steps, "dt")
+                f"{self.dt:.3e} s) or E (youngs_modulus)",
+                "energy",
+                self.steps,
+                "dt",
+            )
 
     # ----------------------------------------------------------------- checkpoints
     def save(self, path: str | os.PathLike, extra=None) -> None:
         """Write the complete state to one ``.npz`` file, atomically (a crash leaves the old
         file intact). :meth:`load` restores it exactly; ``extra`` (JSON-able) comes back as
         the loaded simulation's :attr:`extra`, e.g. the state of a scene's phases."""
-        config = dict(format=CHECKPOINT_FORMAT, materials=self.materials.to_dict(),
-                      walls=[wall_to_dict(w) for w in self.walls],
-                      model=self.requested_model.to_dict(), dt=self.dt,
-                      lo=self.lo.tolist(), hi=self.hi.tolist(), gravity=self.gravity.tolist(),
-                      skin=self._skin, max_overlap=self.max_overlap,
-                      energy_guard=self.energy_guard, force_dt=self.force_dt,
-                      time=self.time, steps=self.steps, removed=self.removed,
-                      rebuilds=self.rebuilds, need_rebuild=bool(self._need_rebuild),
-                      extra=extra)
+        config = dict(
+            format=CHECKPOINT_FORMAT,
+            materials=self.materials.to_dict(),
+            walls=[wall_to_dict(w) for w in self.walls],
+            model=self.requested_model.to_dict(),
+            dt=self.dt,
+            lo=self.lo.tolist(),
+            hi=self.hi.tolist(),
+            gravity=self.gravity.tolist(),
+            skin=self._skin,
+            max_overlap=self.max_overlap,
+            energy_guard=self.energy_guard,
+            force_dt=self.force_dt,
+            time=self.time,
+            steps=self.steps,
+            removed=self.removed,
+            rebuilds=self.rebuilds,
+            need_rebuild=bool(self._need_rebuild),
+            extra=extra,
+        )
         arrays = {f"p_{f}": getattr(self.p, f) for f in FIELDS}
         arrays.update({f"nl_{k}": v for k, v in self._nl.items()})
-        arrays.update(whist=self._whist, wactive=self._wactive, x_ref=self._x_ref,
-                      config=np.array(json.dumps(config)))
+        arrays.update(
+            whist=self._whist,
+            wactive=self._wactive,
+            x_ref=self._x_ref,
+            config=np.array(json.dumps(config)),
+        )
         path = os.fspath(path)
         d = os.path.dirname(os.path.abspath(path))
         fd, tmp = tempfile.mkstemp(dir=d, suffix=".tmp.npz")
@@ -535,13 +662,21 @@ class Simulation:
         if config.get("format") != CHECKPOINT_FORMAT:
             raise DemInputError(f"{path}: unknown checkpoint format {config.get('format')!r}")
         p = Particles(*(z[f"p_{f}"] for f in FIELDS))
-        sim = cls(p, MaterialSet.from_dict(config["materials"]), config["dt"],
-                  (config["lo"], config["hi"]), [wall_from_dict(w) for w in config["walls"]],
-                  ContactModel(**config["model"]), config["gravity"], config["skin"],
-                  config["max_overlap"], config["energy_guard"], config["force_dt"],
-                  check_start=False)
-        sim._nl = {k: z[f"nl_{k}"] for k in ("row", "pj", "pi", "rev_row", "rev", "hist",
-                                             "active")}
+        sim = cls(
+            p,
+            MaterialSet.from_dict(config["materials"]),
+            config["dt"],
+            (config["lo"], config["hi"]),
+            [wall_from_dict(w) for w in config["walls"]],
+            ContactModel(**config["model"]),
+            config["gravity"],
+            config["skin"],
+            config["max_overlap"],
+            config["energy_guard"],
+            config["force_dt"],
+            check_start=False,
+        )
+        sim._nl = {k: z[f"nl_{k}"] for k in ("row", "pj", "pi", "rev_row", "rev", "hist", "active")}
         sim._nl["hist"] = sim._history_of(z["nl_hist"], path)
         sim._whist = sim._history_of(z["whist"], path)
         sim._wactive = z["wactive"]
@@ -564,5 +699,7 @@ class Simulation:
         if normal and have == need - normal:
             at = self.model.history_offsets()["normal"]
             return np.insert(hist, [at] * normal, 0.0, axis=-1)
-        raise DemInputError(f"{path}: the checkpoint's contacts have {have} history columns, "
-                            f"the contact model {self.model} needs {need}")
+        raise DemInputError(
+            f"{path}: the checkpoint's contacts have {have} history columns, "
+            f"the contact model {self.model} needs {need}"
+        )

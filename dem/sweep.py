@@ -75,14 +75,18 @@ class Axis:
         if self.name not in SWEPT:
             raise DemInputError(f"cannot sweep {self.name!r}; allowed: {', '.join(SWEPT)}")
         if not (math.isfinite(self.low) and math.isfinite(self.high)):
-            raise DemInputError(f"--{self.name.replace('_', '-')} {self.low}:{self.high}: "
-                                "bounds must be finite")
+            raise DemInputError(
+                f"--{self.name.replace('_', '-')} {self.low}:{self.high}: bounds must be finite"
+            )
         if self.high < self.low:
-            raise DemInputError(f"--{self.name.replace('_', '-')} {self.low}:{self.high}: "
-                                "low must not exceed high")
+            raise DemInputError(
+                f"--{self.name.replace('_', '-')} {self.low}:{self.high}: low must not exceed high"
+            )
         if self.log and self.low <= 0:
-            raise DemInputError(f"--{self.name.replace('_', '-')} {self.low}:{self.high}:log: "
-                                "a log axis needs low > 0")
+            raise DemInputError(
+                f"--{self.name.replace('_', '-')} {self.low}:{self.high}:log: "
+                "a log axis needs low > 0"
+            )
 
     @classmethod
     def parse(cls, name, text):
@@ -90,8 +94,9 @@ class Axis:
         parts = [t.strip() for t in str(text).split(":")]
         log = len(parts) == 3 and parts[2] == "log"
         if len(parts) not in (1, 2) and not log:
-            raise DemInputError(f"--{name.replace('_', '-')} {text!r}: expected LOW:HIGH, "
-                                "LOW:HIGH:log or one value")
+            raise DemInputError(
+                f"--{name.replace('_', '-')} {text!r}: expected LOW:HIGH, LOW:HIGH:log or one value"
+            )
         try:
             lo = float(parts[0])
             hi = float(parts[1]) if len(parts) > 1 else lo
@@ -128,8 +133,9 @@ def design(axes, kind="lhs", n=10, seed=0):
         points = [{ax.name: float(f"{c[j]:.6g}") for ax, c in zip(axes, cols)} for j in range(n)]
     elif kind == "grid":
         grids = [ax.values(np.linspace(0, 1, n if ax.high > ax.low else 1)) for ax in axes]
-        points = [{ax.name: float(f"{v:.6g}") for ax, v in zip(axes, combo)}
-                  for combo in product(*grids)]
+        points = [
+            {ax.name: float(f"{v:.6g}") for ax, v in zip(axes, combo)} for combo in product(*grids)
+        ]
     else:
         raise DemInputError(f"--design {kind!r} is unknown; allowed: lhs, grid")
     return points
@@ -156,8 +162,9 @@ class RunSpec:
         if "mu_s" in settings or "c_res" in settings:
             from dataclasses import replace
 
-            spec = replace(spec, mu_s=settings.pop("mu_s", spec.mu_s),
-                           c_res=settings.pop("c_res", spec.c_res))
+            spec = replace(
+                spec, mu_s=settings.pop("mu_s", spec.mu_s), c_res=settings.pop("c_res", spec.c_res)
+            )
         return scene_cls(config_cls(powder=spec, **settings))
 
     @property
@@ -165,8 +172,16 @@ class RunSpec:
         return self.build().key()
 
 
-def sweep_runs(material, scenes, points, fidelity="quick", fixed=None, seeds=(0,),
-               replicate=0, replicate_seeds=(1, 2)):
+def sweep_runs(
+    material,
+    scenes,
+    points,
+    fidelity="quick",
+    fixed=None,
+    seeds=(0,),
+    replicate=0,
+    replicate_seeds=(1, 2),
+):
     """The runs of a sweep: every scene at every design point, each with ``seeds``; the
     ``replicate`` points nearest the design's centre also with ``replicate_seeds`` (to
     measure the seed spread where it matters most). ``fixed`` holds settings applied to
@@ -195,7 +210,7 @@ def central(points, n):
     names = sorted(points[0])
     ranks = np.column_stack([np.argsort(np.argsort([p[k] for p in points])) for k in names])
     ranks = ranks / max(len(points) - 1, 1) - 0.5
-    return [int(i) for i in np.argsort((ranks ** 2).sum(axis=1), kind="stable")[:n]]
+    return [int(i) for i in np.argsort((ranks**2).sum(axis=1), kind="stable")[:n]]
 
 
 def run_one(spec, runs_dir):
@@ -211,8 +226,13 @@ def run_one(spec, runs_dir):
     try:
         record = scene.run(Path(runs_dir) / key, progress=False)
     except (InstabilityError, DemInputError) as exc:
-        return failed_row(spec, scene, key, f"{type(exc).__name__}: {' '.join(str(exc).split())}",
-                          time.perf_counter() - t0)
+        return failed_row(
+            spec,
+            scene,
+            key,
+            f"{type(exc).__name__}: {' '.join(str(exc).split())}",
+            time.perf_counter() - t0,
+        )
     return dataset_row(spec, scene, record)
 
 
@@ -222,16 +242,29 @@ def _material_columns(spec, scene):
     pw = powder(spec.material)
     c = scene.config
     a_ref = pw.A_refN
-    return dict(material=spec.material, scene=spec.scene, mu_s=c.powder.mu_s, mu_r=c.mu_r,
-                c_res=c.powder.c_res, w_jkr=c.w_jkr,
-                e_sim=c.powder.material.youngs_modulus * c.e_scale, e_scale=c.e_scale,
-                nu=c.powder.material.poisson_ratio, rho=c.powder.material.density,
-                a_ref=a_ref, d_ref=math.sqrt(a_ref / math.pi), scale=c.scale,
-                coarse_graining=c.coarse_graining, dt_fraction=c.dt_fraction,
-                feed_rate=c.feed_rate, seed=c.seed, fidelity=spec.fidelity,
-                size_ratio=scene_diameter(scene) / (math.sqrt(a_ref / math.pi)
-                                                    * c.coarse_graining),
-                cohesion=c.cohesion, rolling=c.rolling)
+    return dict(
+        material=spec.material,
+        scene=spec.scene,
+        mu_s=c.powder.mu_s,
+        mu_r=c.mu_r,
+        c_res=c.powder.c_res,
+        w_jkr=c.w_jkr,
+        e_sim=c.powder.material.youngs_modulus * c.e_scale,
+        e_scale=c.e_scale,
+        nu=c.powder.material.poisson_ratio,
+        rho=c.powder.material.density,
+        a_ref=a_ref,
+        d_ref=math.sqrt(a_ref / math.pi),
+        scale=c.scale,
+        coarse_graining=c.coarse_graining,
+        dt_fraction=c.dt_fraction,
+        feed_rate=c.feed_rate,
+        seed=c.seed,
+        fidelity=spec.fidelity,
+        size_ratio=scene_diameter(scene) / (math.sqrt(a_ref / math.pi) * c.coarse_graining),
+        cohesion=c.cohesion,
+        rolling=c.rolling,
+    )
 
 
 def scene_diameter(scene):
@@ -246,8 +279,20 @@ def point_key(row):
     repose and bulk-density rows of the same inputs)."""
     import hashlib
 
-    names = ("material", "mu_s", "mu_r", "c_res", "w_jkr", "e_sim", "coarse_graining",
-             "dt_fraction", "fidelity", "seed", "cohesion", "rolling")
+    names = (
+        "material",
+        "mu_s",
+        "mu_r",
+        "c_res",
+        "w_jkr",
+        "e_sim",
+        "coarse_graining",
+        "dt_fraction",
+        "fidelity",
+        "seed",
+        "cohesion",
+        "rolling",
+    )
     text = "|".join(f"{n}={row[n]!r}" for n in names)
     return hashlib.sha256(text.encode()).hexdigest()[:12]
 
@@ -258,17 +303,29 @@ def dataset_row(spec, scene, record):
     res = record["result"]
     nan = float("nan")
     if spec.scene == "repose":
-        outputs = dict(alpha_s_deg=res["angle_of_repose_deg"],
-                       alpha_s_sd_deg=res["angle_std_deg"], rho_s=nan, rho_s_sd=nan)
+        outputs = dict(
+            alpha_s_deg=res["angle_of_repose_deg"],
+            alpha_s_sd_deg=res["angle_std_deg"],
+            rho_s=nan,
+            rho_s_sd=nan,
+        )
     else:
-        outputs = dict(alpha_s_deg=nan, alpha_s_sd_deg=nan, rho_s=res["bulk_density_kg_m3"],
-                       rho_s_sd=res.get("bulk_density_spread_kg_m3", nan))
+        outputs = dict(
+            alpha_s_deg=nan,
+            alpha_s_sd_deg=nan,
+            rho_s=res["bulk_density_kg_m3"],
+            rho_s_sd=res.get("bulk_density_spread_kg_m3", nan),
+        )
     row.update({k: (nan if v is None else float(v)) for k, v in outputs.items()})
-    row.update(status=record.get("status", "ok"), status_reason=record.get("status_reason", ""),
-               particles=int(record["particles_inserted"]),
-               particle_steps=int(record["particle_steps"]),
-               wall_s=float(record["wall_time_s"]), engine_version=record["engine"],
-               key=record["key"])
+    row.update(
+        status=record.get("status", "ok"),
+        status_reason=record.get("status_reason", ""),
+        particles=int(record["particles_inserted"]),
+        particle_steps=int(record["particle_steps"]),
+        wall_s=float(record["wall_time_s"]),
+        engine_version=record["engine"],
+        key=record["key"],
+    )
     row["point"] = point_key(row)
     return row
 
@@ -277,9 +334,19 @@ def failed_row(spec, scene, key, reason, wall_s):
     """The dataset row of a run that stopped with an error."""
     row = _material_columns(spec, scene)
     nan = float("nan")
-    row.update(alpha_s_deg=nan, alpha_s_sd_deg=nan, rho_s=nan, rho_s_sd=nan, status="failed",
-               status_reason=reason, particles=0, particle_steps=0, wall_s=float(wall_s),
-               engine_version=f"dem {__version__}", key=key)
+    row.update(
+        alpha_s_deg=nan,
+        alpha_s_sd_deg=nan,
+        rho_s=nan,
+        rho_s_sd=nan,
+        status="failed",
+        status_reason=reason,
+        particles=0,
+        particle_steps=0,
+        wall_s=float(wall_s),
+        engine_version=f"dem {__version__}",
+        key=key,
+    )
     row["point"] = point_key(row)
     return row
 
@@ -330,20 +397,23 @@ class Sweep:
 
         t = self.table()
         t = t[t["key"] != row["key"]]
-        t = pd.concat([t, pd.DataFrame([row])], ignore_index=True) if len(t) else \
-            pd.DataFrame([row])
+        t = (
+            pd.concat([t, pd.DataFrame([row])], ignore_index=True)
+            if len(t)
+            else pd.DataFrame([row])
+        )
         write_dataset(t, self.out)
 
-    def run(self, scheduler=None, workers=None, retry_failed=False, progress=True,
-            serial=False):
+    def run(self, scheduler=None, workers=None, retry_failed=False, progress=True, serial=False):
         """Run what is pending; returns a summary dict (done, failed, lost, skipped).
 
         ``serial`` runs in this process, one after another (no dask). Otherwise the runs go
         to the dask scheduler at ``scheduler``, or to a new ``LocalCluster`` of ``workers``
         single-threaded processes (default: one per core)."""
         todo = self.pending(retry_failed)
-        summary = dict(total=len(self.runs), skipped=len(self.runs) - len(todo), done=0,
-                       failed=0, lost=0)
+        summary = dict(
+            total=len(self.runs), skipped=len(self.runs) - len(todo), done=0, failed=0, lost=0
+        )
         if not todo:
             return summary
         self.out.parent.mkdir(parents=True, exist_ok=True)
@@ -364,8 +434,10 @@ class Sweep:
         self._append(row)
         summary["failed" if row["status"] == "failed" else "done"] += 1
         if bar is not None:
-            bar.set_postfix_str(f"{summary['done']} done, {summary['failed']} failed, "
-                                f"last {row['scene']} {row['status']}")
+            bar.set_postfix_str(
+                f"{summary['done']} done, {summary['failed']} failed, "
+                f"last {row['scene']} {row['status']}"
+            )
             bar.update(1)
 
     def _run_dask(self, todo, scheduler, workers, summary, bar):
@@ -374,20 +446,34 @@ class Sweep:
         cluster = None
         if scheduler is None:
             n = workers or os.cpu_count() or 1
-            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                   dashboard_address=None,
-                                   env={"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"})
+            cluster = LocalCluster(
+                n_workers=n,
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=None,
+                env={"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"},
+            )
         client = Client(cluster if cluster is not None else scheduler)
         try:
-            futures = {client.submit(run_one, spec, str(self.runs_dir.resolve()), key=f"run-{k}",
-                                     pure=False, retries=0): k for k, spec in todo}
+            futures = {
+                client.submit(
+                    run_one,
+                    spec,
+                    str(self.runs_dir.resolve()),
+                    key=f"run-{k}",
+                    pure=False,
+                    retries=0,
+                ): k
+                for k, spec in todo
+            }
             for fut in as_completed(futures):
                 try:
                     row = fut.result()
                 except Exception as exc:  # a worker died, or an unexpected error
                     summary["lost"] += 1
-                    self.log.append(f"{futures[fut]}: {type(exc).__name__}: "
-                                    f"{' '.join(str(exc).split())[:300]}")
+                    self.log.append(
+                        f"{futures[fut]}: {type(exc).__name__}: {' '.join(str(exc).split())[:300]}"
+                    )
                     if bar is not None:
                         bar.update(1)
                     continue

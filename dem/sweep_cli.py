@@ -15,43 +15,80 @@ def add_sweep_parser(sub):
     from .sweep import FIDELITY, SWEPT
 
     s = sub.add_parser(
-        "sweep", help="run the scenes over a design, one dataset row per run",
+        "sweep",
+        help="run the scenes over a design, one dataset row per run",
         description="Run the virtual experiments over a design of mu_r, w_jkr (and mu_s, "
-                    "c_res) on a dask cluster, appending one row per finished run to a CSV "
-                    "dataset. Rerunning the same command skips what is done; failed runs are "
-                    "kept with their reason and rerun only with --retry-failed.",
-        epilog="Ranges: LOW:HIGH (linear), LOW:HIGH:log, or one VALUE (fixed).")
+        "c_res) on a dask cluster, appending one row per finished run to a CSV "
+        "dataset. Rerunning the same command skips what is done; failed runs are "
+        "kept with their reason and rerun only with --retry-failed.",
+        epilog="Ranges: LOW:HIGH (linear), LOW:HIGH:log, or one VALUE (fixed).",
+    )
     s.add_argument("--material", required=True, help="powder from datasets/powders")
-    s.add_argument("--scene", default="both", choices=["repose", "bulk-density", "both"],
-                   help="scene(s) to run at every point (default: %(default)s)")
-    s.add_argument("--design", default="lhs", choices=["lhs", "grid"],
-                   help="Latin hypercube or full grid (default: %(default)s)")
-    s.add_argument("--n", type=int, default=10,
-                   help="LHS: number of points; grid: values per axis (default: %(default)s)")
+    s.add_argument(
+        "--scene",
+        default="both",
+        choices=["repose", "bulk-density", "both"],
+        help="scene(s) to run at every point (default: %(default)s)",
+    )
+    s.add_argument(
+        "--design",
+        default="lhs",
+        choices=["lhs", "grid"],
+        help="Latin hypercube or full grid (default: %(default)s)",
+    )
+    s.add_argument(
+        "--n",
+        type=int,
+        default=10,
+        help="LHS: number of points; grid: values per axis (default: %(default)s)",
+    )
     s.add_argument("--design-seed", type=int, default=0, help="seed of the LHS (default: 0)")
     for name in SWEPT:
-        s.add_argument("--" + name.replace("_", "-"), default=None, metavar="RANGE",
-                       help=f"range of {name}" + (" (default: the powder's value)"
-                                                  if name in ("mu_s", "c_res") else ""))
-    s.add_argument("--fidelity", default="quick", choices=sorted(FIDELITY),
-                   help="named scene sizes: quick (= dem run --quick), half, full "
-                        "(default: %(default)s)")
-    s.add_argument("--set", action="append", metavar="NAME=VALUE",
-                   help="a fixed scene setting for every run (a fidelity knob: scale, "
-                        "coarse_graining, e_scale, dt_fraction, feed_rate, ...)")
-    s.add_argument("--seeds", default="0", help="comma-separated seeds of every point "
-                                                "(default: 0)")
-    s.add_argument("--replicate", type=int, default=0, metavar="N",
-                   help="the N points nearest the design's centre also run with "
-                        "--replicate-seeds (seed spread)")
+        s.add_argument(
+            "--" + name.replace("_", "-"),
+            default=None,
+            metavar="RANGE",
+            help=f"range of {name}"
+            + (" (default: the powder's value)" if name in ("mu_s", "c_res") else ""),
+        )
+    s.add_argument(
+        "--fidelity",
+        default="quick",
+        choices=sorted(FIDELITY),
+        help="named scene sizes: quick (= dem run --quick), half, full (default: %(default)s)",
+    )
+    s.add_argument(
+        "--set",
+        action="append",
+        metavar="NAME=VALUE",
+        help="a fixed scene setting for every run (a fidelity knob: scale, "
+        "coarse_graining, e_scale, dt_fraction, feed_rate, ...)",
+    )
+    s.add_argument("--seeds", default="0", help="comma-separated seeds of every point (default: 0)")
+    s.add_argument(
+        "--replicate",
+        type=int,
+        default=0,
+        metavar="N",
+        help="the N points nearest the design's centre also run with "
+        "--replicate-seeds (seed spread)",
+    )
     s.add_argument("--replicate-seeds", default="1,2", help="(default: %(default)s)")
-    s.add_argument("--out", required=True, help="dataset CSV (run folders go beside it, in "
-                                                "<out>.runs/)")
-    s.add_argument("--workers", type=int, default=None,
-                   help="LocalCluster workers, one thread each (default: one per core)")
-    s.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                   help="use this dask scheduler (e.g. tcp://host:8786) instead of a "
-                        "LocalCluster")
+    s.add_argument(
+        "--out", required=True, help="dataset CSV (run folders go beside it, in <out>.runs/)"
+    )
+    s.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        help="LocalCluster workers, one thread each (default: one per core)",
+    )
+    s.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="use this dask scheduler (e.g. tcp://host:8786) instead of a LocalCluster",
+    )
     s.add_argument("--serial", action="store_true", help="run in this process, no dask")
     s.add_argument("--retry-failed", action="store_true", help="rerun failed rows")
     s.add_argument("--dry-run", action="store_true", help="list the runs and stop")
@@ -61,10 +98,13 @@ def add_sweep_parser(sub):
 
 
 def add_dataset_parser(sub):
-    d = sub.add_parser("dataset", help="check a sweep dataset and summarise it",
-                       description="Read sweep datasets with the schema check, and print rows "
-                                   "per status, CPU-hours, the seed spread, the range of the "
-                                   "valid outputs and whether the powder's targets lie in it.")
+    d = sub.add_parser(
+        "dataset",
+        help="check a sweep dataset and summarise it",
+        description="Read sweep datasets with the schema check, and print rows "
+        "per status, CPU-hours, the seed spread, the range of the "
+        "valid outputs and whether the powder's targets lie in it.",
+    )
     d.add_argument("files", nargs="+", help="dataset CSV files")
     d.set_defaults(func=_dataset)
     return d
@@ -115,32 +155,54 @@ def build_sweep(args):
     fixed = {}
     for scene in scenes:
         fixed.update(_settings(SCENES[scene][1], args.set))
-    runs = sweep_runs(args.material, scenes, points, args.fidelity, fixed,
-                      seeds=_ints(args.seeds, "seeds"), replicate=args.replicate,
-                      replicate_seeds=_ints(args.replicate_seeds, "replicate-seeds"))
+    runs = sweep_runs(
+        args.material,
+        scenes,
+        points,
+        args.fidelity,
+        fixed,
+        seeds=_ints(args.seeds, "seeds"),
+        replicate=args.replicate,
+        replicate_seeds=_ints(args.replicate_seeds, "replicate-seeds"),
+    )
     return Sweep(runs, args.out)
 
 
 def _sweep(args):
     sweep = build_sweep(args)
     todo = sweep.pending(args.retry_failed)
-    print(f"sweep: {len(sweep.runs)} runs ({len(sweep.runs) - len(todo)} already in "
-          f"{sweep.out}), {len(todo)} to run; run folders in {sweep.runs_dir}", flush=True)
+    print(
+        f"sweep: {len(sweep.runs)} runs ({len(sweep.runs) - len(todo)} already in "
+        f"{sweep.out}), {len(todo)} to run; run folders in {sweep.runs_dir}",
+        flush=True,
+    )
     if args.dry_run:
         for key, spec in todo:
-            shown = ", ".join(f"{k}={v:g}" for k, v in spec.settings.items()
-                              if k in ("mu_r", "w_jkr", "mu_s", "c_res", "seed"))
+            shown = ", ".join(
+                f"{k}={v:g}"
+                for k, v in spec.settings.items()
+                if k in ("mu_r", "w_jkr", "mu_s", "c_res", "seed")
+            )
             print(f"  {key}  {spec.scene:<13} {shown}")
         return 0
-    summary = sweep.run(scheduler=args.scheduler, workers=args.workers,
-                        retry_failed=args.retry_failed, progress=not args.no_progress,
-                        serial=args.serial)
-    print(f"sweep: {summary['done']} done, {summary['failed']} failed (kept with their "
-          f"reason), {summary['lost']} lost, {summary['skipped']} skipped; dataset {sweep.out}")
+    summary = sweep.run(
+        scheduler=args.scheduler,
+        workers=args.workers,
+        retry_failed=args.retry_failed,
+        progress=not args.no_progress,
+        serial=args.serial,
+    )
+    print(
+        f"sweep: {summary['done']} done, {summary['failed']} failed (kept with their "
+        f"reason), {summary['lost']} lost, {summary['skipped']} skipped; dataset {sweep.out}"
+    )
     for line in sweep.log:
         print(f"  lost: {line}", file=sys.stderr)
     if summary["lost"]:
-        print("sweep: some runs were lost (a worker died?); run the same command again to "
-              "finish them", file=sys.stderr)
+        print(
+            "sweep: some runs were lost (a worker died?); run the same command again to "
+            "finish them",
+            file=sys.stderr,
+        )
         return 1
     return 0

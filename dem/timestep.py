@@ -15,19 +15,23 @@ def rayleigh_time(r_min, material):
     if not all(hasattr(material, a) for a in ("poisson_ratio", "density", "shear_modulus")):
         raise DemInputError(f"material must be a dem.Material, got {type(material).__name__}")
     nu = material.poisson_ratio
-    return math.pi * r_min * math.sqrt(material.density / material.shear_modulus) / (
-        0.163 * nu + 0.8766)
+    return (
+        math.pi
+        * r_min
+        * math.sqrt(material.density / material.shear_modulus)
+        / (0.163 * nu + 0.8766)
+    )
 
 
 def hertz_contact_time(r_star, m_star, e_star, v_impact):
     """Duration [s] of an elastic Hertz impact at normal speed ``v_impact`` [m/s]:
     2.868 (m*^2 / (r* E*^2 v))^(1/5), for F = 4/3 E* sqrt(r*) delta^(3/2)."""
-    return 2.868 * (m_star ** 2 / (r_star * e_star ** 2 * v_impact)) ** 0.2
+    return 2.868 * (m_star**2 / (r_star * e_star**2 * v_impact)) ** 0.2
 
 
 def hertz_peak_overlap(r_star, m_star, e_star, v_impact):
     """Largest overlap [m] of an elastic Hertz impact: (15 m* v^2 / (16 E* sqrt(r*)))^(2/5)."""
-    return (15.0 * m_star * v_impact ** 2 / (16.0 * e_star * math.sqrt(r_star))) ** 0.4
+    return (15.0 * m_star * v_impact**2 / (16.0 * e_star * math.sqrt(r_star))) ** 0.4
 
 
 def time_step(fraction, r_min, materials, force=False):
@@ -41,7 +45,8 @@ def time_step(fraction, r_min, materials, force=False):
         raise DemInputError(
             f"dt_fraction f = T_sim/T_r = {fraction} > 1 is refused: allowed 0 < f <= 1 "
             "(the paper uses 0.4); pass force=True (CLI: --force) to run above the Rayleigh "
-            "time anyway")
+            "time anyway"
+        )
     mats = list(materials) if isinstance(materials, (list, tuple)) else [materials]
     if not mats:
         raise DemInputError("materials: give at least one dem.Material for the time step")

@@ -23,22 +23,31 @@ def to_si(value, unit, name):
             raise DemInputError(
                 f"{name}: expected a quantity in {unit or 'dimensionless'} "
                 f"({ureg.Unit(unit).dimensionality}), got {value.units} "
-                f"({value.dimensionality})") from None
+                f"({value.dimensionality})"
+            ) from None
         except (TypeError, ValueError):
-            raise DemInputError(f"{name}: expected a single number in {unit or 'dimensionless'}, "
-                                f"got {value!r}") from None
+            raise DemInputError(
+                f"{name}: expected a single number in {unit or 'dimensionless'}, got {value!r}"
+            ) from None
     if isinstance(value, (bool, str, bytes)) or value is None:
-        raise DemInputError(f"{name}: expected a number in {unit or 'dimensionless'}, "
-                            f"got {value!r}")
+        raise DemInputError(
+            f"{name}: expected a number in {unit or 'dimensionless'}, got {value!r}"
+        )
     try:
         return float(value)
     except (TypeError, ValueError):
-        raise DemInputError(f"{name}: expected a number in {unit or 'dimensionless'}, "
-                            f"got {value!r}") from None
+        raise DemInputError(
+            f"{name}: expected a number in {unit or 'dimensionless'}, got {value!r}"
+        ) from None
 
 
-def range_text(name: str, low: float | None = None, high: float | None = None,
-               low_open: bool = False, high_open: bool = False) -> str:
+def range_text(
+    name: str,
+    low: float | None = None,
+    high: float | None = None,
+    low_open: bool = False,
+    high_open: bool = False,
+) -> str:
     """The allowed range as text, e.g. ``"0 < nu < 0.5"`` or ``"0 <= mu_s"`` (the form
     :func:`check_range` names in its message); a ``None`` bound is left out."""
     lo = "" if low is None else f"{low} {'<' if low_open else '<='} "
@@ -46,8 +55,15 @@ def range_text(name: str, low: float | None = None, high: float | None = None,
     return f"{lo}{name}{hi}"
 
 
-def check_range(value, name: str, low: float | None = None, high: float | None = None,
-                low_open: bool = False, high_open: bool = False, finite: bool = True):
+def check_range(
+    value,
+    name: str,
+    low: float | None = None,
+    high: float | None = None,
+    low_open: bool = False,
+    high_open: bool = False,
+    finite: bool = True,
+):
     """Raise :class:`DemInputError` unless ``low (<|<=) value (<|<=) high``; return value.
 
     NaN always fails. With ``finite`` (the default) so do +-inf, even where a bound is
@@ -69,6 +85,8 @@ def check_range(value, name: str, low: float | None = None, high: float | None =
     if high is not None:
         ok = ok and (x < high if high_open else x <= high)
     if not ok:
-        raise DemInputError(f"{name} = {shown} is out of range: allowed "
-                            f"{range_text(name, low, high, low_open, high_open)}")
+        raise DemInputError(
+            f"{name} = {shown} is out of range: allowed "
+            f"{range_text(name, low, high, low_open, high_open)}"
+        )
     return value

@@ -78,8 +78,9 @@ def _array(a, dtype, ncomp=1):
     return a.reshape(-1, ncomp) if ncomp > 1 else a.reshape(-1)
 
 
-def _polydata(base, points, verts=None, polys=None, point_data=None, cell_data=None,
-              field_data=None):
+def _polydata(
+    base, points, verts=None, polys=None, point_data=None, cell_data=None, field_data=None
+):
     """Write ``base.vtp``: ``points`` (n, 3); ``verts`` a flat index array (one vertex cell
     each); ``polys`` a pair (connectivity, offsets) with offsets the end of each polygon in
     the connectivity; data dicts map names to arrays of (n,) or (n, 3)."""
@@ -96,8 +97,13 @@ def _polydata(base, points, verts=None, polys=None, point_data=None, cell_data=N
             w.addHeader(name, a.dtype.name, a.shape[0], ncomp)
         else:  # field data: VTK readers need NumberOfTuples
             w.xml.openElement("DataArray").addAttributes(
-                Name=name, NumberOfComponents=ncomp, NumberOfTuples=ntuples,
-                type=_VTK_TYPE[a.dtype.name], format="appended", offset=w.offset)
+                Name=name,
+                NumberOfComponents=ncomp,
+                NumberOfTuples=ntuples,
+                type=_VTK_TYPE[a.dtype.name],
+                format="appended",
+                offset=w.offset,
+            )
             w.xml.closeElement()
             w.offset += a.size * a.itemsize + 8
         blocks.append(a.reshape(-1))
@@ -119,15 +125,16 @@ def _polydata(base, points, verts=None, polys=None, point_data=None, cell_data=N
             header(k, a, ntuples=a.shape[0])
         w.closeData("Field")
     # strings: pyevtk's openPiece refuses all-zero counts given as integers (empty piece)
-    w.openPiece(npoints=str(n), nverts=str(nverts), nlines="0", nstrips="0",
-                npolys=str(npolys))
+    w.openPiece(npoints=str(n), nverts=str(nverts), nlines="0", nstrips="0", npolys=str(npolys))
     data("Point", point_data)
     data("Cell", cell_data)
     w.openElement("Points")
     header("Points", points)
     w.closeElement("Points")
-    for tag, cells in (("Verts", None if verts is None else
-                        (verts, np.arange(1, nverts + 1))), ("Polys", polys)):
+    for tag, cells in (
+        ("Verts", None if verts is None else (verts, np.arange(1, nverts + 1))),
+        ("Polys", polys),
+    ):
         if cells is None:
             continue
         w.openElement(tag)
@@ -141,8 +148,13 @@ def _polydata(base, points, verts=None, polys=None, point_data=None, cell_data=N
     w.save()
 
 
-_VTK_TYPE = {"float64": "Float64", "float32": "Float32", "int64": "Int64", "int32": "Int32",
-             "uint8": "UInt8"}
+_VTK_TYPE = {
+    "float64": "Float64",
+    "float32": "Float32",
+    "int64": "Int64",
+    "int32": "Int32",
+    "uint8": "UInt8",
+}
 
 
 # ---------------------------------------------------------------------------- particles
@@ -180,12 +192,19 @@ def write_particles(path, particles, time=None, materials=None):
     if materials is not None:
         rho = np.array([m.density for m in materials.materials], dtype=np.float64)
         if n and (mat.min() < 0 or mat.max() >= rho.size):
-            raise DemInputError(f"particle material ids {mat.min()}..{mat.max()} are not all "
-                                f"in the {rho.size} materials given")
+            raise DemInputError(
+                f"particle material ids {mat.min()}..{mat.max()} are not all "
+                f"in the {rho.size} materials given"
+            )
         point_data["density"] = rho[mat] if n else np.zeros(0)
     field = None if time is None else {"TimeValue": np.array([float(time)])}
-    return _atomic(final, ".vtp", lambda base: _polydata(
-        base, p.x, verts=np.arange(n), point_data=point_data, field_data=field))
+    return _atomic(
+        final,
+        ".vtp",
+        lambda base: _polydata(
+            base, p.x, verts=np.arange(n), point_data=point_data, field_data=field
+        ),
+    )
 
 
 # -------------------------------------------------------------------------------- walls
@@ -236,8 +255,7 @@ def plane_mesh(wall, plane_size):
     e1, e2, _ = _basis(wall.normal)
     h = 0.5 * float(plane_size)
     c = np.asarray(wall.point, dtype=float)
-    return np.array([c + h * (i * e1 + j * e2) for i, j in ((-1, -1), (1, -1), (1, 1),
-                                                             (-1, 1))])
+    return np.array([c + h * (i * e1 + j * e2) for i, j in ((-1, -1), (1, -1), (1, 1), (-1, 1))])
 
 
 def write_walls(path, walls, resolution=64, plane_size=None, materials=None):
@@ -256,8 +274,10 @@ def write_walls(path, walls, resolution=64, plane_size=None, materials=None):
     for i, wall in enumerate(walls):
         if isinstance(wall, Plane):
             if plane_size is None:
-                raise DemInputError("write_walls: a Plane needs plane_size [m] (the side of "
-                                    "the square drawn for it)")
+                raise DemInputError(
+                    "write_walls: a Plane needs plane_size [m] (the side of "
+                    "the square drawn for it)"
+                )
             p, polys = plane_mesh(wall, plane_size), [[0, 1, 2, 3]]
         else:
             p, polys = revolved_mesh(wall, resolution)
@@ -270,11 +290,20 @@ def write_walls(path, walls, resolution=64, plane_size=None, materials=None):
         pts.append(p)
         npts += len(p)
     points = np.concatenate(pts) if pts else np.zeros((0, 3))
-    cell_data = {"wall": np.array(wall_idx, dtype=np.int64),
-                 "material": np.array(mat, dtype=np.int64)}
-    return _atomic(final, ".vtp", lambda base: _polydata(
-        base, points, polys=(np.array(conn, dtype=np.int64),
-                             np.array(offsets, dtype=np.int64)), cell_data=cell_data))
+    cell_data = {
+        "wall": np.array(wall_idx, dtype=np.int64),
+        "material": np.array(mat, dtype=np.int64),
+    }
+    return _atomic(
+        final,
+        ".vtp",
+        lambda base: _polydata(
+            base,
+            points,
+            polys=(np.array(conn, dtype=np.int64), np.array(offsets, dtype=np.int64)),
+            cell_data=cell_data,
+        ),
+    )
 
 
 # ------------------------------------------------------------------------------- series
@@ -326,8 +355,9 @@ class VTKSeries:
         As a callback, write only every ``every``-th call.
     """
 
-    def __init__(self, directory, prefix="dem", resolution=64, plane_size=None, every=1,
-                 resume=False):
+    def __init__(
+        self, directory, prefix="dem", resolution=64, plane_size=None, every=1, resume=False
+    ):
         if not _SAFE_NAME.match(prefix):
             raise DemInputError(f"prefix {prefix!r}: use only letters, digits and _ . + -")
         self.directory = os.fspath(directory)
@@ -380,8 +410,12 @@ class VTKSeries:
             if size is None and hasattr(state, "lo"):
                 size = float(np.linalg.norm(np.asarray(state.hi) - np.asarray(state.lo)))
             self.walls_path = write_walls(
-                os.path.join(self.directory, f"{self.prefix}_walls.vtp"), walls,
-                self.resolution, size, materials)
+                os.path.join(self.directory, f"{self.prefix}_walls.vtp"),
+                walls,
+                self.resolution,
+                size,
+                materials,
+            )
         name = f"{self.prefix}_particles_{len(self.entries):06d}.vtp"
         path = write_particles(os.path.join(self.directory, name), particles, time, materials)
         self.entries.append((float(time), name))

@@ -70,8 +70,8 @@ class Plane:
         r = np.zeros(ids.NWALL)
         r[ids.W_KIND] = ids.WALL_PLANE
         r[ids.W_MAT] = mat_id
-        r[ids.W_P:ids.W_P + 3] = self.point
-        r[ids.W_A:ids.W_A + 3] = _unit(self.normal, "Plane.normal")
+        r[ids.W_P : ids.W_P + 3] = self.point
+        r[ids.W_A : ids.W_A + 3] = _unit(self.normal, "Plane.normal")
         return r
 
 
@@ -90,9 +90,9 @@ class _Revolved:
         r = np.zeros(ids.NWALL)
         r[ids.W_KIND] = ids.WALL_REVOLVED
         r[ids.W_MAT] = mat_id
-        r[ids.W_P:ids.W_P + 3] = self.centre
-        r[ids.W_A:ids.W_A + 3] = _unit(self.axis, f"{type(self).__name__}.axis")
-        r[ids.W_S0:ids.W_S0 + 4] = (s0, r0, s1, r1)
+        r[ids.W_P : ids.W_P + 3] = self.centre
+        r[ids.W_A : ids.W_A + 3] = _unit(self.axis, f"{type(self).__name__}.axis")
+        r[ids.W_S0 : ids.W_S0 + 4] = (s0, r0, s1, r1)
         return r
 
 
@@ -161,10 +161,16 @@ class Cone(_Revolved):
             if isinstance(value, (bool, str)) or not _finite_number(value) or value < 0:
                 raise DemInputError(f"Cone.{name} = {value!r} must be a finite number >= 0 [m]")
         if self.bottom_radius == self.top_radius == 0:
-            raise DemInputError("Cone radii must be >= 0 and not both 0: bottom_radius = "
-                                "top_radius = 0 is a line, not a cone")
-        return 0.0, float(self.bottom_radius), _positive(self.height, "Cone.height"), float(
-            self.top_radius)
+            raise DemInputError(
+                "Cone radii must be >= 0 and not both 0: bottom_radius = "
+                "top_radius = 0 is a line, not a cone"
+            )
+        return (
+            0.0,
+            float(self.bottom_radius),
+            _positive(self.height, "Cone.height"),
+            float(self.top_radius),
+        )
 
 
 def wall_table(walls, materials):
@@ -189,5 +195,7 @@ def wall_from_dict(d):
 
 
 def wall_to_dict(w):
-    return {"type": type(w).__name__, **{k: (list(v) if isinstance(v, tuple) else v)
-                                         for k, v in w.__dict__.items()}}
+    return {
+        "type": type(w).__name__,
+        **{k: (list(v) if isinstance(v, tuple) else v) for k, v in w.__dict__.items()},
+    }

@@ -40,7 +40,8 @@ Different (the coefficients are in :func:`dem_lammps.coefficients.lammps_contact
   ``benchmarks/bed.py`` also reports for the engine.
 
 So the benchmark compares the cost of comparable, not identical, physics at equal contact
-density; SPEC section 8 lists what was measured of the differences.
+density; docs/physics.md, "Measured facts about this engine" lists what was measured of the
+differences.
 
 **Modules, one job each:**
 
@@ -66,14 +67,22 @@ that ``import dem_lammps`` (and each MPI rank) does not import the engine or LAM
 from importlib import import_module
 
 _EXPORTS = {
-    "find_mpi_library": "mpi", "load_lammps": "mpi", "find_mpiexec": "mpi",
-    "mpi_environment": "mpi", "lammps_version": "mpi",
-    "lammps_contact_coeffs": "coefficients", "granular_model_args": "coefficients",
-    "write_data_file": "deck", "build_commands": "deck",
+    "find_mpi_library": "mpi",
+    "load_lammps": "mpi",
+    "find_mpiexec": "mpi",
+    "mpi_environment": "mpi",
+    "lammps_version": "mpi",
+    "lammps_contact_coeffs": "coefficients",
+    "granular_model_args": "coefficients",
+    "write_data_file": "deck",
+    "build_commands": "deck",
     "run_lammps_bed": "driver",
-    "bed_params": "bed", "make_test_bed": "bed",
+    "bed_params": "bed",
+    "make_test_bed": "bed",
     "count_contacts": "contacts",
-    "LammpsInputError": "errors", "LammpsRunError": "errors", "MpiNotFoundError": "errors",
+    "LammpsInputError": "errors",
+    "LammpsRunError": "errors",
+    "MpiNotFoundError": "errors",
 }
 
 __all__ = sorted(_EXPORTS)

@@ -27,12 +27,16 @@ MATERIAL = "AlSi10Mg"
 #: ranges (mu_r 0.02-0.12, w_jkr 5e-4 - 3.5e-3 J/m^2), chosen, not measured.
 MU_R = 0.05
 W_JKR = 1e-3
-#: Gravity [m/s^2] (SPEC section 2).
+#: Gravity [m/s^2] (docs/physics.md, "Contact model").
 GRAVITY = 9.81
 
 
-def bed_params(e_scale: float = 1e-3, dt_fraction: float = 0.4, r_min: float | None = None,
-               material: str = MATERIAL) -> dict:
+def bed_params(
+    e_scale: float = 1e-3,
+    dt_fraction: float = 0.4,
+    r_min: float | None = None,
+    material: str = MATERIAL,
+) -> dict:
     """Benchmark parameters (SI units) as a plain dict, the powder from the shipped tables.
 
     ``E = e_scale * E_real``; ``nu``, ``density``, ``mu_s``, ``c_res`` of ``material``
@@ -58,10 +62,15 @@ def bed_params(e_scale: float = 1e-3, dt_fraction: float = 0.4, r_min: float | N
     }
 
 
-def make_test_bed(n: int = 10_000, seed: int = 0, width: float | None = None,
-                  candidates: int = 24, height_factor: float = 3.0,
-                  method: str = "deposit",
-                  material: str = MATERIAL) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def make_test_bed(
+    n: int = 10_000,
+    seed: int = 0,
+    width: float | None = None,
+    candidates: int = 24,
+    height_factor: float = 3.0,
+    method: str = "deposit",
+    material: str = MATERIAL,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """A non-overlapping bed of ``n`` PSD spheres in a square box with walls.
 
     Diameters: the capped number-based log-normal PSD of ``material`` from the shipped tables
@@ -91,8 +100,10 @@ def make_test_bed(n: int = 10_000, seed: int = 0, width: float | None = None,
         a = 1.02 * d.max()
         m = int(L // a)
         if m < 1:
-            raise LammpsInputError(f"width = {L:g} m is narrower than one lattice cell "
-                                   f"({a:g} m): give a larger width or more particles")
+            raise LammpsInputError(
+                f"width = {L:g} m is narrower than one lattice cell "
+                f"({a:g} m): give a larger width or more particles"
+            )
         nz = int(math.ceil(n / (m * m)))
         ii, jj, kk = np.meshgrid(np.arange(m), np.arange(m), np.arange(nz), indexing="ij")
         sites = np.stack([ii.ravel(), jj.ravel(), kk.ravel()], axis=1)[:n]

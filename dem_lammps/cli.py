@@ -26,17 +26,37 @@ def bench(argv: list[str]) -> int:
     params = bed_params()
     pos, r, box = make_test_bed(a.n, seed=a.seed)
     t0 = time.perf_counter()
-    settled = run_lammps_bed(pos, r, box, params, n_steps=0, nprocs=max(a.ranks),
-                             settle_stages=[(a.collapse_steps, 100.0, 0.0),
-                                            (a.relax_steps, 1.0, 1.0)])
-    print(f"settled {a.n} particles in {time.perf_counter() - t0:.1f} s: "
-          f"{settled['contacts_per_particle']:.2f} p-p contacts/particle", flush=True)
+    settled = run_lammps_bed(
+        pos,
+        r,
+        box,
+        params,
+        n_steps=0,
+        nprocs=max(a.ranks),
+        settle_stages=[(a.collapse_steps, 100.0, 0.0), (a.relax_steps, 1.0, 1.0)],
+    )
+    print(
+        f"settled {a.n} particles in {time.perf_counter() - t0:.1f} s: "
+        f"{settled['contacts_per_particle']:.2f} p-p contacts/particle",
+        flush=True,
+    )
     for nr in a.ranks:
         res = run_lammps_bed(settled["positions"], r, box, params, n_steps=a.steps, nprocs=nr)
-        row = {k: res[k] for k in ("particles", "steps", "ranks", "wall_s", "loop_s",
-                                    "particle_steps_per_s", "particle_steps_per_s_wall",
-                                    "contacts_per_particle_start", "contacts_per_particle",
-                                    "lammps_version")}
+        row = {
+            k: res[k]
+            for k in (
+                "particles",
+                "steps",
+                "ranks",
+                "wall_s",
+                "loop_s",
+                "particle_steps_per_s",
+                "particle_steps_per_s_wall",
+                "contacts_per_particle_start",
+                "contacts_per_particle",
+                "lammps_version",
+            )
+        }
         print(json.dumps(row), flush=True)
     return 0
 
@@ -46,6 +66,9 @@ def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     if argv and argv[0] == "bench":
         return bench(argv[1:])
-    print("usage: python -m dem_lammps bench [--n N --steps S --ranks 1 2 --seed K]\n"
-          "(the MPI worker is python -m dem_lammps.worker CONFIG.json)", file=sys.stderr)
+    print(
+        "usage: python -m dem_lammps bench [--n N --steps S --ranks 1 2 --seed K]\n"
+        "(the MPI worker is python -m dem_lammps.worker CONFIG.json)",
+        file=sys.stderr,
+    )
     return 2

@@ -76,23 +76,37 @@ def lammps_contact_coeffs(params: dict, radii: npt.ArrayLike) -> dict:
     r_med = 0.5 * float(np.median(2.0 * np.asarray(radii, dtype=float)))
     R_star = 0.5 * r_med
     E_star = E / (2.0 * (1.0 - nu * nu))
-    m = 4.0 / 3.0 * math.pi * r_med ** 3 * rho
+    m = 4.0 / 3.0 * math.pi * r_med**3 * rho
     m_star = 0.5 * m
-    a_ref = (9.0 * math.pi * gamma * R_star ** 2 / E_star) ** (1.0 / 3.0) if gamma > 0 else \
-        (R_star * 1e-3 * R_star) ** 0.5
+    a_ref = (
+        (9.0 * math.pi * gamma * R_star**2 / E_star) ** (1.0 / 3.0)
+        if gamma > 0
+        else (R_star * 1e-3 * R_star) ** 0.5
+    )
     lnc = math.log(c)
-    beta = -lnc / math.sqrt(lnc * lnc + math.pi ** 2)
+    beta = -lnc / math.sqrt(lnc * lnc + math.pi**2)
     eta_n0 = 2.0 * math.sqrt(5.0 / 6.0) * beta * math.sqrt(2.0 * E_star / (m_star * a_ref))
     k_n = 2.0 * E_star * a_ref
-    k_roll = 2.25 * k_n * mu_r ** 2
-    k_r = k_roll * R_star ** 2
-    I_r = 0.7 * m * r_med ** 2
-    gamma_roll = 0.3 * 2.0 * math.sqrt(I_r * k_r) / R_star ** 2
+    k_roll = 2.25 * k_n * mu_r**2
+    k_r = k_roll * R_star**2
+    I_r = 0.7 * m * r_med**2
+    gamma_roll = 0.3 * 2.0 * math.sqrt(I_r * k_r) / R_star**2
     return {
-        "E": E, "nu": nu, "cohesion": gamma, "eta_n0": eta_n0, "damp_t": 1.0,
-        "mu_s": mu_s, "k_roll": k_roll, "gamma_roll": gamma_roll, "mu_r": mu_r,
-        "beta": beta, "a_ref": a_ref, "R_star_ref": R_star, "m_star_ref": m_star,
-        "E_star": E_star, "k_n_ref": k_n,
+        "E": E,
+        "nu": nu,
+        "cohesion": gamma,
+        "eta_n0": eta_n0,
+        "damp_t": 1.0,
+        "mu_s": mu_s,
+        "k_roll": k_roll,
+        "gamma_roll": gamma_roll,
+        "mu_r": mu_r,
+        "beta": beta,
+        "a_ref": a_ref,
+        "R_star_ref": R_star,
+        "m_star_ref": m_star,
+        "E_star": E_star,
+        "k_n_ref": k_n,
     }
 
 
@@ -100,8 +114,10 @@ def granular_model_args(coeffs: dict, cohesion_factor: float = 1.0) -> str:
     """The model part shared by ``pair_coeff * *`` and ``fix wall/gran granular``, with the
     JKR cohesion multiplied by ``cohesion_factor`` (0 for a settling stage without it)."""
     c = coeffs
-    return (f"jkr {c['E']:.9g} {c['eta_n0']:.9g} {c['nu']:.9g} "
-            f"{c['cohesion'] * cohesion_factor:.9g} "
-            f"damping viscoelastic "
-            f"tangential mindlin NULL {c['damp_t']:.9g} {c['mu_s']:.9g} "
-            f"rolling sds {c['k_roll']:.9g} {c['gamma_roll']:.9g} {c['mu_r']:.9g}")
+    return (
+        f"jkr {c['E']:.9g} {c['eta_n0']:.9g} {c['nu']:.9g} "
+        f"{c['cohesion'] * cohesion_factor:.9g} "
+        f"damping viscoelastic "
+        f"tangential mindlin NULL {c['damp_t']:.9g} {c['mu_s']:.9g} "
+        f"rolling sds {c['k_roll']:.9g} {c['gamma_roll']:.9g} {c['mu_r']:.9g}"
+    )

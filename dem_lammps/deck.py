@@ -20,8 +20,9 @@ from .coefficients import granular_model_args
 Stage = tuple[int, float, float]
 
 
-def write_data_file(path: str, positions: npt.ArrayLike, radii: npt.ArrayLike, params: dict,
-                    domain: npt.ArrayLike) -> None:
+def write_data_file(
+    path: str, positions: npt.ArrayLike, radii: npt.ArrayLike, params: dict, domain: npt.ArrayLike
+) -> None:
     """Write the bed as a LAMMPS ``atom_style sphere`` data file (one atom type, density
     ``params['density']``, diameters ``2 r``) in the ``domain`` ``[[lo, hi]] * 3`` [m]."""
     pos = np.asarray(positions, dtype=float)
@@ -34,15 +35,20 @@ def write_data_file(path: str, positions: npt.ArrayLike, radii: npt.ArrayLike, p
         for (lo, hi), ax in zip(domain, "xyz"):
             f.write(f"{lo:.12e} {hi:.12e} {ax}lo {ax}hi\n")
         f.write("\nAtoms # sphere\n\n")
-        lines = [f"{i + 1} 1 {2 * r[i]:.12e} {rho:.9g} "
-                 f"{pos[i, 0]:.12e} {pos[i, 1]:.12e} {pos[i, 2]:.12e}\n"
-                 for i in range(n)]
+        lines = [
+            f"{i + 1} 1 {2 * r[i]:.12e} {rho:.9g} "
+            f"{pos[i, 0]:.12e} {pos[i, 1]:.12e} {pos[i, 2]:.12e}\n"
+            for i in range(n)
+        ]
         f.writelines(lines)
 
 
-def resolve_stages(settle_steps: int, settle_gravity_factor: float,
-                   settle_cohesion_factor: float,
-                   stages: Iterable[Sequence] | None) -> list[Stage]:
+def resolve_stages(
+    settle_steps: int,
+    settle_gravity_factor: float,
+    settle_cohesion_factor: float,
+    stages: Iterable[Sequence] | None,
+) -> list[Stage]:
     """The settling stages of a run: ``stages`` when given (stages of 0 steps dropped), else
     one stage of ``settle_steps`` (none when 0)."""
     if stages is not None:
@@ -52,9 +58,17 @@ def resolve_stages(settle_steps: int, settle_gravity_factor: float,
     return []
 
 
-def build_commands(data_file: str, box: npt.ArrayLike, params: dict, coeffs: dict, *,
-                   nprocs: int = 1, skin: float = 5e-6, settle_stages: Iterable[Stage] = (),
-                   n_steps: int = 0) -> dict:
+def build_commands(
+    data_file: str,
+    box: npt.ArrayLike,
+    params: dict,
+    coeffs: dict,
+    *,
+    nprocs: int = 1,
+    skin: float = 5e-6,
+    settle_stages: Iterable[Stage] = (),
+    n_steps: int = 0,
+) -> dict:
     """LAMMPS commands as three lists: ``setup``, ``settle`` and ``run``.
 
     ``settle_stages`` is a sequence of ``(steps, gravity_factor,
@@ -66,9 +80,11 @@ def build_commands(data_file: str, box: npt.ArrayLike, params: dict, coeffs: dic
     """
     box = np.asarray(box, dtype=float)
     g = float(params["gravity"])
-    walls = [f"xplane {box[0, 0]:.12e} {box[0, 1]:.12e}",
-             f"yplane {box[1, 0]:.12e} {box[1, 1]:.12e}",
-             f"zplane {box[2, 0]:.12e} NULL"]
+    walls = [
+        f"xplane {box[0, 0]:.12e} {box[0, 1]:.12e}",
+        f"yplane {box[1, 0]:.12e} {box[1, 1]:.12e}",
+        f"zplane {box[2, 0]:.12e} NULL",
+    ]
 
     def model_cmds(cf: float, gf: float, first: bool) -> list[str]:
         m = granular_model_args(coeffs, cf)

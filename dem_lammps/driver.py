@@ -29,19 +29,31 @@ from .mpi import find_mpiexec, mpi_environment
 
 _PACKAGE_ROOT = str(Path(__file__).resolve().parents[1])
 
-_WORKER_BOOT = ("import runpy, sys; root, cfg = sys.argv[1:3]; "
-                "sys.path[:] = [root] + [q for q in sys.path if q not in ('', '.', root)]; "
-                "sys.argv = ['dem_lammps.worker', cfg]; "
-                "runpy.run_module('dem_lammps.worker', run_name='__main__', alter_sys=True)")
+_WORKER_BOOT = (
+    "import runpy, sys; root, cfg = sys.argv[1:3]; "
+    "sys.path[:] = [root] + [q for q in sys.path if q not in ('', '.', root)]; "
+    "sys.argv = ['dem_lammps.worker', cfg]; "
+    "runpy.run_module('dem_lammps.worker', run_name='__main__', alter_sys=True)"
+)
 
 
-def run_lammps_bed(positions: npt.ArrayLike, radii: npt.ArrayLike, box: npt.ArrayLike,
-                   params: dict, n_steps: int, nprocs: int = 1,
-                   settle_steps: int = 0, *, settle_gravity_factor: float = 1.0,
-                   settle_cohesion_factor: float = 1.0,
-                   settle_stages: Iterable[Sequence] | None = None, skin: float = 5e-6,
-                   timeout: float | None = None, keep_dir: str | None = None,
-                   log: bool = False) -> dict:
+def run_lammps_bed(
+    positions: npt.ArrayLike,
+    radii: npt.ArrayLike,
+    box: npt.ArrayLike,
+    params: dict,
+    n_steps: int,
+    nprocs: int = 1,
+    settle_steps: int = 0,
+    *,
+    settle_gravity_factor: float = 1.0,
+    settle_cohesion_factor: float = 1.0,
+    settle_stages: Iterable[Sequence] | None = None,
+    skin: float = 5e-6,
+    timeout: float | None = None,
+    keep_dir: str | None = None,
+    log: bool = False,
+) -> dict:
     """Run the bed in LAMMPS for ``n_steps`` (after ``settle_steps`` untimed).
 
     ``positions`` (N, 3) and ``radii`` (N,) [m], ``box`` as in :mod:`dem_lammps.deck`,
@@ -81,15 +93,18 @@ def run_lammps_bed(positions: npt.ArrayLike, radii: npt.ArrayLike, box: npt.Arra
     box = np.asarray(box, dtype=float)
     n = len(r)
     if pos.shape != (n, 3):
-        raise LammpsInputError(f"positions must be (N, 3) and match radii: got positions "
-                               f"{pos.shape} for {n} radii")
+        raise LammpsInputError(
+            f"positions must be (N, 3) and match radii: got positions {pos.shape} for {n} radii"
+        )
     coeffs = lammps_contact_coeffs(params, r)
     # domain slightly larger than the wall planes so no particle crosses a fixed boundary
     margin = float(r.min())
     top = max(float(box[2, 1]), float(np.max(pos[:, 2] + r)) + margin)
-    domain = [[box[0, 0] - margin, box[0, 1] + margin],
-              [box[1, 0] - margin, box[1, 1] + margin],
-              [box[2, 0] - margin, top]]
+    domain = [
+        [box[0, 0] - margin, box[0, 1] + margin],
+        [box[1, 0] - margin, box[1, 1] + margin],
+        [box[2, 0] - margin, top],
+    ]
     tmp_ctx = None
     if keep_dir is None:
         tmp_ctx = tempfile.TemporaryDirectory(prefix="dem_lammps_")
@@ -100,22 +115,46 @@ def run_lammps_bed(positions: npt.ArrayLike, radii: npt.ArrayLike, box: npt.Arra
     try:
         data_file = os.path.join(work, "bed.data")
         write_data_file(data_file, pos, r, params, domain)
-        stages = resolve_stages(settle_steps, settle_gravity_factor, settle_cohesion_factor,
-                                settle_stages)
-        cmds = build_commands(data_file, box, params, coeffs, nprocs=nprocs, skin=skin,
-                              settle_stages=stages, n_steps=n_steps)
-        cfg = {"commands": cmds, "out": os.path.join(work, "out.npz"),
-               "log": os.path.join(work, "log.lammps") if log else "none", "n": n}
+        stages = resolve_stages(
+            settle_steps, settle_gravity_factor, settle_cohesion_factor, settle_stages
+        )
+        cmds = build_commands(
+            data_file,
+            box,
+            params,
+            coeffs,
+            nprocs=nprocs,
+            skin=skin,
+            settle_stages=stages,
+            n_steps=n_steps,
+        )
+        cfg = {
+            "commands": cmds,
+            "out": os.path.join(work, "out.npz"),
+            "log": os.path.join(work, "log.lammps") if log else "none",
+            "n": n,
+        }
         cfg_path = os.path.join(work, "cfg.json")
         with open(cfg_path, "w") as f:
             json.dump(cfg, f)
-        argv = [find_mpiexec(), "-n", str(int(nprocs)), sys.executable, "-c", _WORKER_BOOT,
-                _PACKAGE_ROOT, cfg_path]
-        proc = subprocess.run(argv, env=mpi_environment(), capture_output=True, text=True,
-                              timeout=timeout, cwd=work)
+        argv = [
+            find_mpiexec(),
+            "-n",
+            str(int(nprocs)),
+            sys.executable,
+            "-c",
+            _WORKER_BOOT,
+            _PACKAGE_ROOT,
+            cfg_path,
+        ]
+        proc = subprocess.run(
+            argv, env=mpi_environment(), capture_output=True, text=True, timeout=timeout, cwd=work
+        )
         if proc.returncode != 0 or not os.path.exists(cfg["out"]):
-            raise LammpsRunError(f"LAMMPS worker failed (rc={proc.returncode}):\n"
-                                 f"{proc.stdout[-3000:]}\n{proc.stderr[-3000:]}")
+            raise LammpsRunError(
+                f"LAMMPS worker failed (rc={proc.returncode}):\n"
+                f"{proc.stdout[-3000:]}\n{proc.stderr[-3000:]}"
+            )
         with np.load(cfg["out"], allow_pickle=False) as z:
             out = {k: z[k] for k in z.files}
     finally:
@@ -141,7 +180,7 @@ def run_lammps_bed(positions: npt.ArrayLike, radii: npt.ArrayLike, box: npt.Arra
         "contacts_per_particle_start": 2.0 * pairs_start / n,
         "contacts_per_particle_lammps": float(meta["ncont_end"]) / n,
         "contact_definition": "particle-particle pairs with |x_i-x_j| < r_i+r_j; "
-                              "contacts_per_particle = 2*pairs/N (walls excluded)",
+        "contacts_per_particle = 2*pairs/N (walls excluded)",
         "settle_s": float(meta["settle_s"]),
         "settle_steps": int(sum(st[0] for st in stages)),
         "settle_stages": stages,

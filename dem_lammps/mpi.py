@@ -27,8 +27,12 @@ _MONTHS = ("Jan", "Feb", "Mar", "Apr", "May", "Jun", "Jul", "Aug", "Sep", "Oct",
 
 def _env_prefixes() -> list[Path]:
     """Candidate environment prefixes: the running interpreter's venv first."""
-    cands = [Path(sys.prefix), Path(sys.executable).resolve().parent.parent,
-             Path(sys.executable).parent.parent, Path(sys.base_prefix)]
+    cands = [
+        Path(sys.prefix),
+        Path(sys.executable).resolve().parent.parent,
+        Path(sys.executable).parent.parent,
+        Path(sys.base_prefix),
+    ]
     out: list[Path] = []
     for c in cands:
         if c not in out:
@@ -107,8 +111,10 @@ def find_mpiexec() -> str:
     # imported here: the error classes import the engine, which the MPI ranks must not
     from .errors import MpiNotFoundError  # noqa: PLC0415
 
-    raise MpiNotFoundError("no mpiexec found: install the 'mpich' wheel into this environment "
-                           "(pip install mpich) or set PIDIM_MPIEXEC to an MPI launcher")
+    raise MpiNotFoundError(
+        "no mpiexec found: install the 'mpich' wheel into this environment "
+        "(pip install mpich) or set PIDIM_MPIEXEC to an MPI launcher"
+    )
 
 
 def mpi_environment(omp_threads: int = 1) -> dict[str, str]:

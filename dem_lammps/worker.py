@@ -58,9 +58,17 @@ def run_worker(cfg_path: str) -> int:
     x_end = _gather_x(lmp, n) if natoms == n else np.zeros((0, 3))
     # wall time is rank 0's; take the max over ranks via LAMMPS's own loop time instead if needed
     if rank == 0:
-        meta = {"ranks": size, "wall_s": wall_s, "loop_s": loop_s, "settle_s": settle_s,
-                "ncont_end": ncont, "natoms": natoms, "ke_end": ke,
-                "version": int(lmp.version()), "version_string": version_string(lmp)}
+        meta = {
+            "ranks": size,
+            "wall_s": wall_s,
+            "loop_s": loop_s,
+            "settle_s": settle_s,
+            "ncont_end": ncont,
+            "natoms": natoms,
+            "ke_end": ke,
+            "version": int(lmp.version()),
+            "version_string": version_string(lmp),
+        }
         np.savez(cfg["out"], x_start=x_start, x_end=x_end, meta=json.dumps(meta))
     lmp.close()
     return 0

@@ -54,12 +54,33 @@ __version__ = "0.1.0"
 # seconds to import; they load on first use (PEP 562) so ``import pidim`` and the CLI
 # stay fast.
 _LAZY = {
-    **dict.fromkeys(["PowerLaw", "GPSurrogate", "PiSurrogate", "CollapseQuality",
-                     "collapse_quality", "predict_interval"], "surrogates"),
-    **dict.fromkeys(["Measurement", "InverseProblem", "InverseResult", "invert_power_law",
-                     "solve_power_law", "solve_inverse", "Identifiability", "identifiability",
-                     "ConfidenceRegion", "confidence_region", "plot_confidence_region"],
-                    "inverse"),
+    **dict.fromkeys(
+        [
+            "PowerLaw",
+            "GPSurrogate",
+            "PiSurrogate",
+            "CollapseQuality",
+            "collapse_quality",
+            "predict_interval",
+        ],
+        "surrogates",
+    ),
+    **dict.fromkeys(
+        [
+            "Measurement",
+            "InverseProblem",
+            "InverseResult",
+            "invert_power_law",
+            "solve_power_law",
+            "solve_inverse",
+            "Identifiability",
+            "identifiability",
+            "ConfidenceRegion",
+            "confidence_region",
+            "plot_confidence_region",
+        ],
+        "inverse",
+    ),
     **dict.fromkeys(["TwoFidelity", "holdout_error"], "multifidelity"),
 }
 
@@ -76,6 +97,7 @@ def __getattr__(name):
 
 def __dir__():
     return sorted(set(globals()) | set(_LAZY) | {"surrogates", "inverse", "multifidelity"})
+
 
 __all__ = [
     "ureg",

@@ -7,8 +7,10 @@ from fractions import Fraction
 
 def to_fraction_rows(rows) -> list[list[Fraction]]:
     """Copy a matrix (iterable of rows of rationals) into lists of Fraction."""
-    return [[Fraction(int(x.p), int(x.q)) if hasattr(x, "p") else Fraction(x) for x in row]
-            for row in rows]
+    return [
+        [Fraction(int(x.p), int(x.q)) if hasattr(x, "p") else Fraction(x) for x in row]
+        for row in rows
+    ]
 
 
 def rref(rows: list[list[Fraction]]) -> tuple[list[list[Fraction]], list[int]]:
@@ -59,4 +61,4 @@ def solve(a: list[list[Fraction]], b: list[list[Fraction]]):
     red, piv = rref(aug)
     if any(c >= k for c in piv) or len(piv) < k:
         return None
-    return [red[i][k:k + p] for i in range(k)]
+    return [red[i][k : k + p] for i in range(k)]

@@ -96,6 +96,9 @@ def change_basis(new, old, variables=None) -> dict[str, dict[str, sympy.Rational
         x = solve(a, b) if olds else ([] if not g.exponents else None)
         if x is None:
             raise BasisError(f"group {g.name} is not a product of powers of the old groups")
-        result[g.name] = {o.name: sympy.Rational(row[0].numerator, row[0].denominator)
-                          for o, row in zip(olds, x) if row[0] != 0}
+        result[g.name] = {
+            o.name: sympy.Rational(row[0].numerator, row[0].denominator)
+            for o, row in zip(olds, x)
+            if row[0] != 0
+        }
     return result

@@ -89,15 +89,17 @@ def _constant(node, text):
         if isinstance(value, float) and not math.isfinite(value):
             raise ExpressionError(
                 f"non-finite number {value!r} in expression {_show(text)}: exponents and "
-                "factors must be finite")
+                "factors must be finite"
+            )
         value = Fraction(value)
     elif isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.UAdd)):
         value = _constant(node.operand, text)
         if value is None:
             return None
         value = -value if isinstance(node.op, ast.USub) else value
-    elif isinstance(node, ast.BinOp) and isinstance(node.op, (ast.Add, ast.Sub, ast.Mult,
-                                                               ast.Div, ast.Pow)):
+    elif isinstance(node, ast.BinOp) and isinstance(
+        node.op, (ast.Add, ast.Sub, ast.Mult, ast.Div, ast.Pow)
+    ):
         a, b = _constant(node.left, text), _constant(node.right, text)
         if isinstance(node.op, ast.Div) and b == 0:
             raise ExpressionError(f"division by zero in expression {_show(text)}")
@@ -107,12 +109,14 @@ def _constant(node, text):
             if b.denominator != 1:
                 return None  # a root: left to sympy (bounded: |a| and |b| are)
             if a == 0 and b < 0:
-                raise ExpressionError(f"division by zero (0 to a negative power) in "
-                                      f"expression {_show(text)}")
+                raise ExpressionError(
+                    f"division by zero (0 to a negative power) in expression {_show(text)}"
+                )
             if a != 0 and abs(b) * abs(math.log10(abs(a))) > 300:
                 raise ExpressionError(
                     f"number {a}**{b} in expression {_show(text)} is too large: numbers "
-                    "must stay below 1e300 in magnitude")
+                    "must stay below 1e300 in magnitude"
+                )
             value = a ** int(b)
         else:
             value = {ast.Add: a + b, ast.Sub: a - b, ast.Mult: a * b}.get(type(node.op))
@@ -121,8 +125,10 @@ def _constant(node, text):
     else:
         return None
     if abs(value) > _MAX_NUMBER:
-        raise ExpressionError(f"a number in expression {_show(text)} is too large: numbers "
-                              "must stay below 1e300 in magnitude")
+        raise ExpressionError(
+            f"a number in expression {_show(text)} is too large: numbers "
+            "must stay below 1e300 in magnitude"
+        )
     return value
 
 
@@ -137,7 +143,8 @@ def _check_numbers(tree, text):
                     shown = e if len(str(e)) <= 20 else f"{float(e):.3g}"
                     raise ExpressionError(
                         f"exponent {shown} in expression {_show(text)} is too large: allowed "
-                        f"|exponent| <= {MAX_EXPONENT}")
+                        f"|exponent| <= {MAX_EXPONENT}"
+                    )
         elif isinstance(node, ast.Constant):
             _constant(node, text)
 
@@ -147,17 +154,18 @@ def _precheck(text) -> str:
     if not isinstance(text, str):
         raise ExpressionError(f"expression must be a string, got {type(text).__name__}")
     if not text.strip():
-        raise ExpressionError("empty expression: give a product of powers such as "
-                              "'E*sqrt(A)/w'")
+        raise ExpressionError("empty expression: give a product of powers such as 'E*sqrt(A)/w'")
     if len(text) > MAX_EXPRESSION_LENGTH:
         raise ExpressionError(
             f"expression {_show(text, 30)} is too long: at most {MAX_EXPRESSION_LENGTH} "
-            "characters are accepted")
+            "characters are accepted"
+        )
     depth = _nesting(text)
     if depth > MAX_NESTING:
         raise ExpressionError(
             f"expression {_show(text, 30)} nests parentheses {depth} deep: at most "
-            f"{MAX_NESTING} levels are accepted")
+            f"{MAX_NESTING} levels are accepted"
+        )
     try:
         tree = ast.parse(text.replace("^", "**").strip(), mode="eval")
     except (SyntaxError, ValueError, RecursionError, MemoryError):
@@ -165,8 +173,9 @@ def _precheck(text) -> str:
     try:
         _check_numbers(tree, text)
     except RecursionError:
-        raise ExpressionError(f"expression {_show(text, 30)} is too complex (nested too "
-                              "deeply)") from None
+        raise ExpressionError(
+            f"expression {_show(text, 30)} is too complex (nested too deeply)"
+        ) from None
     return text
 
 
@@ -184,13 +193,19 @@ def parse_product(text: str, variables) -> sympy.Expr:
     """
     _precheck(text)
     pool = {v.name: v.symbol for v in as_variables(variables)}
-    unknown = [n for n in dict.fromkeys(_identifiers(text))
-               if n not in pool and n not in _ALLOWED_FUNCTIONS]
+    unknown = [
+        n
+        for n in dict.fromkeys(_identifiers(text))
+        if n not in pool and n not in _ALLOWED_FUNCTIONS
+    ]
     if unknown:
         raise ExpressionError(f"unknown symbol(s) in expression: {', '.join(unknown)}")
     try:
-        expr = parse_expr(text, local_dict={**_ALLOWED_FUNCTIONS, **pool},
-                          transformations=standard_transformations + (convert_xor,))
+        expr = parse_expr(
+            text,
+            local_dict={**_ALLOWED_FUNCTIONS, **pool},
+            transformations=standard_transformations + (convert_xor,),
+        )
     except (RecursionError, MemoryError):
         raise ExpressionError(f"expression {_show(text, 30)} is too complex to parse") from None
     except Exception as exc:  # sympy raises many kinds
@@ -198,7 +213,8 @@ def parse_product(text: str, variables) -> sympy.Expr:
     if isinstance(expr, sympy.Basic) and expr.has(*_NON_FINITE):
         raise ExpressionError(
             f"expression {_show(text)} is not finite (it evaluates to {_short(expr)}): check for a "
-            "division by zero")
+            "division by zero"
+        )
     return expr
 
 
@@ -212,7 +228,7 @@ def _collect(expr, scale, out, names):
     if expr.is_number:
         if expr.has(*_NON_FINITE):
             raise ExpressionError(f"non-finite number {_short(expr)} in the product")
-        return expr ** scale
+        return expr**scale
     if expr.is_Mul:
         coeff = sympy.Integer(1)
         for arg in expr.args:
@@ -238,8 +254,9 @@ def _collect(expr, scale, out, names):
 def _decompose(product, variables):
     """(numeric coefficient, exponents dict, variables tuple)."""
     if isinstance(product, PiGroup):
-        pool = (as_variables(variables) if variables is not None
-                else tuple(product.variables.values()))
+        pool = (
+            as_variables(variables) if variables is not None else tuple(product.variables.values())
+        )
         return sympy.Integer(1), product.exponents, pool
     pool = as_variables(variables)
     names = {v.name for v in pool}

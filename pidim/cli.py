@@ -53,10 +53,16 @@ def _build_parser() -> argparse.ArgumentParser:
     g.add_argument("variables", nargs="*", help=var_help)
     g.add_argument("--repeating", help="comma-separated repeating variables, e.g. E,rho,A")
     g.add_argument("--isolate", help="comma-separated variables that must appear in one group only")
-    g.add_argument("--all", action="store_true",
-                   help="list every valid repeating set and its groups")
-    g.add_argument("--limit", type=_positive_int, default=None, metavar="N",
-                   help="with --all: list at most N sets (an integer >= 1; default: all)")
+    g.add_argument(
+        "--all", action="store_true", help="list every valid repeating set and its groups"
+    )
+    g.add_argument(
+        "--limit",
+        type=_positive_int,
+        default=None,
+        metavar="N",
+        help="with --all: list at most N sets (an integer >= 1; default: all)",
+    )
     g.add_argument("--integer", action="store_true", help="show integer-cleared exponents")
     g.add_argument("--paper", action="store_true", help="print the paper's Π analysis instead")
 
@@ -93,19 +99,29 @@ def _variables(specs):
 
 def _cmd_groups(args, out) -> int:
     if args.paper:
-        given = [f for f, v in (("variables", args.variables), ("--repeating", args.repeating),
-                                ("--isolate", args.isolate), ("--all", args.all),
-                                ("--limit", args.limit)) if v]
+        given = [
+            f
+            for f, v in (
+                ("variables", args.variables),
+                ("--repeating", args.repeating),
+                ("--isolate", args.isolate),
+                ("--all", args.all),
+                ("--limit", args.limit),
+            )
+            if v
+        ]
         if given:
-            raise _UsageError(f"--paper prints the paper's fixed analysis; it takes no "
-                              f"{', '.join(given)}")
+            raise _UsageError(
+                f"--paper prints the paper's fixed analysis; it takes no {', '.join(given)}"
+            )
         print(paper_report(), file=out)
         return 0
     if args.limit is not None and not args.all:
         raise _UsageError("argument --limit: only applies with --all")
     if args.all and args.repeating is not None:
-        raise _UsageError("argument --repeating: not allowed with --all (which lists every "
-                          "repeating set)")
+        raise _UsageError(
+            "argument --repeating: not allowed with --all (which lists every repeating set)"
+        )
     variables = _variables(args.variables)
     dm = DimensionalMatrix(variables)
     print(f"{len(variables)} variables, rank {dm.rank}: {dm.n_groups} Π groups", file=out)
@@ -152,9 +168,15 @@ def main(argv=None) -> int:
     out, err = sys.stdout, sys.stderr
     try:
         args = _build_parser().parse_args(argv)
-        handler = getattr(args, "handler", None) or {
-            "groups": _cmd_groups, "check": _cmd_check, "matrix": _cmd_matrix,
-            "paper": lambda a, o: _print_paper(o)}[args.command]
+        handler = (
+            getattr(args, "handler", None)
+            or {
+                "groups": _cmd_groups,
+                "check": _cmd_check,
+                "matrix": _cmd_matrix,
+                "paper": lambda a, o: _print_paper(o),
+            }[args.command]
+        )
         return handler(args, out)
     except SystemExit as exc:  # --help
         return int(exc.code or 0)
@@ -165,8 +187,11 @@ def main(argv=None) -> int:
         print(f"pidim: error: {_one_line(exc)}", file=err)
         return 2
     except (RecursionError, MemoryError) as exc:
-        print(f"pidim: error: input too complex to process ({type(exc).__name__}); "
-              "simplify the expression or give fewer variables", file=err)
+        print(
+            f"pidim: error: input too complex to process ({type(exc).__name__}); "
+            "simplify the expression or give fewer variables",
+            file=err,
+        )
         return 2
 
 

@@ -66,8 +66,10 @@ def to_si(value, variable=None):
         return _quantity_to_si(value, variable, label)
     arr = np.asarray(value)
     if arr.dtype == object:
-        flat = [(_quantity_to_si(x, variable, label) if _is_quantity(x) else np.asarray(x, float))
-                for x in arr.ravel()]
+        flat = [
+            (_quantity_to_si(x, variable, label) if _is_quantity(x) else np.asarray(x, float))
+            for x in arr.ravel()
+        ]
         return np.asarray(flat, dtype=float).reshape(arr.shape)
     try:
         return np.asarray(arr, dtype=float)

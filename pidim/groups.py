@@ -51,8 +51,13 @@ class PiGroup:
     Two groups compare equal when their exponents are equal (names ignored).
     """
 
-    def __init__(self, exponents: Mapping, variables, name: str | None = None,
-                 repeating: Iterable[str] | None = None):
+    def __init__(
+        self,
+        exponents: Mapping,
+        variables,
+        name: str | None = None,
+        repeating: Iterable[str] | None = None,
+    ):
         pool = {v.name: v for v in as_variables(variables)}
         exps = {}
         for key, value in exponents.items():
@@ -140,7 +145,7 @@ class PiGroup:
     def __truediv__(self, other: PiGroup) -> PiGroup:
         if not isinstance(other, PiGroup):
             return NotImplemented
-        return self * other ** -1
+        return self * other**-1
 
     def exponent_string(self) -> str:
         """Exponents as text, e.g. ``"T^1 g^1/2 L^-1/2"``."""
@@ -207,8 +212,9 @@ class PiGroup:
         if hasattr(data, "columns") and hasattr(data, "index"):
             import pandas as pd
 
-            return pd.Series(np.broadcast_to(result, (len(data.index),)).copy(),
-                             index=data.index, name=self.name)
+            return pd.Series(
+                np.broadcast_to(result, (len(data.index),)).copy(), index=data.index, name=self.name
+            )
         return result
 
 
@@ -220,10 +226,12 @@ def _check_power_domain(value, name, e):
         if bad.size:
             raise PidimError(
                 f"data for {name!r} has a negative value ({flat[bad[0]]!r} at position "
-                f"{int(bad[0])}) but its exponent {e} is fractional: the group is not real")
+                f"{int(bad[0])}) but its exponent {e} is fractional: the group is not real"
+            )
 
 
 # --- choosing repeating variables -------------------------------------------
+
 
 def _names(spec) -> list[str]:
     if spec is None:
@@ -299,7 +307,8 @@ def _validate_repeating(a: _Analysis, rep: list[str], iso: list[str]) -> None:
     dimless = [n for n in rep if a.is_dimensionless(n)]
     if dimless:
         raise RepeatingSetError(
-            f"dimensionless variable(s) cannot be repeating: {', '.join(dimless)}")
+            f"dimensionless variable(s) cannot be repeating: {', '.join(dimless)}"
+        )
     dependent, kept = [], []
     for n in rep:
         if a.sub_rank(kept + [n]) > len(kept):
@@ -312,8 +321,11 @@ def _validate_repeating(a: _Analysis, rep: list[str], iso: list[str]) -> None:
             f"depend(s) on {', '.join(kept) or 'nothing'}"
         )
     if len(kept) < a.rank:
-        missing = [n for n in a.names if n not in kept and not a.is_dimensionless(n)
-                   and a.sub_rank(kept + [n]) > len(kept)]
+        missing = [
+            n
+            for n in a.names
+            if n not in kept and not a.is_dimensionless(n) and a.sub_rank(kept + [n]) > len(kept)
+        ]
         raise RepeatingSetError(
             f"repeating set {', '.join(rep) or '(empty)'} has rank {len(kept)} but the "
             f"dimensional matrix has rank {a.rank}: it does not span the dimensions of "
@@ -383,8 +395,9 @@ def repeating_sets(variables, *, isolate=(), limit: int | None = None) -> list[t
     Raises:
         PidimError: if ``limit`` is not ``None`` or an integer >= 1.
     """
-    if limit is not None and (isinstance(limit, bool) or not isinstance(limit, Integral)
-                              or limit < 1):
+    if limit is not None and (
+        isinstance(limit, bool) or not isinstance(limit, Integral) or limit < 1
+    ):
         raise PidimError(f"limit = {limit!r} must be None or an integer >= 1")
     a = _Analysis(variables)
     iso = _names(isolate)

@@ -68,6 +68,7 @@ BOX_TOL = 1e-6
 def _one_blas_thread(func):
     """Run ``func`` with BLAS on one thread: an inverse solve evaluates small matrices
     thousands of times (see :func:`pidim.surrogates.single_blas_thread`)."""
+
     @functools.wraps(func)
     def wrapper(*args, **kwargs):
         with single_blas_thread():
@@ -110,8 +111,9 @@ class Measurement:
 
 
 def _measurements(measured: Mapping) -> dict[str, Measurement]:
-    return {k: v if isinstance(v, Measurement) else Measurement(float(v))
-            for k, v in measured.items()}
+    return {
+        k: v if isinstance(v, Measurement) else Measurement(float(v)) for k, v in measured.items()
+    }
 
 
 def _estimator(model):
@@ -158,6 +160,7 @@ def _margins(model, X: np.ndarray) -> np.ndarray:
 
 
 # --- results -------------------------------------------------------------------
+
 
 @dataclass
 class InverseResult:
@@ -219,8 +222,9 @@ class InverseResult:
                 text += f"  [{lo:.{digits}g}, {hi:.{digits}g}] ({self.confidence:.0%}, MC)"
             lines.append(text)
         for n, t, p, s in zip(self.target_names, self.targets, self.predicted, self.predicted_std):
-            lines.append(f"  {n}: target {t:.{digits}g}, predicted {p:.{digits}g} "
-                         f"(log-space std {s:.2g})")
+            lines.append(
+                f"  {n}: target {t:.{digits}g}, predicted {p:.{digits}g} (log-space std {s:.2g})"
+            )
         return "\n".join(lines)
 
 
@@ -230,6 +234,7 @@ def _percentiles(samples: np.ndarray, confidence: float) -> np.ndarray:
 
 
 # --- closed forms ----------------------------------------------------------------
+
 
 def invert_power_law(model, y, *, check_coverage: bool = True) -> np.ndarray:
     """``x = (y / C1) ** (1 / C2)`` for a fitted one-input :class:`~pidim.PowerLaw`.
@@ -249,8 +254,10 @@ def invert_power_law(model, y, *, check_coverage: bool = True) -> np.ndarray:
     """
     model = _estimator(model)
     if getattr(model, "coef_", np.zeros(2)).size != 1:
-        raise PidimError("invert_power_law needs a fitted PowerLaw with exactly one input; "
-                         "use solve_power_law or solve_inverse for several inputs")
+        raise PidimError(
+            "invert_power_law needs a fitted PowerLaw with exactly one input; "
+            "use solve_power_law or solve_inverse for several inputs"
+        )
     y = np.asarray(y, dtype=float)
     if np.any(~(y > 0)):
         raise PidimError(f"y must be positive to invert a power law, got min {y.min():.6g}")
@@ -262,7 +269,8 @@ def invert_power_law(model, y, *, check_coverage: bool = True) -> np.ndarray:
         raise PidimError(
             f"y needs x in [{x.min():.6g}, {x.max():.6g}], outside the training range "
             f"[{lo:.6g}, {hi:.6g}]: outside what the data cover (pass check_coverage=False "
-            "to extrapolate deliberately)")
+            "to extrapolate deliberately)"
+        )
     return x
 
 
@@ -302,7 +310,8 @@ def _check_solvable(coef, p, q, unknown):
         raise PidimError(
             f"{unknown!r} cannot be solved for: its exponents cancel (output exponent {q:g} "
             f"equals sum(a_i * input exponent) = {q - slope:g}), so every value of {unknown} "
-            "gives the same misfit")
+            "gives the same misfit"
+        )
 
 
 def _feasible_ln_u(model, ln_x0, p) -> tuple[float, float]:
@@ -335,9 +344,19 @@ def _nominal(data: Mapping) -> tuple[dict, dict[str, Measurement]]:
     return values, meas
 
 
-def solve_power_law(model, inputs: Sequence, output, unknown: str, data: Mapping, *,
-                    n_draws: int = 0, confidence: float = 0.95, random_state=None,
-                    parameter_uncertainty: bool = True, rtol: float = 1e-6) -> InverseResult:
+def solve_power_law(
+    model,
+    inputs: Sequence,
+    output,
+    unknown: str,
+    data: Mapping,
+    *,
+    n_draws: int = 0,
+    confidence: float = 0.95,
+    random_state=None,
+    parameter_uncertainty: bool = True,
+    rtol: float = 1e-6,
+) -> InverseResult:
     """Closed-form inverse of a power law whose groups are monomials in the unknown.
 
     The fitted law is ``Y = C1 prod_i X_i^a_i`` (``ln C1 = intercept_``,
@@ -384,8 +403,10 @@ def solve_power_law(model, inputs: Sequence, output, unknown: str, data: Mapping
     inputs = [_with_power(g) for g in inputs]
     output = _with_power(output)
     if len(inputs) != model.coef_.size:
-        raise PidimError(f"the power law has {model.coef_.size} input(s) but {len(inputs)} "
-                         "input group(s) were given")
+        raise PidimError(
+            f"the power law has {model.coef_.size} input(s) but {len(inputs)} "
+            "input group(s) were given"
+        )
     if not any(unknown in g.exponents for g, _ in [*inputs, output]):
         raise PidimError(f"the unknown {unknown!r} appears in none of the groups")
     values, meas = _nominal(data)
@@ -394,8 +415,10 @@ def solve_power_law(model, inputs: Sequence, output, unknown: str, data: Mapping
     ln_u = float(_ln_unknown(model.intercept_, model.coef_, ln_x0, p, ln_y0, q))
     low, high = _feasible_ln_u(model, ln_x0, p)
     if np.isnan(low):
-        raise PidimError(f"no value of {unknown!r} puts the input groups inside the training "
-                         "range: the other data lie outside what the training data cover")
+        raise PidimError(
+            f"no value of {unknown!r} puts the input groups inside the training "
+            "range: the other data lie outside what the training data cover"
+        )
     ln_est = float(np.clip(ln_u, low, high))
     ln_pred, std = _log_predict(model, np.exp(np.asarray(ln_x0) + p * ln_est)[None, :])
     pred = np.exp(ln_pred)
@@ -403,25 +426,57 @@ def solve_power_law(model, inputs: Sequence, output, unknown: str, data: Mapping
     scale = max(_log_sd_power_law(model.coef_, inputs, output, meas), rtol)
     reachable = abs(ln_est - ln_u) <= BOX_TOL
     name = (output[0].name or str(output[0].expr)) + (f"^{output[1]:g}" if output[1] != 1 else "")
-    message = "" if reachable else (
-        f"target {name} needs {unknown} = {np.exp(ln_u):.6g}, which puts the inputs outside "
-        f"the training data (for these data they cover {unknown} in [{np.exp(low):.6g}, "
-        f"{np.exp(high):.6g}]); nearest reachable: {unknown} = {np.exp(ln_est):.6g}, "
-        f"predicted {name} = {pred[0]:.6g} against the target {target:.6g}")
+    message = (
+        ""
+        if reachable
+        else (
+            f"target {name} needs {unknown} = {np.exp(ln_u):.6g}, which puts the inputs outside "
+            f"the training data (for these data they cover {unknown} in [{np.exp(low):.6g}, "
+            f"{np.exp(high):.6g}]); nearest reachable: {unknown} = {np.exp(ln_est):.6g}, "
+            f"predicted {name} = {pred[0]:.6g} against the target {target:.6g}"
+        )
+    )
     result = InverseResult(
-        names=(unknown,), estimate=np.array([np.exp(ln_est)]),
-        status="ok" if reachable else "unreachable", message=message, success=True,
+        names=(unknown,),
+        estimate=np.array([np.exp(ln_est)]),
+        status="ok" if reachable else "unreachable",
+        message=message,
+        success=True,
         misfit=float(((np.log(pred[0]) - np.log(target)) / scale) ** 2),
-        target_names=(name,), targets=np.array([target]), predicted=pred, predicted_std=std,
-        confidence=confidence)
+        target_names=(name,),
+        targets=np.array([target]),
+        predicted=pred,
+        predicted_std=std,
+        confidence=confidence,
+    )
     if n_draws:
-        _power_law_draws(result, model, inputs, output, unknown, values, meas, n_draws,
-                         random_state, parameter_uncertainty)
+        _power_law_draws(
+            result,
+            model,
+            inputs,
+            output,
+            unknown,
+            values,
+            meas,
+            n_draws,
+            random_state,
+            parameter_uncertainty,
+        )
     return result
 
 
-def _power_law_draws(result, model, inputs, output, unknown, values, meas, n_draws,
-                     random_state, parameter_uncertainty):
+def _power_law_draws(
+    result,
+    model,
+    inputs,
+    output,
+    unknown,
+    values,
+    meas,
+    n_draws,
+    random_state,
+    parameter_uncertainty,
+):
     rng = np.random.default_rng(random_state)
     drawn = dict(values)
     for k, m in meas.items():
@@ -433,10 +488,10 @@ def _power_law_draws(result, model, inputs, output, unknown, values, meas, n_dra
         beta = np.broadcast_to(beta, (n_draws, beta.size))
     with np.errstate(divide="ignore", invalid="ignore"):
         ln_x0, p, ln_y0, q = _monomials(inputs, output, unknown, drawn)
-        ln_u = np.broadcast_to(_ln_unknown(beta[:, 0], beta[:, 1:], ln_x0, p, ln_y0, q),
-                               (n_draws,))
-        ln_x = np.column_stack([np.broadcast_to(x, (n_draws,)) + pi * ln_u
-                                for x, pi in zip(ln_x0, p)])
+        ln_u = np.broadcast_to(_ln_unknown(beta[:, 0], beta[:, 1:], ln_x0, p, ln_y0, q), (n_draws,))
+        ln_x = np.column_stack(
+            [np.broadcast_to(x, (n_draws,)) + pi * ln_u for x, pi in zip(ln_x0, p)]
+        )
     lo, hi = np.log(model.input_range_)
     keep = np.isfinite(ln_u) & np.all((ln_x >= lo - BOX_TOL) & (ln_x <= hi + BOX_TOL), axis=1)
     result.samples = np.exp(ln_u[keep])[:, None]
@@ -495,15 +550,19 @@ class InverseProblem:
         self.measured = _measurements(self.measured)
         b = np.asarray(self.bounds, dtype=float)
         if b.ndim != 2 or b.shape[1] != 2 or not np.all(b[:, 0] < b[:, 1]):
-            raise PidimError(f"bounds must be a sequence of (low, high) with low < high, got "
-                             f"{self.bounds!r}")
+            raise PidimError(
+                f"bounds must be a sequence of (low, high) with low < high, got {self.bounds!r}"
+            )
         if self.log_params and np.any(b <= 0):
-            raise PidimError("log_params=True needs positive bounds; use log_params=False for "
-                             "parameters that can be zero or negative")
+            raise PidimError(
+                "log_params=True needs positive bounds; use log_params=False for "
+                "parameters that can be zero or negative"
+            )
         self.bounds = b
         d = len(b)
-        self.names = (tuple(self.names) if self.names is not None
-                      else tuple(f"p{i}" for i in range(d)))
+        self.names = (
+            tuple(self.names) if self.names is not None else tuple(f"p{i}" for i in range(d))
+        )
         if len(self.names) != d:
             raise PidimError(f"{len(self.names)} names for {d} parameters")
         self.target_names = tuple(self.target_names if self.target_names is not None else default)
@@ -537,13 +596,16 @@ class InverseProblem:
 
     def rows_targets(self, params, values=None) -> tuple[list[np.ndarray], np.ndarray]:
         """``groups_of`` checked: one 1-D row per model and one positive target per model."""
-        rows, targets = self.groups_of(np.asarray(params, dtype=float),
-                                       self.nominal() if values is None else values)
+        rows, targets = self.groups_of(
+            np.asarray(params, dtype=float), self.nominal() if values is None else values
+        )
         rows = [np.atleast_1d(np.asarray(r, dtype=float)).ravel() for r in rows]
         targets = np.atleast_1d(np.asarray(targets, dtype=float)).ravel()
         if len(rows) != len(self.models) or len(targets) != len(self.models):
-            raise PidimError(f"groups_of must return one input row and one target per model "
-                             f"({len(self.models)}), got {len(rows)} rows, {len(targets)} targets")
+            raise PidimError(
+                f"groups_of must return one input row and one target per model "
+                f"({len(self.models)}), got {len(rows)} rows, {len(targets)} targets"
+            )
         return rows, targets
 
 
@@ -579,13 +641,18 @@ def _evaluate(problem: InverseProblem, P, values) -> _Eval:
         margins.append(m.min(axis=1) if m.size else np.full(len(X), np.inf))
     with np.errstate(divide="ignore", invalid="ignore"):
         ln_t = np.log(np.array([t for _, t in per_point]))
-    return _Eval(np.column_stack(ln_pred), ln_t, np.column_stack(std),
-                 np.min(np.column_stack(margins), axis=1))
+    return _Eval(
+        np.column_stack(ln_pred),
+        ln_t,
+        np.column_stack(std),
+        np.min(np.column_stack(margins), axis=1),
+    )
 
 
 def _scales(problem: InverseProblem, params, values) -> np.ndarray:
     """Log-space sd of each residual from the measurement sds (central differences),
     floored at ``rtol``."""
+
     def raw(v):
         e = _evaluate(problem, params, v)
         return (e.ln_pred - e.ln_target)[0]
@@ -612,8 +679,15 @@ def _least_squares(problem, theta0, values, scales, xi=None, tol=1e-12):
     def fun(theta):
         return _evaluate(problem, problem._params(theta), values).residual(scales, xi)[0]
 
-    return optimize.least_squares(fun, np.clip(theta0, lo, hi), bounds=(lo, hi),
-                                  xtol=tol, ftol=tol, gtol=tol, max_nfev=200 * len(lo))
+    return optimize.least_squares(
+        fun,
+        np.clip(theta0, lo, hi),
+        bounds=(lo, hi),
+        xtol=tol,
+        ftol=tol,
+        gtol=tol,
+        max_nfev=200 * len(lo),
+    )
 
 
 def _margin(problem, params, values) -> float:
@@ -628,13 +702,18 @@ def _constrained(problem, theta0, values, scales):
     """Least misfit with every model input inside its training box (SLSQP)."""
     lo, hi = problem._theta_bounds
     c0 = max(_chi2(problem, theta0, values, scales), 1.0)
+
     def inside(theta):
         return np.atleast_1d(_margin(problem, problem._params(theta), values))
 
-    return optimize.minimize(lambda t: _chi2(problem, t, values, scales) / c0, theta0,
-                             method="SLSQP", bounds=list(zip(lo, hi)),
-                             constraints=[{"type": "ineq", "fun": inside}],
-                             options={"ftol": 1e-14, "maxiter": 500})
+    return optimize.minimize(
+        lambda t: _chi2(problem, t, values, scales) / c0,
+        theta0,
+        method="SLSQP",
+        bounds=list(zip(lo, hi)),
+        constraints=[{"type": "ineq", "fun": inside}],
+        options={"ftol": 1e-14, "maxiter": 500},
+    )
 
 
 def _grid(problem, n_grid: int) -> np.ndarray:
@@ -654,14 +733,22 @@ def _message(problem, params, e: _Eval, scales) -> str:
     for j in np.flatnonzero(~reached):
         model, name = problem.models[j], problem.target_names[j]
         covered = getattr(model, "output_range_", None)
-        cover = (f"; the training outputs cover [{covered[0]:.6g}, {covered[1]:.6g}]"
-                 if covered is not None else "")
-        parts.append(f"target {name} = {np.exp(e.ln_target[0, j]):.6g} is not reachable within "
-                     f"the bounds and the training data: nearest reachable prediction "
-                     f"{np.exp(e.ln_pred[0, j]):.6g}{cover}")
+        cover = (
+            f"; the training outputs cover [{covered[0]:.6g}, {covered[1]:.6g}]"
+            if covered is not None
+            else ""
+        )
+        parts.append(
+            f"target {name} = {np.exp(e.ln_target[0, j]):.6g} is not reachable within "
+            f"the bounds and the training data: nearest reachable prediction "
+            f"{np.exp(e.ln_pred[0, j]):.6g}{cover}"
+        )
     if parts:
-        edge = [n for n, v, (a, b) in zip(problem.names, params, problem.bounds)
-                if np.isclose(v, a, rtol=1e-6) or np.isclose(v, b, rtol=1e-6)]
+        edge = [
+            n
+            for n, v, (a, b) in zip(problem.names, params, problem.bounds)
+            if np.isclose(v, a, rtol=1e-6) or np.isclose(v, b, rtol=1e-6)
+        ]
         where = f" at {at}" + (f" ({', '.join(edge)} at its bound)" if edge else "")
         if e.margin[0] <= BOX_TOL:
             where += " (inputs at the edge of the training data)"
@@ -677,11 +764,18 @@ def _build(problem, theta, values, scales, success) -> InverseResult:
     ok = bool(np.all(_reached(problem, e, scales)) and e.margin[0] >= -BOX_TOL)
     r = e.residual(scales)[0]
     return InverseResult(
-        names=tuple(problem.names), estimate=params, status="ok" if ok else "unreachable",
-        message=_message(problem, params, e, scales), success=bool(success),
-        misfit=float(r @ r), target_names=tuple(problem.target_names),
-        targets=np.exp(e.ln_target[0]), predicted=np.exp(e.ln_pred[0]),
-        predicted_std=e.std[0], confidence=problem.confidence)
+        names=tuple(problem.names),
+        estimate=params,
+        status="ok" if ok else "unreachable",
+        message=_message(problem, params, e, scales),
+        success=bool(success),
+        misfit=float(r @ r),
+        target_names=tuple(problem.target_names),
+        targets=np.exp(e.ln_target[0]),
+        predicted=np.exp(e.ln_pred[0]),
+        predicted_std=e.std[0],
+        confidence=problem.confidence,
+    )
 
 
 def _best_start_points(problem, values, scales, n_grid, n_starts):
@@ -690,8 +784,11 @@ def _best_start_points(problem, values, scales, n_grid, n_starts):
     r = e.residual(scales)
     chi2 = np.einsum("ij,ij->i", r, r)
     feasible = e.margin >= -BOX_TOL
-    order = np.argsort(np.where(feasible, chi2, np.inf))[:n_starts] if feasible.any() \
+    order = (
+        np.argsort(np.where(feasible, chi2, np.inf))[:n_starts]
+        if feasible.any()
         else np.argsort(-e.margin)[:n_starts]
+    )
     return grid[order]
 
 
@@ -706,7 +803,8 @@ def _search(problem, values, scales, starts):
         if e.margin[0] >= -BOX_TOL and chi2 < best_chi2:
             best, best_chi2, success = sol.x, chi2, sol.status > 0
     reached = best is not None and np.all(
-        _reached(problem, _evaluate(problem, problem._params(best), values), scales))
+        _reached(problem, _evaluate(problem, problem._params(best), values), scales)
+    )
     if not reached:
         # from the best feasible least-squares point, else from the best feasible start
         for t0 in ([best] if best is not None else []) + [starts[0]]:
@@ -716,15 +814,23 @@ def _search(problem, values, scales, starts):
             if e.margin[0] >= -BOX_TOL and chi2 < best_chi2:
                 best, best_chi2, success = sol.x, chi2, bool(sol.success)
     if best is None:
-        raise PidimError("no parameters inside the bounds put the model inputs inside the "
-                         "training data: check the bounds and groups_of")
+        raise PidimError(
+            "no parameters inside the bounds put the model inputs inside the "
+            "training data: check the bounds and groups_of"
+        )
     return best, success
 
 
 @_one_blas_thread
-def solve_inverse(problem: InverseProblem, *, n_grid: int = 7, n_starts: int = 3,
-                  n_draws: int = 0, random_state=None,
-                  surrogate_uncertainty: bool = True) -> InverseResult:
+def solve_inverse(
+    problem: InverseProblem,
+    *,
+    n_grid: int = 7,
+    n_starts: int = 3,
+    n_draws: int = 0,
+    random_state=None,
+    surrogate_uncertainty: bool = True,
+) -> InverseResult:
     """Parameters minimising the weighted log-space misfit, inside the bounds.
 
     The misfit ``chi2 = sum_j ((ln pred_j - ln target_j) / s_j)^2`` is first
@@ -765,8 +871,10 @@ def _draws(problem, result, scales, n_draws, random_state, surrogate_uncertainty
     square = len(problem.models) <= problem.n_params
     kept = []
     for _ in range(n_draws):
-        values = {k: (rng.normal(m.value, m.sd) if m.sd > 0 else m.value)
-                  for k, m in problem.measured.items()}
+        values = {
+            k: (rng.normal(m.value, m.sd) if m.sd > 0 else m.value)
+            for k, m in problem.measured.items()
+        }
         xi = rng.standard_normal(len(problem.models)) if surrogate_uncertainty else None
         sol = _least_squares(problem, theta0, values, scales, xi, tol=1e-8)
         e = _evaluate(problem, problem._params(sol.x), values)
@@ -781,6 +889,7 @@ def _draws(problem, result, scales, n_draws, random_state, surrogate_uncertainty
 
 
 # --- identifiability ----------------------------------------------------------------
+
 
 @dataclass
 class Identifiability:
@@ -831,6 +940,7 @@ def _profile(problem, k, theta_est, values, scales, n_profile):
     chi2 = np.empty(n_profile)
     start = theta_est[others]
     for i, t in enumerate(grid):
+
         def full(rest, t=t):
             theta = np.empty(len(theta_est))
             theta[k], theta[others] = t, rest
@@ -838,9 +948,14 @@ def _profile(problem, k, theta_est, values, scales, n_profile):
 
         if others:
             sol = optimize.least_squares(
-                lambda rest: _evaluate(problem, problem._params(full(rest)), values)
-                .residual(scales)[0], np.clip(start, lo[others], hi[others]),
-                bounds=(lo[others], hi[others]), xtol=1e-10, ftol=1e-10)
+                lambda rest: _evaluate(problem, problem._params(full(rest)), values).residual(
+                    scales
+                )[0],
+                np.clip(start, lo[others], hi[others]),
+                bounds=(lo[others], hi[others]),
+                xtol=1e-10,
+                ftol=1e-10,
+            )
             start = sol.x
             chi2[i] = _chi2(problem, full(sol.x), values, scales)
         else:
@@ -860,8 +975,10 @@ def _verdict(problem, identified, cond, sv, vt, max_condition, threshold) -> str
     if d == 1:
         if identified[0]:
             return "the parameter is identified"
-        return (f"{problem.names[0]} is not identified within its bounds: the misfit stays "
-                f"within {threshold:.2f} of its minimum over the whole range")
+        return (
+            f"{problem.names[0]} is not identified within its bounds: the misfit stays "
+            f"within {threshold:.2f} of its minimum over the whole range"
+        )
     deficient = cond > max_condition
     if not deficient and all(identified):
         return "both parameters identified" if d == 2 else f"all {d} parameters identified"
@@ -869,19 +986,30 @@ def _verdict(problem, identified, cond, sv, vt, max_condition, threshold) -> str
         combo = _combination(problem, vt[0])
         if d == 2:
             pair = ", ".join(problem.names)
-            return (f"only a curve of ({pair}) pairs is identified: {combo} = const "
-                    f"(condition number {cond:.3g})")
+            return (
+                f"only a curve of ({pair}) pairs is identified: {combo} = const "
+                f"(condition number {cond:.3g})"
+            )
         rank = int(np.sum(sv > sv[0] / max_condition))
-        return (f"only combinations of the parameters are identified (rank {rank} of {d}); "
-                f"best determined: {combo} (condition number {cond:.3g})")
+        return (
+            f"only combinations of the parameters are identified (rank {rank} of {d}); "
+            f"best determined: {combo} (condition number {cond:.3g})"
+        )
     missing = [n for n, ok in zip(problem.names, identified) if not ok]
-    return (f"{', '.join(missing)} not identified within the bounds: the profile misfit stays "
-            f"within {threshold:.2f} of its minimum over the whole range")
+    return (
+        f"{', '.join(missing)} not identified within the bounds: the profile misfit stays "
+        f"within {threshold:.2f} of its minimum over the whole range"
+    )
 
 
 @_one_blas_thread
-def identifiability(problem: InverseProblem, result: InverseResult, *, n_profile: int = 21,
-                    max_condition: float = 1e6) -> Identifiability:
+def identifiability(
+    problem: InverseProblem,
+    result: InverseResult,
+    *,
+    n_profile: int = 21,
+    max_condition: float = 1e6,
+) -> Identifiability:
     """Jacobian, singular values, misfit profiles and a verdict at ``result.estimate``.
 
     Args:
@@ -905,8 +1033,9 @@ def identifiability(problem: InverseProblem, result: InverseResult, *, n_profile
         profiles[n] = (grid, chi2)
         identified.append(bool(np.any(chi2 - min(chi2.min(), result.misfit) > threshold)))
     verdict = _verdict(problem, identified, cond, sv, vt, max_condition, threshold)
-    return Identifiability(tuple(problem.names), jac, sv, cond, vt, profiles, threshold,
-                           tuple(identified), verdict)
+    return Identifiability(
+        tuple(problem.names), jac, sv, cond, vt, profiles, threshold, tuple(identified), verdict
+    )
 
 
 @dataclass
@@ -939,8 +1068,9 @@ class ConfidenceRegion:
 
 
 @_one_blas_thread
-def confidence_region(problem: InverseProblem, result: InverseResult, *,
-                      n_grid: int = 41) -> ConfidenceRegion:
+def confidence_region(
+    problem: InverseProblem, result: InverseResult, *, n_grid: int = 41
+) -> ConfidenceRegion:
     """Grid points of the 2-parameter plane with ``chi2 - chi2_min`` below the
     chi-squared quantile for 2 degrees of freedom (``problem.confidence``).
 
@@ -948,8 +1078,10 @@ def confidence_region(problem: InverseProblem, result: InverseResult, *,
     the grid spans the bounds (log-spaced with ``log_params``).
     """
     if problem.n_params != 2:
-        raise PidimError(f"confidence_region needs exactly 2 parameters, the problem has "
-                         f"{problem.n_params}; fix the others in groups_of")
+        raise PidimError(
+            f"confidence_region needs exactly 2 parameters, the problem has "
+            f"{problem.n_params}; fix the others in groups_of"
+        )
     values = problem.nominal()
     scales = _scales(problem, result.estimate, values)
     lo, hi = problem._theta_bounds
@@ -963,21 +1095,39 @@ def confidence_region(problem: InverseProblem, result: InverseResult, *,
     threshold = float(stats.chi2.ppf(problem.confidence, 2))
     x = problem._params(np.column_stack([tx, tx]))[:, 0]
     y = problem._params(np.column_stack([ty, ty]))[:, 1]
-    return ConfidenceRegion(tuple(problem.names), x, y, chi2, delta, inside,
-                            inside & (delta <= threshold), threshold, result.estimate.copy(),
-                            problem.confidence, problem.log_params)
+    return ConfidenceRegion(
+        tuple(problem.names),
+        x,
+        y,
+        chi2,
+        delta,
+        inside,
+        inside & (delta <= threshold),
+        threshold,
+        result.estimate.copy(),
+        problem.confidence,
+        problem.log_params,
+    )
 
 
-def plot_confidence_region(ax, region: ConfidenceRegion, *, color: str = "C0",
-                           label: str | None = None):
+def plot_confidence_region(
+    ax, region: ConfidenceRegion, *, color: str = "C0", label: str | None = None
+):
     """Draw ``region`` on a matplotlib ``ax``: the filled region, its outline and the
     point estimate.  Needs no pyplot (works with the Agg backend).  Returns ``ax``."""
-    ax.contourf(region.x, region.y, region.mask.astype(float), levels=[0.5, 1.5],
-                colors=[color], alpha=0.3)
+    ax.contourf(
+        region.x, region.y, region.mask.astype(float), levels=[0.5, 1.5], colors=[color], alpha=0.3
+    )
     if region.mask.any() and not region.mask.all():
         ax.contour(region.x, region.y, region.mask.astype(float), levels=[0.5], colors=[color])
-    ax.plot(*region.estimate, marker="+", color=color, markersize=12, linestyle="none",
-            label=label or f"estimate, {region.confidence:.0%} region")
+    ax.plot(
+        *region.estimate,
+        marker="+",
+        color=color,
+        markersize=12,
+        linestyle="none",
+        label=label or f"estimate, {region.confidence:.0%} region",
+    )
     if region.log_params:
         ax.set_xscale("log")
         ax.set_yscale("log")

@@ -72,8 +72,9 @@ class DimensionalMatrix:
         return "\n".join(lines)
 
     def __repr__(self):
-        return (f"DimensionalMatrix(names={self.names}, dimensions={self.dimensions}, "
-                f"rank={self.rank})")
+        return (
+            f"DimensionalMatrix(names={self.names}, dimensions={self.dimensions}, rank={self.rank})"
+        )
 
 
 def dimensional_matrix(variables) -> DimensionalMatrix:

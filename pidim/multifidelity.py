@@ -67,12 +67,16 @@ class TwoFidelity(RegressorMixin, BaseEstimator):
     def _split(self, X, y):
         level = X[:, -1]
         if not np.all(np.isin(level, (0, 1))):
-            raise PidimError("the last column of X is the fidelity level: 0 (cheap) or 1 "
-                             f"(expensive); got {sorted(set(level.tolist()))[:5]}")
+            raise PidimError(
+                "the last column of X is the fidelity level: 0 (cheap) or 1 "
+                f"(expensive); got {sorted(set(level.tolist()))[:5]}"
+            )
         lo, hi = level == 0, level == 1
         if lo.sum() < 3 or hi.sum() < 2:
-            raise PidimError(f"TwoFidelity needs >= 3 cheap and >= 2 expensive samples, got "
-                             f"{int(lo.sum())} and {int(hi.sum())}")
+            raise PidimError(
+                f"TwoFidelity needs >= 3 cheap and >= 2 expensive samples, got "
+                f"{int(lo.sum())} and {int(hi.sum())}"
+            )
         return X[lo, :-1], y[lo], X[hi, :-1], y[hi]
 
     def fit(self, X, y) -> TwoFidelity:
@@ -92,15 +96,14 @@ class TwoFidelity(RegressorMixin, BaseEstimator):
         r = t - self.rho_ * m
         Z = self._z(Xh)
         spread = np.maximum(np.ptp(Z, axis=0), 1e-6)
-        kernel = (ConstantKernel(0.1, (1e-6, 1e2))
-                  * RBF(length_scale=spread, length_scale_bounds=[(max(s, 0.5), 1e3)
-                                                                  for s in spread])
-                  + WhiteKernel(1e-3, (1e-10, 1.0)))
+        kernel = ConstantKernel(0.1, (1e-6, 1e2)) * RBF(
+            length_scale=spread, length_scale_bounds=[(max(s, 0.5), 1e3) for s in spread]
+        ) + WhiteKernel(1e-3, (1e-10, 1.0))
         with warnings.catch_warnings():  # a handful of samples: the optimiser may stop early
             warnings.simplefilter("ignore", ConvergenceWarning)
-            self.delta_ = GaussianProcessRegressor(kernel, normalize_y=True,
-                                                   n_restarts_optimizer=2,
-                                                   random_state=self.random_state).fit(Z, r)
+            self.delta_ = GaussianProcessRegressor(
+                kernel, normalize_y=True, n_restarts_optimizer=2, random_state=self.random_state
+            ).fit(Z, r)
         self.n_low_, self.n_high_ = len(yl), len(yh)
         self.input_range_ = self.low_.input_range_
         self.output_range_ = np.array([yh.min(), yh.max()])
@@ -117,8 +120,8 @@ class TwoFidelity(RegressorMixin, BaseEstimator):
         m, s = self.low_._log_predict(X)
         d, sd = self.delta_.predict(self._z(X), return_std=True)
         noise = np.sqrt(self.delta_.kernel_.k2.noise_level) * self.delta_._y_train_std
-        sd = np.sqrt(np.maximum(sd ** 2 - noise ** 2, 0.0))
-        return self.rho_ * m + d, np.sqrt((self.rho_ * s) ** 2 + sd ** 2)
+        sd = np.sqrt(np.maximum(sd**2 - noise**2, 0.0))
+        return self.rho_ * m + d, np.sqrt((self.rho_ * s) ** 2 + sd**2)
 
     def predict(self, X, return_std: bool = False):
         """The expensive level's prediction (linear space; with ``return_std`` also the
@@ -126,8 +129,10 @@ class TwoFidelity(RegressorMixin, BaseEstimator):
         check_is_fitted(self, "delta_")
         X = np.asarray(X, dtype=float)
         if X.ndim != 2 or X.shape[1] != self.n_features_in_ - 1:
-            raise PidimError(f"predict takes the {self.n_features_in_ - 1} inputs without the "
-                             f"level column; got shape {X.shape}")
+            raise PidimError(
+                f"predict takes the {self.n_features_in_ - 1} inputs without the "
+                f"level column; got shape {X.shape}"
+            )
         ln, sd = self._log_predict(X)
         return (np.exp(ln), sd) if return_std else np.exp(ln)
 
@@ -144,7 +149,7 @@ def holdout_error(model, X, y):
         keep = np.ones(len(y), bool)
         keep[k] = False
         m = clone(model).fit(X[keep], y[keep])
-        x = X[k:k + 1, :-1]
+        x = X[k : k + 1, :-1]
         two.append(float(np.log(m.predict(x))[0] - np.log(y[k])))
         cheap.append(float(np.log(m.low_.predict(x))[0] - np.log(y[k])))
     return np.array(two), np.array(cheap)

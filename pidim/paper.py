@@ -108,9 +108,10 @@ def pi_rho_s(E, w, rho, A, rho_s):
     Each argument is a float/array in SI units or a pint quantity (converted
     to SI).  Returns a numpy array; its unit would be s^3/m^3.
     """
-    E, w, rho, A, rho_s = (_si(x, n) for x, n in
-                           zip((E, w, rho, A, rho_s), ("E", "w", "rho", "A", "rho_s")))
-    return E ** -2.5 * (w * rho) * (A * rho) ** -0.5 * rho_s
+    E, w, rho, A, rho_s = (
+        _si(x, n) for x, n in zip((E, w, rho, A, rho_s), ("E", "w", "rho", "A", "rho_s"))
+    )
+    return E**-2.5 * (w * rho) * (A * rho) ** -0.5 * rho_s
 
 
 def pi_alpha_s(E, w, rho, A, tan_alpha_s):
@@ -125,9 +126,11 @@ def pi_alpha_s(E, w, rho, A, tan_alpha_s):
 
     Returns a numpy array; its unit would be m^(1/2)/s^(3/2).
     """
-    E, w, rho, A, t = (_si(x, n) for x, n in
-                       zip((E, w, rho, A, tan_alpha_s), ("E", "w", "rho", "A", "tan_alpha_s")))
-    return E ** 1.25 * (w * rho) ** -0.5 * (A * rho) ** -0.25 * t
+    E, w, rho, A, t = (
+        _si(x, n)
+        for x, n in zip((E, w, rho, A, tan_alpha_s), ("E", "w", "rho", "A", "tan_alpha_s"))
+    )
+    return E**1.25 * (w * rho) ** -0.5 * (A * rho) ** -0.25 * t
 
 
 def k_factor(c_res, mu_s, mu_r):

@@ -63,6 +63,7 @@ __all__ = [
 
 # --- helpers -----------------------------------------------------------------
 
+
 def _column_names(estimator, n: int) -> list[str]:
     names = getattr(estimator, "feature_names_in_", None)
     return [str(c) for c in names] if names is not None else [f"x{i}" for i in range(n)]
@@ -77,7 +78,8 @@ def _check_positive(values: np.ndarray, label: str, owner: str) -> None:
     raise PidimError(
         f"{kind} values in data passed to {owner}: {label} has {int(bad.sum())} value(s) <= 0 "
         f"(min {values.min():.6g}); the model is fitted in log space, so every value must be "
-        "positive (drop or shift those rows, or do not log that column)")
+        "positive (drop or shift those rows, or do not log that column)"
+    )
 
 
 def _check_positive_columns(X: np.ndarray, mask, names, owner: str) -> None:
@@ -108,6 +110,7 @@ def _ranges(X: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 # --- power law ---------------------------------------------------------------
+
 
 class PowerLaw(RegressorMixin, BaseEstimator):
     """Power law ``y = C1 * prod_i x_i ** a_i``, least squares in log-log space.
@@ -160,7 +163,8 @@ class PowerLaw(RegressorMixin, BaseEstimator):
         if n < p + 1:
             raise PidimError(
                 f"PowerLaw needs at least {p + 1} samples to fit {p + 1} coefficients, "
-                f"got n_samples = {n}")
+                f"got n_samples = {n}"
+            )
         _check_positive_columns(X, np.ones(p, bool), _column_names(self, p), "PowerLaw")
         _check_positive(y, y_label, "PowerLaw")
         design = np.column_stack([np.ones(n), np.log(X)])
@@ -193,8 +197,9 @@ class PowerLaw(RegressorMixin, BaseEstimator):
         """
         check_is_fitted(self)
         X = validate_data(self, X, reset=False)
-        _check_positive_columns(X, np.ones(X.shape[1], bool),
-                                _column_names(self, X.shape[1]), "PowerLaw")
+        _check_positive_columns(
+            X, np.ones(X.shape[1], bool), _column_names(self, X.shape[1]), "PowerLaw"
+        )
         ln_mean, std = self._log_predict(X)
         return (np.exp(ln_mean), std) if return_std else np.exp(ln_mean)
 
@@ -224,6 +229,7 @@ def _hyperparameters_at_bounds(kernel, rtol: float = 1e-2) -> list[str]:
 
 
 # --- Gaussian process --------------------------------------------------------
+
 
 class GPSurrogate(RegressorMixin, BaseEstimator):
     """Gaussian process on ``ln X -> ln y`` (scikit-learn ``GaussianProcessRegressor``).
@@ -269,9 +275,14 @@ class GPSurrogate(RegressorMixin, BaseEstimator):
 
     __metadata_request__predict = {"return_std": metadata_routing.UNUSED}
 
-    def __init__(self, log_inputs: bool | Sequence[bool] = True, noise_level: float = 1e-2,
-                 n_restarts_optimizer: int = 3, optimizer: str | None = "fmin_l_bfgs_b",
-                 random_state=None):
+    def __init__(
+        self,
+        log_inputs: bool | Sequence[bool] = True,
+        noise_level: float = 1e-2,
+        n_restarts_optimizer: int = 3,
+        optimizer: str | None = "fmin_l_bfgs_b",
+        random_state=None,
+    ):
         self.log_inputs = log_inputs
         self.noise_level = noise_level
         self.n_restarts_optimizer = n_restarts_optimizer
@@ -291,7 +302,8 @@ class GPSurrogate(RegressorMixin, BaseEstimator):
         if mask.size != n_features:
             raise PidimError(
                 f"log_inputs has {mask.size} entries but X has {n_features} columns: give one "
-                "boolean per input column, or True/False for all")
+                "boolean per input column, or True/False for all"
+            )
         return mask
 
     def _logged(self, X: np.ndarray) -> np.ndarray:
@@ -312,12 +324,16 @@ class GPSurrogate(RegressorMixin, BaseEstimator):
         t = np.log(y)
         self.y_mean_ = float(t.mean())
         self.y_scale_ = float(t.std()) or 1.0
-        kernel = (ConstantKernel(1.0, (1e-3, 1e5))
-                  * RBF(length_scale=np.ones(X.shape[1]), length_scale_bounds=(1e-2, 1e3))
-                  + WhiteKernel(self.noise_level, (1e-10, 1.0)))
-        self.gp_ = GaussianProcessRegressor(kernel, normalize_y=False, optimizer=self.optimizer,
-                                            n_restarts_optimizer=self.n_restarts_optimizer,
-                                            random_state=self.random_state)
+        kernel = ConstantKernel(1.0, (1e-3, 1e5)) * RBF(
+            length_scale=np.ones(X.shape[1]), length_scale_bounds=(1e-2, 1e3)
+        ) + WhiteKernel(self.noise_level, (1e-10, 1.0))
+        self.gp_ = GaussianProcessRegressor(
+            kernel,
+            normalize_y=False,
+            optimizer=self.optimizer,
+            n_restarts_optimizer=self.n_restarts_optimizer,
+            random_state=self.random_state,
+        )
         with single_blas_thread(len(Z)), warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always", ConvergenceWarning)
             self.gp_.fit(Z, (t - self.y_mean_) / self.y_scale_)
@@ -382,6 +398,7 @@ def predict_interval(estimator, X, confidence: float = 0.95, scatter: bool = Fal
 
 # --- Π groups on data frames ------------------------------------------------
 
+
 def _label(column) -> str:
     if isinstance(column, PiGroup):
         return column.name or str(column.expr)
@@ -436,8 +453,10 @@ class PiSurrogate:
         """The inputs evaluated on ``frame`` as a DataFrame (columns ``input_names``)."""
         import pandas as pd
 
-        return pd.DataFrame({n: _evaluate(frame, c) for n, c in zip(self.input_names, self.inputs)},
-                            index=frame.index)
+        return pd.DataFrame(
+            {n: _evaluate(frame, c) for n, c in zip(self.input_names, self.inputs)},
+            index=frame.index,
+        )
 
     def target(self, frame):
         """The output evaluated on ``frame`` as a Series named ``output_name``."""
@@ -458,15 +477,23 @@ class PiSurrogate:
 
     def collapse_quality(self, frame, n_splits: int = 5, random_state=0) -> CollapseQuality:
         """:func:`collapse_quality` of the estimator on the groups of ``frame``."""
-        return collapse_quality(self.estimator, self.design(frame), self.target(frame),
-                                n_splits=n_splits, random_state=random_state)
+        return collapse_quality(
+            self.estimator,
+            self.design(frame),
+            self.target(frame),
+            n_splits=n_splits,
+            random_state=random_state,
+        )
 
     def __repr__(self):
-        return (f"PiSurrogate({self.estimator!r}, inputs={self.input_names!r}, "
-                f"output={self.output_name!r})")
+        return (
+            f"PiSurrogate({self.estimator!r}, inputs={self.input_names!r}, "
+            f"output={self.output_name!r})"
+        )
 
 
 # --- collapse quality ----------------------------------------------------------
+
 
 @dataclass(frozen=True)
 class CollapseQuality:
@@ -505,9 +532,14 @@ def collapse_quality(estimator, X, y, n_splits: int = 5, random_state=0) -> Coll
     fitted = clone(estimator).fit(X, y)
     pred = fitted.predict(X)
     folds = KFold(n_splits=n_splits, shuffle=True, random_state=random_state)
-    scores = -cross_val_score(clone(estimator), X, y, cv=folds,
-                              scoring=make_scorer(_rmse_log, greater_is_better=False))
-    return CollapseQuality(r2_log=float(r2_score(np.log(y_arr), np.log(pred))),
-                           rmse_log=_rmse_log(y_arr, pred), cv_rmse_log=float(scores.mean()),
-                           cv_rmse_log_std=float(scores.std()), n_samples=len(y_arr),
-                           n_splits=n_splits)
+    scores = -cross_val_score(
+        clone(estimator), X, y, cv=folds, scoring=make_scorer(_rmse_log, greater_is_better=False)
+    )
+    return CollapseQuality(
+        r2_log=float(r2_score(np.log(y_arr), np.log(pred))),
+        rmse_log=_rmse_log(y_arr, pred),
+        cv_rmse_log=float(scores.mean()),
+        cv_rmse_log_std=float(scores.std()),
+        n_samples=len(y_arr),
+        n_splits=n_splits,
+    )

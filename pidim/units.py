@@ -157,7 +157,7 @@ class Dimension(Mapping):
         return Dimension(merged)
 
     def __truediv__(self, other: Dimension) -> Dimension:
-        return self * other ** -1
+        return self * other**-1
 
     def __pow__(self, power) -> Dimension:
         p = to_rational(power)

@@ -37,12 +37,23 @@ def _check_unit_text(text: str, where: str) -> None:
     every exponent must be a plain number (``2``, ``-1``, ``0.5``, ``(1/2)``, ``(-5/2)``)
     of magnitude at most :data:`MAX_UNIT_EXPONENT`."""
     if len(text) > MAX_UNIT_LENGTH:
-        raise VariableError(f"unit text{where} is {len(text)} characters long: at most "
-                            f"{MAX_UNIT_LENGTH} are accepted")
+        raise VariableError(
+            f"unit text{where} is {len(text)} characters long: at most "
+            f"{MAX_UNIT_LENGTH} are accepted"
+        )
     try:
-        toks = [t for t in tokenize.generate_tokens(io.StringIO(text).readline)
-                if t.type not in (tokenize.NEWLINE, tokenize.NL, tokenize.ENDMARKER,
-                                  tokenize.INDENT, tokenize.DEDENT)]
+        toks = [
+            t
+            for t in tokenize.generate_tokens(io.StringIO(text).readline)
+            if t.type
+            not in (
+                tokenize.NEWLINE,
+                tokenize.NL,
+                tokenize.ENDMARKER,
+                tokenize.INDENT,
+                tokenize.DEDENT,
+            )
+        ]
     except (tokenize.TokenError, SyntaxError):
         return  # pint reports malformed text itself
     strings = [t.string for t in toks]
@@ -74,12 +85,15 @@ def _check_unit_text(text: str, where: str) -> None:
         if value is None:
             raise VariableError(
                 f"unit {text!r}{where}: an exponent must be a plain number such as 2, -1, "
-                "0.5 or (1/2)")
+                "0.5 or (1/2)"
+            )
         if abs(value) > MAX_UNIT_EXPONENT:
             digits = len(str(int(abs(value))))
             shown = value if len(str(value)) <= 20 else f"of {digits} digits"
-            raise VariableError(f"unit {text!r}{where}: exponent {shown} is too "
-                                f"large (allowed |exponent| <= {MAX_UNIT_EXPONENT})")
+            raise VariableError(
+                f"unit {text!r}{where}: exponent {shown} is too "
+                f"large (allowed |exponent| <= {MAX_UNIT_EXPONENT})"
+            )
 
 
 def parse_unit(unit, name: str | None = None):
@@ -230,7 +244,8 @@ def parse_variable_spec(spec: str) -> Variable:
     if not unit.strip():
         raise VariableError(
             f"variable {spec!r} has no unit after '=': write e.g. {name}=m/s, or "
-            f"{name}=1 for a dimensionless variable")
+            f"{name}=1 for a dimensionless variable"
+        )
     return Variable(name, unit)
 
 

@@ -22,7 +22,7 @@ def materials(**interaction):
 
 
 def mass(r=R):
-    return RHO * 4.0 / 3.0 * math.pi * r ** 3
+    return RHO * 4.0 / 3.0 * math.pi * r**3
 
 
 def e_star():
@@ -30,14 +30,25 @@ def e_star():
     return dem.effective_modulus(m, m)
 
 
-def sphere_on_floor(ms, x=(0.0, 0.0), z=None, v=(0.0, 0.0, 0.0), w=(0.0, 0.0, 0.0), dt=None,
-                    gravity=(0.0, 0.0, -9.81), model=None, r=R, **kw):
+def sphere_on_floor(
+    ms,
+    x=(0.0, 0.0),
+    z=None,
+    v=(0.0, 0.0, 0.0),
+    w=(0.0, 0.0, 0.0),
+    dt=None,
+    gravity=(0.0, 0.0, -9.81),
+    model=None,
+    r=R,
+    **kw,
+):
     """One sphere above the floor plane z = 0 (touching it when ``z`` is None)."""
     z = r if z is None else z
     p = dem.Particles.spheres([[x[0], x[1], z]], [r], 0, ms, v=[v], w=[w])
     dt = dt or dem.time_step(0.05, r, material())
-    return dem.Simulation(p, ms, dt, BOX, [dem.Plane((0, 0, 0), (0, 0, 1), "m")], model=model,
-                          gravity=gravity, **kw)
+    return dem.Simulation(
+        p, ms, dt, BOX, [dem.Plane((0, 0, 0), (0, 0, 1), "m")], model=model, gravity=gravity, **kw
+    )
 
 
 def record(sim, steps, fn):

@@ -23,6 +23,9 @@ def revolved_surface_points(centre, axis, s0, r0, s1, r1, n_seg=400, n_phi=720):
     phi = np.linspace(0.0, 2 * np.pi, n_phi, endpoint=False)[None, :]
     s = s0 + t * (s1 - s0)
     rad = r0 + t * (r1 - r0)
-    pts = (np.asarray(centre, float)[None, None, :] + s[..., None] * axis
-           + rad[..., None] * (np.cos(phi)[..., None] * e1 + np.sin(phi)[..., None] * e2))
+    pts = (
+        np.asarray(centre, float)[None, None, :]
+        + s[..., None] * axis
+        + rad[..., None] * (np.cos(phi)[..., None] * e1 + np.sin(phi)[..., None] * e2)
+    )
     return pts.reshape(-1, 3)

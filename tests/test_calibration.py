@@ -37,19 +37,59 @@ def synthetic(path, n=40, seed=0, noise=(0.4, 0.003), material="Powderium"):
     w = np.exp(np.log(5e-5) + u[:, 1] * np.log(3e-3 / 5e-5))
     rows = []
     for i, (m, ww) in enumerate(zip(mu, w)):
-        base = dict(material=material, mu_s=0.2, mu_r=m, c_res=0.54, w_jkr=ww, e_sim=7.5e7,
-                    nu=0.33, rho=2670.0, a_ref=3.27e-9, d_ref=math.sqrt(3.27e-9 / math.pi),
-                    scale=1.0, coarse_graining=2.0, dt_fraction=0.4, feed_rate=5e-6, seed=0,
-                    fidelity="quick", particles=1000, particle_steps=10 ** 8, wall_s=60.0,
-                    engine_version="synthetic", status="ok", point=f"p{i}", rolling="cdt",
-                    cohesion="jkr-thornton", e_scale=1e-3)
+        base = dict(
+            material=material,
+            mu_s=0.2,
+            mu_r=m,
+            c_res=0.54,
+            w_jkr=ww,
+            e_sim=7.5e7,
+            nu=0.33,
+            rho=2670.0,
+            a_ref=3.27e-9,
+            d_ref=math.sqrt(3.27e-9 / math.pi),
+            scale=1.0,
+            coarse_graining=2.0,
+            dt_fraction=0.4,
+            feed_rate=5e-6,
+            seed=0,
+            fidelity="quick",
+            particles=1000,
+            particle_steps=10**8,
+            wall_s=60.0,
+            engine_version="synthetic",
+            status="ok",
+            point=f"p{i}",
+            rolling="cdt",
+            cohesion="jkr-thornton",
+            e_scale=1e-3,
+        )
         a = alpha_of(m, ww) + rng.normal(0, noise[0])
         r = rho_of(m, ww) * (1 + rng.normal(0, noise[1]))
-        rows.append({**base, "scene": "repose", "size_ratio": 19.0, "alpha_s_deg": a,
-                     "alpha_s_sd_deg": 3.0, "rho_s": np.nan, "rho_s_sd": np.nan,
-                     "key": f"r{i}"})
-        rows.append({**base, "scene": "bulk-density", "size_ratio": 8.0, "alpha_s_deg": np.nan,
-                     "alpha_s_sd_deg": np.nan, "rho_s": r, "rho_s_sd": 10.0, "key": f"c{i}"})
+        rows.append(
+            {
+                **base,
+                "scene": "repose",
+                "size_ratio": 19.0,
+                "alpha_s_deg": a,
+                "alpha_s_sd_deg": 3.0,
+                "rho_s": np.nan,
+                "rho_s_sd": np.nan,
+                "key": f"r{i}",
+            }
+        )
+        rows.append(
+            {
+                **base,
+                "scene": "bulk-density",
+                "size_ratio": 8.0,
+                "alpha_s_deg": np.nan,
+                "alpha_s_sd_deg": np.nan,
+                "rho_s": r,
+                "rho_s_sd": 10.0,
+                "key": f"c{i}",
+            }
+        )
     frame = pd.DataFrame(rows)
     write_dataset(frame, path)
     return frame
@@ -69,8 +109,7 @@ def target_at(mu_r, w, pm=(1.0, 5.0)):
 @pytest.fixture(scope="module")
 def calibrated(dataset, tmp_path_factory):
     out = tmp_path_factory.mktemp("plots")
-    return calibrate(data=dataset, target=target_at(*TRUE), mu_r=TRUE[0], n_draws=60,
-                     out_dir=out)
+    return calibrate(data=dataset, target=target_at(*TRUE), mu_r=TRUE[0], n_draws=60, out_dir=out)
 
 
 def test_the_joint_inverse_finds_the_true_parameters(calibrated):
@@ -101,8 +140,7 @@ def test_fixed_mu_r_routes_find_w(calibrated):
 
 def test_collapses_of_both_conventions_are_reported(calibrated):
     names = [c["name"] for c in calibrated.collapses]
-    assert names == ["paper groups, fitted", "paper groups, published C1 C2",
-                     "dimensionless set"]
+    assert names == ["paper groups, fitted", "paper groups, published C1 C2", "dimensionless set"]
     for c in calibrated.collapses:
         assert c["n"] == 40 and np.isfinite(c["cv_rmse_ln_rho_s"])
 
@@ -118,8 +156,7 @@ def test_plots_are_pictures(calibrated):
 
 
 def test_a_target_outside_the_data_is_unreachable(dataset, tmp_path):
-    cal = calibrate(data=dataset, target=Target(40.0, 2.0, 290.0, 3.5), n_draws=0,
-                    plots=False)
+    cal = calibrate(data=dataset, target=Target(40.0, 2.0, 290.0, 3.5), n_draws=0, plots=False)
     assert cal.status == "unreachable"
     assert "rho_s" in cal.message or "tan_alpha_s" in cal.message
     (m0, m1), (w0, w1) = cal.box
@@ -137,19 +174,39 @@ def test_the_record_is_json(calibrated):
 
 def test_cli_on_a_users_file(dataset, tmp_path, capsys):
     t = target_at(*TRUE)
-    code = pidim_main(["calibrate", "--data", str(dataset), "--alpha-s", f"{t.alpha_s_deg}",
-                       "--rho-s", f"{t.rho_s}", "--alpha-s-pm", "1", "--rho-s-pm", "5",
-                       "--draws", "10", "--out", str(tmp_path), "--json"])
+    code = pidim_main(
+        [
+            "calibrate",
+            "--data",
+            str(dataset),
+            "--alpha-s",
+            f"{t.alpha_s_deg}",
+            "--rho-s",
+            f"{t.rho_s}",
+            "--alpha-s-pm",
+            "1",
+            "--rho-s-pm",
+            "5",
+            "--draws",
+            "10",
+            "--out",
+            str(tmp_path),
+            "--json",
+        ]
+    )
     assert code == 0
     rec = json.loads(capsys.readouterr().out)
     assert rec["mu_r"] == pytest.approx(TRUE[0], rel=0.2)
 
 
-@pytest.mark.parametrize("content, message", [
-    ("a,b\n1,2\n", "missing columns"),
-    ("", "not a readable CSV"),
-    (None, "no such dataset file"),
-])
+@pytest.mark.parametrize(
+    "content, message",
+    [
+        ("a,b\n1,2\n", "missing columns"),
+        ("", "not a readable CSV"),
+        (None, "no such dataset file"),
+    ],
+)
 def test_cli_bad_data_file_is_one_line(tmp_path, capsys, content, message):
     path = tmp_path / "bad.csv"
     if content is not None:
@@ -175,8 +232,9 @@ def test_too_few_valid_rows_say_so(tmp_path):
 def test_cli_target_errors(dataset, capsys):
     assert pidim_main(["calibrate", "--data", str(dataset), "--alpha-s", "40"]) == 2
     assert "give both --alpha-s and --rho-s" in capsys.readouterr().err
-    assert pidim_main(["calibrate", "--data", str(dataset), "--alpha-s", "95", "--rho-s",
-                       "1300"]) == 2
+    assert (
+        pidim_main(["calibrate", "--data", str(dataset), "--alpha-s", "95", "--rho-s", "1300"]) == 2
+    )
     assert "alpha-s" in capsys.readouterr().err
 
 
@@ -213,10 +271,19 @@ def fake_run_one(spec, runs_dir):
     row = _material_columns(spec, scene)
     m, w = spec.settings["mu_r"], spec.settings["w_jkr"]
     rep = spec.scene == "repose"
-    row.update(alpha_s_deg=float(alpha_of(m, w)) if rep else np.nan, alpha_s_sd_deg=1.0,
-               rho_s=np.nan if rep else float(rho_of(m, w)), rho_s_sd=5.0, status="ok",
-               status_reason="", particles=1, particle_steps=1, wall_s=0.01,
-               engine_version="fake", key=scene.key())
+    row.update(
+        alpha_s_deg=float(alpha_of(m, w)) if rep else np.nan,
+        alpha_s_sd_deg=1.0,
+        rho_s=np.nan if rep else float(rho_of(m, w)),
+        rho_s_sd=5.0,
+        status="ok",
+        status_reason="",
+        particles=1,
+        particle_steps=1,
+        wall_s=0.01,
+        engine_version="fake",
+        key=scene.key(),
+    )
     row["point"] = point_key(row)
     return row
 
@@ -234,8 +301,7 @@ def test_verify_runs_both_scenes_at_the_estimate(alsi_like, tmp_path, monkeypatc
     from calibration.runs import verify
 
     monkeypatch.setattr(dem.sweep, "run_one", fake_run_one)
-    cal = calibrate(data=alsi_like, target=target_at(*TRUE, pm=(2.0, 15.0)), n_draws=0,
-                    plots=False)
+    cal = calibrate(data=alsi_like, target=target_at(*TRUE, pm=(2.0, 15.0)), n_draws=0, plots=False)
     v = verify(cal, tmp_path / "v", serial=True, progress=False)
     assert v["repose_status"] == v["cup_status"] == "ok"
     assert v["alpha_s_deg"] == pytest.approx(float(alpha_of(cal.mu_r, cal.w_jkr)), rel=1e-5)
@@ -259,8 +325,7 @@ def test_adaptive_adds_runs_until_it_converges_or_the_budget_ends(tmp_path, monk
         return calibrate(data=[start, *extra], target=target, n_draws=15, plots=False)
 
     first = fn([])
-    cal, log = adaptive(fn, first.internals["data"], budget=6, serial=True, progress=False,
-                        out=out)
+    cal, log = adaptive(fn, first.internals["data"], budget=6, serial=True, progress=False, out=out)
     a = cal.adaptive
     assert a["runs"] == 2 * len(log) == 6 and not a["converged"]
     assert len(pd.read_csv(out)) == 6 and pd.read_csv(out)["key"].is_unique

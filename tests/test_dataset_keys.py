@@ -30,11 +30,14 @@ def test_every_shipped_row_is_a_run_of_its_command(name):
     from dem.sweep_cli import build_sweep
 
     csv = ROOT / "datasets" / "generated" / f"{name}.csv"
-    args = build_parser().parse_args(["sweep", *shlex.split(regenerate.DATASETS[name]),
-                                      "--out", str(csv)])
+    args = build_parser().parse_args(
+        ["sweep", *shlex.split(regenerate.DATASETS[name]), "--out", str(csv)]
+    )
     sweep = build_sweep(args)
     rows = read_dataset(csv)
     orphans = sorted(set(rows["key"]) - set(sweep.keys))
-    assert not orphans, (f"{len(orphans)} of {len(rows)} rows of {csv.name} have keys the "
-                         f"command no longer computes (the input record changed): {orphans[:5]}")
+    assert not orphans, (
+        f"{len(orphans)} of {len(rows)} rows of {csv.name} have keys the "
+        f"command no longer computes (the input record changed): {orphans[:5]}"
+    )
     assert len(sweep.pending()) == len(sweep.runs) - len(rows)

@@ -13,7 +13,8 @@ from dem.models import keywords
 from dem.scenes import QUICK, SCENES, powder_spec
 from dem.scenes.config import settings_of
 
-# the paper's AlSi10Mg (SPEC.md, Table 5): E_real, nu, solid density, c_low, and the Rayleigh
+# the paper's AlSi10Mg (Table 5; docs/physics.md): E_real, nu, solid density, c_low, and the
+# Rayleigh
 # time at E_real that Table 5 prints (3 significant digits)
 E_REAL, NU, RHO, C_LOW, T_R_TABLE5 = 75e9, 0.33, 2670.0, 20e-6, 1.04e-8
 
@@ -49,8 +50,7 @@ def test_timestep_flags_override_the_table(capsys):
     main(["timestep"])
     base = _printed(capsys.readouterr().out, "Rayleigh time T_r")
     main(["timestep", "--youngs-modulus", str(4 * E_REAL), "--r-min", str(C_LOW)])
-    assert _printed(capsys.readouterr().out, "Rayleigh time T_r") == pytest.approx(base,
-                                                                                  rel=1e-4)
+    assert _printed(capsys.readouterr().out, "Rayleigh time T_r") == pytest.approx(base, rel=1e-4)
 
 
 def test_bad_input_is_one_line_error(capsys):
@@ -82,8 +82,11 @@ def test_every_config_field_is_a_flag_with_its_default_and_unit(scene):
         a = actions[f.name]
         assert a.option_strings == ["--" + f.name.replace("_", "-")]
         assert a.default is None  # so that an explicit flag is told from the default
-        shown = f.metadata.get("none") if f.default is None else (
-            f"{f.default:g}" if isinstance(f.default, float) else str(f.default))
+        shown = (
+            f.metadata.get("none")
+            if f.default is None
+            else (f"{f.default:g}" if isinstance(f.default, float) else str(f.default))
+        )
         assert f"(default: {shown}" in a.help, (f.name, a.help)
         if f.metadata.get("unit"):
             assert f"[{f.metadata['unit']}]" in a.help
@@ -122,9 +125,11 @@ def test_explicit_flags_win_over_quick_and_equal_set(scene):
     opts = scene_options(scene, args.quick, given, args.set)
     assert opts[name] == 2 * value
     assert {k: v for k, v in opts.items() if k != name} == {
-        k: v for k, v in QUICK[scene].items() if k != name}
+        k: v for k, v in QUICK[scene].items() if k != name
+    }
     by_set = scene_options(scene, True, settings=[f"{name}={2 * value!r}"])
     scene_cls, config_cls = SCENES[scene]
-    keys = {scene_cls(config_cls(powder=powder_spec("AlSi10Mg"), **o)).key()
-            for o in (opts, by_set)}
+    keys = {
+        scene_cls(config_cls(powder=powder_spec("AlSi10Mg"), **o)).key() for o in (opts, by_set)
+    }
     assert len(keys) == 1

@@ -2,7 +2,7 @@
 
 Tolerances: time steps are 1/1000-1/2000 of the contact duration, so the discretisation
 error of durations and peak overlaps is ~1e-3; the analytic targets are exact for the
-models as specified (SPEC section 2), so 1 % bounds are tight but safe.
+models as specified (docs/physics.md, "Contact model"), so 1 % bounds are tight but safe.
 """
 
 import math
@@ -22,8 +22,9 @@ def _elastic_pair(v0=V0):
     mstar, rstar = mass() / 2, R / 2
     tc = dem.hertz_contact_time(rstar, mstar, e_star(), 2 * v0)
     gap = 1e-9
-    p = dem.Particles.spheres([[-R - gap, 0, 0], [R + gap, 0, 0]], [R, R], 0, ms,
-                              v=[[v0, 0, 0], [-v0, 0, 0]])
+    p = dem.Particles.spheres(
+        [[-R - gap, 0, 0], [R + gap, 0, 0]], [R, R], 0, ms, v=[[v0, 0, 0], [-v0, 0, 0]]
+    )
     sim = dem.Simulation(p, ms, tc / 1000, BOX, gravity=(0, 0, 0))
     return sim, tc, dem.hertz_peak_overlap(rstar, mstar, e_star(), 2 * v0)
 
@@ -31,8 +32,15 @@ def _elastic_pair(v0=V0):
 def test_elastic_pair_duration_peak_overlap_momentum():
     sim, tc, dmax = _elastic_pair()
     assert sim.model.damping == "none" and sim.model.tangential == "none"
-    rec = record(sim, 1400, lambda s: (s.contacts(), 2 * R - np.linalg.norm(
-        s.p.x[1] - s.p.x[0]), *(s.p.m[:, None] * s.p.v).sum(axis=0)))
+    rec = record(
+        sim,
+        1400,
+        lambda s: (
+            s.contacts(),
+            2 * R - np.linalg.norm(s.p.x[1] - s.p.x[0]),
+            *(s.p.m[:, None] * s.p.v).sum(axis=0),
+        ),
+    )
     duration = rec[:, 0].sum() * sim.dt
     assert duration == pytest.approx(tc, rel=0.01)
     assert rec[:, 1].max() == pytest.approx(dmax, rel=0.01)
@@ -48,8 +56,9 @@ def test_elastic_wall_impact_duration_peak_overlap():
     sim = sphere_on_floor(ms, z=R + 1e-9, v=(0, 0, -V0), dt=tc / 1000, gravity=(0, 0, 0))
     rec = record(sim, 1400, lambda s: (s.wall_contacts(), R - s.p.x[0, 2]))
     assert rec[:, 0].sum() * sim.dt == pytest.approx(tc, rel=0.01)
-    assert rec[:, 1].max() == pytest.approx(dem.hertz_peak_overlap(R, mass(), e_star(), V0),
-                                            rel=0.01)
+    assert rec[:, 1].max() == pytest.approx(
+        dem.hertz_peak_overlap(R, mass(), e_star(), V0), rel=0.01
+    )
     assert sim.p.v[0, 2] == pytest.approx(V0, rel=1e-4)
 
 
@@ -57,8 +66,7 @@ def restitution(c_res, dt_per_contact=2000, v0=V0):
     """Measured rebound ratio of a normal sphere-wall impact with input ``c_res``."""
     ms = materials(c_res=c_res)
     tc = dem.hertz_contact_time(R, mass(), e_star(), v0)
-    sim = sphere_on_floor(ms, z=R + 1e-9, v=(0, 0, -v0), dt=tc / dt_per_contact,
-                          gravity=(0, 0, 0))
+    sim = sphere_on_floor(ms, z=R + 1e-9, v=(0, 0, -v0), dt=tc / dt_per_contact, gravity=(0, 0, 0))
     sim.run(3 * dt_per_contact, chunk=3 * dt_per_contact)
     return sim.p.v[0, 2] / v0
 
@@ -112,8 +120,9 @@ def test_rolling_resistance_decelerates_at_five_sevenths_mu_r_g(rolling):
     the arms differ from r by < 1e-3 here."""
     mu_r, g, u0 = 0.02, 9.81, 0.02
     ms = materials(mu_s=0.5, mu_r=mu_r, c_res=0.5)
-    sim = sphere_on_floor(ms, v=(u0, 0, 0), w=(0, u0 / R, 0),
-                          model=dem.ContactModel(cohesion="none", rolling=rolling))
+    sim = sphere_on_floor(
+        ms, v=(u0, 0, 0), w=(0, u0 / R, 0), model=dem.ContactModel(cohesion="none", rolling=rolling)
+    )
     assert sim.model.rolling == rolling
     sim.run(int(2e-3 / sim.dt), chunk=20000)  # let the contact settle
     t0, v0 = sim.time, sim.p.v[0, 0]
@@ -129,7 +138,7 @@ def test_cdt_torque_never_reverses_spin():
     ms = materials(mu_r=mu_r, c_res=0.5)
     sim = sphere_on_floor(ms, w=(0, w0, 0))
     assert sim.model.tangential == "none" and sim.model.rolling == "cdt"
-    t_stop = w0 * 0.4 * mass() * R ** 2 / (mu_r * mass() * 9.81 * R)
+    t_stop = w0 * 0.4 * mass() * R**2 / (mu_r * mass() * 9.81 * R)
     spins = []
     for _ in range(100):
         sim.run(int(2 * t_stop / sim.dt) // 100 + 1)
@@ -142,8 +151,9 @@ def test_cdt_torque_never_reverses_spin():
 def test_other_rolling_models_stop_a_rolling_sphere(rolling):
     ms = materials(mu_s=0.5, mu_r=0.1, c_res=0.5)
     u0 = 0.005
-    sim = sphere_on_floor(ms, v=(u0, 0, 0), w=(0, u0 / R, 0),
-                          model=dem.ContactModel(cohesion="none", rolling=rolling))
+    sim = sphere_on_floor(
+        ms, v=(u0, 0, 0), w=(0, u0 / R, 0), model=dem.ContactModel(cohesion="none", rolling=rolling)
+    )
     assert sim.model.rolling == rolling
     sim.run(int(0.02 / sim.dt), chunk=20000)
     assert abs(sim.p.v[0, 0]) < 0.02 * u0
@@ -155,13 +165,13 @@ def test_jkr_force_law_pull_off_is_three_pi_gamma_r():
     dc = jkr_critical_overlap(rstar, estar, gamma)
     deltas = np.linspace(dc, 5 * abs(dc), 200001)
     a = np.array([jkr_contact_radius(d, rstar, estar, gamma) for d in deltas[::50]])
-    f = 4 * estar * a ** 3 / (3 * rstar) - 4 * np.sqrt(np.pi * gamma * estar * a ** 3)
+    f = 4 * estar * a**3 / (3 * rstar) - 4 * np.sqrt(np.pi * gamma * estar * a**3)
     # each a solves the overlap relation
-    resid = a ** 2 / rstar - 2 * np.sqrt(np.pi * gamma * a / estar) - deltas[::50]
+    resid = a**2 / rstar - 2 * np.sqrt(np.pi * gamma * a / estar) - deltas[::50]
     assert np.abs(resid).max() < 1e-9 * abs(dc)
     assert -f.min() == pytest.approx(3 * np.pi * gamma * rstar, rel=1e-3)
     # the contact radius at breakage is a_c and the force there is -5/9 of the pull-off
-    ac = (np.pi * gamma * rstar ** 2 / (4 * estar)) ** (1 / 3)
+    ac = (np.pi * gamma * rstar**2 / (4 * estar)) ** (1 / 3)
     assert a[0] == pytest.approx(ac, rel=1e-3)
 
 
@@ -218,10 +228,13 @@ def test_jkr_contact_holds_a_sphere_against_gravity_upside_down():
 
 def _zero_load_limit_load(friction_load, gamma, rstar, estar):
     """The load [N] of the sliding and rolling limits of a JKR contact at zero net force."""
-    a0 = (9 * np.pi * gamma * rstar ** 2 / estar) ** (1 / 3)
-    delta0 = a0 ** 2 / rstar - 2 * np.sqrt(np.pi * gamma * a0 / estar)
-    return {"net": 0.0, "thornton": 2 * 3 * np.pi * gamma * rstar,
-            "overlap": 4 / 3 * estar * np.sqrt(rstar) * delta0 ** 1.5}[friction_load]
+    a0 = (9 * np.pi * gamma * rstar**2 / estar) ** (1 / 3)
+    delta0 = a0**2 / rstar - 2 * np.sqrt(np.pi * gamma * a0 / estar)
+    return {
+        "net": 0.0,
+        "thornton": 2 * 3 * np.pi * gamma * rstar,
+        "overlap": 4 / 3 * estar * np.sqrt(rstar) * delta0**1.5,
+    }[friction_load]
 
 
 @pytest.mark.parametrize("friction_load", ["net", "thornton", "overlap"])
@@ -248,14 +261,21 @@ def test_adhesion_alone_loads_rolling_friction_as_each_model_states(friction_loa
 def test_per_pair_coefficients_differ():
     """Two materials whose wall pairs have different restitution: each uses its own."""
     a, b = dem.Material("a", 1e8, 0.3, 2500.0), dem.Material("b", 1e8, 0.3, 2500.0)
-    ms = dem.MaterialSet([a, b], {("a", "a"): dem.Interaction(c_res=0.3),
-                                  ("a", "b"): dem.Interaction(c_res=0.8),
-                                  ("b", "b"): dem.Interaction(c_res=0.5)})
+    ms = dem.MaterialSet(
+        [a, b],
+        {
+            ("a", "a"): dem.Interaction(c_res=0.3),
+            ("a", "b"): dem.Interaction(c_res=0.8),
+            ("b", "b"): dem.Interaction(c_res=0.5),
+        },
+    )
     tc = dem.hertz_contact_time(R, mass(), e_star(), V0)
-    p = dem.Particles.spheres([[0, 0, R + 1e-9], [5 * R, 0, R + 1e-9]], [R, R], [0, 1], ms,
-                              v=[[0, 0, -V0], [0, 0, -V0]])
-    sim = dem.Simulation(p, ms, tc / 2000, BOX, [dem.Plane((0, 0, 0), (0, 0, 1), "a")],
-                         gravity=(0, 0, 0))
+    p = dem.Particles.spheres(
+        [[0, 0, R + 1e-9], [5 * R, 0, R + 1e-9]], [R, R], [0, 1], ms, v=[[0, 0, -V0], [0, 0, -V0]]
+    )
+    sim = dem.Simulation(
+        p, ms, tc / 2000, BOX, [dem.Plane((0, 0, 0), (0, 0, 1), "a")], gravity=(0, 0, 0)
+    )
     sim.run(5000, chunk=5000)
     assert sim.p.v[:, 2] / V0 == pytest.approx([0.3, 0.8], abs=1e-3)
 
@@ -273,8 +293,9 @@ def test_restitution_curve_at_scene_time_steps_is_bounded():
     errs = []
     for c in (0.1, 0.54, 0.9):
         ms = materials(c_res=c)
-        sim = sphere_on_floor(ms, z=R + 1e-9, v=(0, 0, -V0), gravity=(0, 0, 0),
-                              dt=dem.time_step(0.4, R, material()))
+        sim = sphere_on_floor(
+            ms, z=R + 1e-9, v=(0, 0, -V0), gravity=(0, 0, 0), dt=dem.time_step(0.4, R, material())
+        )
         sim.run(int(3 * dem.hertz_contact_time(R, mass(), e_star(), V0) / sim.dt) + 10)
         errs.append(sim.p.v[0, 2] / V0 - c)
     assert max(abs(e) for e in errs) < 0.02

@@ -16,8 +16,15 @@ from pidim import (
     residual_dimension,
 )
 
-PAPER = {"E": "Pa", "w": "J/m^2", "rho": "kg/m^3", "A": "m^2", "rho_s": "kg/m^3",
-         "tan_alpha_s": "", "g": "m/s^2"}
+PAPER = {
+    "E": "Pa",
+    "w": "J/m^2",
+    "rho": "kg/m^3",
+    "A": "m^2",
+    "rho_s": "kg/m^3",
+    "tan_alpha_s": "",
+    "g": "m/s^2",
+}
 
 
 def test_residual_of_string_dict_and_sympy_expression():
@@ -28,8 +35,10 @@ def test_residual_of_string_dict_and_sympy_expression():
     E, w, rho, A = sympy.symbols("E w rho A")  # plain symbols, no assumptions
     expr = E ** R(5, 4) * (w * rho) ** R(-1, 2) * (A * rho) ** R(-1, 4)
     assert str(residual_dimension(expr, PAPER)) == "[length]^1/2 [time]^-3/2"
-    assert str(residual_dimension("E^(5/4)*(w*rho)^(-1/2)*(A*rho)^(-1/4)", PAPER)) == \
-        "[length]^1/2 [time]^-3/2"
+    assert (
+        str(residual_dimension("E^(5/4)*(w*rho)^(-1/2)*(A*rho)^(-1/4)", PAPER))
+        == "[length]^1/2 [time]^-3/2"
+    )
 
 
 def test_check_dimensionless_message_and_type():
@@ -42,10 +51,16 @@ def test_check_dimensionless_message_and_type():
     assert check_dimensionless("2*pi*sqrt(A)*E/w", PAPER) is None  # numbers are fine
 
 
-@pytest.mark.parametrize("expr, culprit", [
-    ("E*x", "x"), ("E + w", "product of powers"), ("exp(E)", "exp"), ("E**w", "exponent"),
-    ("E**(", "malformed"),
-])
+@pytest.mark.parametrize(
+    "expr, culprit",
+    [
+        ("E*x", "x"),
+        ("E + w", "product of powers"),
+        ("exp(E)", "exp"),
+        ("E**w", "exponent"),
+        ("E**(", "malformed"),
+    ],
+)
 def test_bad_expressions(expr, culprit):
     with pytest.raises(ExpressionError, match=culprit):
         residual_dimension(expr, PAPER)
@@ -72,8 +87,12 @@ def test_check_complete():
 
 def test_change_basis_round_trip():
     a = pi_groups(PAPER)
-    b = {"Pi_rho": "rho_s/rho", "Pi_E": "E*A**(1/2)/w", "Pi_alpha": "tan_alpha_s",
-         "Pi_g": "w/(rho*g*A)"}
+    b = {
+        "Pi_rho": "rho_s/rho",
+        "Pi_E": "E*A**(1/2)/w",
+        "Pi_alpha": "tan_alpha_s",
+        "Pi_g": "w/(rho*g*A)",
+    }
     b_in_a = change_basis(b, a, PAPER)
     a_in_b = change_basis(a, b, PAPER)
     names = {g.name: g for g in a}

@@ -46,19 +46,22 @@ def test_check_dimensionless_exit_0(capsys):
     assert code == 0 and "dimensionless" in out
 
 
-@pytest.mark.parametrize("argv, culprit", [
-    (["groups", "E=furlongs_per_blorp", "w=J/m^2"], "furlongs_per_blorp"),
-    (["groups", "E", "w=J/m^2"], "'E'"),
-    (["groups", "=Pa"], "'=Pa'"),
-    (["groups", *PAPER_ARGS, "--repeating", "E,rho,rho_s"], "rho_s"),
-    (["groups", *PAPER_ARGS, "--repeating", "E,rho"], "does not span"),
-    (["groups", *PAPER_ARGS, "--repeating", "E,rho,zz"], "zz"),
-    (["check", "E*zeta", *PAPER_ARGS], "zeta"),
-    (["check", "E*(", *PAPER_ARGS], "malformed"),
-    (["groups"], "no variables"),
-    ([], "command"),
-    (["frobnicate"], "frobnicate"),
-])
+@pytest.mark.parametrize(
+    "argv, culprit",
+    [
+        (["groups", "E=furlongs_per_blorp", "w=J/m^2"], "furlongs_per_blorp"),
+        (["groups", "E", "w=J/m^2"], "'E'"),
+        (["groups", "=Pa"], "'=Pa'"),
+        (["groups", *PAPER_ARGS, "--repeating", "E,rho,rho_s"], "rho_s"),
+        (["groups", *PAPER_ARGS, "--repeating", "E,rho"], "does not span"),
+        (["groups", *PAPER_ARGS, "--repeating", "E,rho,zz"], "zz"),
+        (["check", "E*zeta", *PAPER_ARGS], "zeta"),
+        (["check", "E*(", *PAPER_ARGS], "malformed"),
+        (["groups"], "no variables"),
+        ([], "command"),
+        (["frobnicate"], "frobnicate"),
+    ],
+)
 def test_bad_input_exit_2_one_line(capsys, argv, culprit):
     code, out, err = run(capsys, argv)
     assert code == 2

@@ -31,6 +31,7 @@ def by_leading(groups):
 
 # --- variables and dimensions -------------------------------------------------
 
+
 def test_variable_units_and_dimension():
     v = Variable("E", "Pa", "Young's modulus")
     assert v.dimension == Dimension({"[mass]": 1, "[length]": -1, "[time]": -2})
@@ -88,12 +89,14 @@ def test_dimension_algebra_and_format():
 
 # --- dimensional matrix -----------------------------------------------------------
 
+
 def test_dimensional_matrix_exact_rows_columns_rank():
     dm = dimensional_matrix({"rho": "kg/m^3", "V": "m/s", "A": "m^0.5", "T": "K"})
     assert dm.dimensions == ("[mass]", "[length]", "[time]", "[temperature]")
     assert dm.names == ("rho", "V", "A", "T")
-    assert dm.matrix == sympy.Matrix([[1, 0, 0, 0], [-3, 1, R(1, 2), 0], [0, -1, 0, 0],
-                                      [0, 0, 0, 1]])
+    assert dm.matrix == sympy.Matrix(
+        [[1, 0, 0, 0], [-3, 1, R(1, 2), 0], [0, -1, 0, 0], [0, 0, 0, 1]]
+    )
     assert all(isinstance(x, sympy.Rational) for x in dm.matrix)
     assert dm.rank == 4 and dm.n_groups == 0
 
@@ -106,6 +109,7 @@ def test_matrix_with_only_dimensionless():
 
 
 # --- textbook problems --------------------------------------------------------------
+
 
 def test_pendulum_mass_in_no_group():
     v = {"T": "s", "L": "m", "g": "m/s^2", "m": "kg"}
@@ -141,8 +145,15 @@ def test_pipe_flow_with_roughness():
 
 
 def test_forced_convection_re_pr_nu():
-    v = {"h": "W/(m^2*K)", "k": "W/(m*K)", "cp": "J/(kg*K)", "mu": "Pa*s",
-         "rho": "kg/m^3", "V": "m/s", "L": "m"}
+    v = {
+        "h": "W/(m^2*K)",
+        "k": "W/(m*K)",
+        "cp": "J/(kg*K)",
+        "mu": "Pa*s",
+        "rho": "kg/m^3",
+        "V": "m/s",
+        "L": "m",
+    }
     dm = dimensional_matrix(v)
     assert "[temperature]" in dm.dimensions and dm.rank == 4
     groups = by_leading(pi_groups(v, repeating=["k", "mu", "L", "V"]))
@@ -154,8 +165,9 @@ def test_forced_convection_re_pr_nu():
 def test_electrical_resistor_and_capacitor():
     (g,) = pi_groups({"V": "volt", "I": "ampere", "R": "ohm"})
     assert exps(g) == {"V": 1, "I": -1, "R": -1}
-    groups = by_leading(pi_groups({"t": "s", "R": "ohm", "C": "farad", "U": "V", "U0": "V"},
-                                  repeating="R,C,U0"))
+    groups = by_leading(
+        pi_groups({"t": "s", "R": "ohm", "C": "farad", "U": "V", "U0": "V"}, repeating="R,C,U0")
+    )
     assert exps(groups["t"]) == {"t": 1, "C": -1, "R": -1}
     assert exps(groups["U"]) == {"U": 1, "U0": -1}
 
@@ -195,13 +207,16 @@ def test_isolate_keeps_variable_in_exactly_one_group():
         pi_groups({"a": "m", "b": "s"}, isolate="a")
 
 
-@pytest.mark.parametrize("rep, culprit", [
-    ("E,rho,rho_s", "rho_s"),
-    ("E,w,A", "A"),
-    ("E,rho", "rank 2"),
-    ("E,rho,nope", "nope"),
-    ("E,E,rho", "E"),
-])
+@pytest.mark.parametrize(
+    "rep, culprit",
+    [
+        ("E,rho,rho_s", "rho_s"),
+        ("E,w,A", "A"),
+        ("E,rho", "rank 2"),
+        ("E,rho,nope", "nope"),
+        ("E,E,rho", "E"),
+    ],
+)
 def test_bad_repeating_sets_name_culprit(rep, culprit):
     with pytest.raises(RepeatingSetError, match=culprit):
         pi_groups(PAPER6, repeating=rep)
@@ -221,20 +236,31 @@ def test_given_repeating_order_irrelevant():
 
 # --- order independence --------------------------------------------------------------------
 
+
 @pytest.mark.parametrize("seed", range(5))
 def test_shuffled_variables_same_groups(seed):
-    items = [("h", "W/(m^2*K)"), ("k", "W/(m*K)"), ("cp", "J/(kg*K)"), ("mu", "Pa*s"),
-             ("rho", "kg/m^3"), ("V", "m/s"), ("L", "m"), ("theta", "")]
+    items = [
+        ("h", "W/(m^2*K)"),
+        ("k", "W/(m*K)"),
+        ("cp", "J/(kg*K)"),
+        ("mu", "Pa*s"),
+        ("rho", "kg/m^3"),
+        ("V", "m/s"),
+        ("L", "m"),
+        ("theta", ""),
+    ]
     reference = pi_groups(dict(items))
     rng = random.Random(seed)
     rng.shuffle(items)
     shuffled = pi_groups([Variable(n, u) for n, u in items])
-    assert [(g.name, list(g.exponents.items())) for g in shuffled] == \
-        [(g.name, list(g.exponents.items())) for g in reference]
+    assert [(g.name, list(g.exponents.items())) for g in shuffled] == [
+        (g.name, list(g.exponents.items())) for g in reference
+    ]
     assert repeating_sets(dict(items)) == repeating_sets(dict(sorted(items)))
 
 
 # --- PiGroup forms -----------------------------------------------------------------------
+
 
 def test_pigroup_forms():
     v = {"T": "s", "L": "m", "g": "m/s^2"}
@@ -245,7 +271,7 @@ def test_pigroup_forms():
     assert "√" in g.pretty()
     assert str(g) == "Pi_1 = T*sqrt(g)/sqrt(L)"
     assert g.exponent_string() == "T^1 g^1/2 L^-1/2"
-    assert (g ** 2) == g.integer()
+    assert (g**2) == g.integer()
     assert (g * g / g) == g
 
 

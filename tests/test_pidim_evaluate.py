@@ -25,15 +25,23 @@ def test_scalar_si_floats():
 def test_quantities_in_other_units_equal_si():
     g = groups()["F"]
     si = g.evaluate({"F": 3.0, "rho": 1.2, "V": 10.0, "D": 0.1})
-    other = g.evaluate({"F": Q(3000.0, "mN"), "rho": Q(1.2e-3, "g/cm^3"),
-                        "V": Q(36.0, "km/h"), "D": Q(100.0, "mm")})
+    other = g.evaluate(
+        {
+            "F": Q(3000.0, "mN"),
+            "rho": Q(1.2e-3, "g/cm^3"),
+            "V": Q(36.0, "km/h"),
+            "D": Q(100.0, "mm"),
+        }
+    )
     assert other == pytest.approx(si, rel=1e-12)
 
 
 def test_dataframe_of_floats_and_of_quantity_objects():
     g = groups()["mu"]
-    df = pd.DataFrame({"mu": [1e-3, 2e-3], "rho": [1000.0, 800.0], "V": [1.0, 2.0],
-                       "D": [0.1, 0.2]}, index=["a", "b"])
+    df = pd.DataFrame(
+        {"mu": [1e-3, 2e-3], "rho": [1000.0, 800.0], "V": [1.0, 2.0], "D": [0.1, 0.2]},
+        index=["a", "b"],
+    )
     out = g.evaluate(df)
     assert isinstance(out, pd.Series) and out.name == "Pi_2" and list(out.index) == ["a", "b"]
     np.testing.assert_allclose(out.to_numpy(), df.mu / (df.rho * df.V * df.D), rtol=1e-14)
@@ -44,8 +52,12 @@ def test_dataframe_of_floats_and_of_quantity_objects():
 
 def test_array_quantity_vectorised():
     g = groups()["mu"]
-    data = {"mu": Q(np.array([1.0, 2.0, 4.0]), "mPa*s"), "rho": 1000.0, "V": 1.0,
-            "D": Q(np.array([10.0, 20.0, 40.0]), "mm")}
+    data = {
+        "mu": Q(np.array([1.0, 2.0, 4.0]), "mPa*s"),
+        "rho": 1000.0,
+        "V": 1.0,
+        "D": Q(np.array([10.0, 20.0, 40.0]), "mm"),
+    }
     np.testing.assert_allclose(g.evaluate(data), [1e-4, 1e-4, 1e-4], rtol=1e-12)
 
 

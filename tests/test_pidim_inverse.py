@@ -42,7 +42,7 @@ def rho_s(w, c1=C1, c2=C2, tan=None):
     """Bulk density making (w, tan_alpha, rho_s) satisfy Pi_rho_sK = c1 Pi_alpha_sK^c2."""
     tan = tan_alpha(w) if tan is None else tan
     x = paper.pi_alpha_s_k(w=w, tan_alpha_s=tan, **FIXED, **FRICTION)
-    pi_rho_s = (c1 * x ** c2) ** (1 / K)
+    pi_rho_s = (c1 * x**c2) ** (1 / K)
     return pi_rho_s / paper.pi_rho_s(w=w, rho_s=1.0, **FIXED)
 
 
@@ -61,12 +61,13 @@ def paper_law():
 
 def test_invert_power_law_is_exact_and_refuses_extrapolation():
     x = np.logspace(0, 2, 9)
-    model = PowerLaw().fit(x[:, None], 2.0 * x ** -0.5)
-    np.testing.assert_allclose(invert_power_law(model, 2.0 * x ** -0.5), x, rtol=1e-12)
+    model = PowerLaw().fit(x[:, None], 2.0 * x**-0.5)
+    np.testing.assert_allclose(invert_power_law(model, 2.0 * x**-0.5), x, rtol=1e-12)
     with pytest.raises(PidimError, match=r"outside the training range \[1, 100\]"):
-        invert_power_law(model, 2.0 * 1000.0 ** -0.5)
-    assert invert_power_law(model, 2.0 * 1000.0 ** -0.5, check_coverage=False) == \
-        pytest.approx(1000.0, rel=1e-10)
+        invert_power_law(model, 2.0 * 1000.0**-0.5)
+    assert invert_power_law(model, 2.0 * 1000.0**-0.5, check_coverage=False) == pytest.approx(
+        1000.0, rel=1e-10
+    )
 
 
 def test_closed_form_recovers_w_inside_both_groups_raised_to_k(paper_law):
@@ -96,7 +97,7 @@ def test_closed_form_agrees_with_the_numerical_solver(paper_law):
 def test_closed_form_refuses_exponents_that_cancel():
     # p = -K/2 and q = K: with C2 = -2 every w gives the same misfit
     x = np.logspace(10, 20, 8)
-    model = PowerLaw().fit(x[:, None], 1e-3 * x ** -2.0)
+    model = PowerLaw().fit(x[:, None], 1e-3 * x**-2.0)
     data = {**FIXED, "tan_alpha_s": 0.8, "rho_s": 1500.0}
     with pytest.raises(PidimError, match="'w' cannot be solved for: its exponents cancel"):
         solve_power_law(model, [(PI_ALPHA_S, K)], (PI_RHO_S, K), "w", data)
@@ -126,12 +127,16 @@ def test_monte_carlo_intervals_cover_the_truth(paper_law):
     for trial in range(trials):
         y = train["Pi_rho_sK"] * np.exp(rng.normal(0, 0.03, len(train)))
         law = PowerLaw().fit(train[["Pi_alpha_sK"]], y)
-        data = {**FIXED,
-                "tan_alpha_s": Measurement(tan_alpha(w_true) + rng.normal(0, sd_tan),
-                                           1.959964 * sd_tan),
-                "rho_s": Measurement(rho_s(w_true) + rng.normal(0, sd_rho), 1.959964 * sd_rho)}
-        result = solve_power_law(law, [(PI_ALPHA_S, K)], (PI_RHO_S, K), "w", data,
-                                 n_draws=400, random_state=trial)
+        data = {
+            **FIXED,
+            "tan_alpha_s": Measurement(
+                tan_alpha(w_true) + rng.normal(0, sd_tan), 1.959964 * sd_tan
+            ),
+            "rho_s": Measurement(rho_s(w_true) + rng.normal(0, sd_rho), 1.959964 * sd_rho),
+        }
+        result = solve_power_law(
+            law, [(PI_ALPHA_S, K)], (PI_RHO_S, K), "w", data, n_draws=400, random_state=trial
+        )
         assert result.n_unreachable_draws < 20
         lo, hi = result.interval[0]
         hits += lo <= w_true <= hi
@@ -147,12 +152,13 @@ def test_measurement_sd_is_half_width_over_1_96():
 
 # --- two unknowns with Gaussian processes ---------------------------------------------------
 
+
 def f_alpha(p1, p2):
-    return 0.8 * p1 ** 0.6 * p2 ** 0.2 * (1 + 0.1 * np.log(p1))
+    return 0.8 * p1**0.6 * p2**0.2 * (1 + 0.1 * np.log(p1))
 
 
 def f_rho(p1, p2):
-    return 1500.0 * p1 ** -0.3 * p2 ** 0.9
+    return 1500.0 * p1**-0.3 * p2**0.9
 
 
 @pytest.fixture(scope="module")
@@ -162,15 +168,24 @@ def gp_pair():
     rng = np.random.default_rng(0)
     with warnings.catch_warnings():  # near-noiseless data: the noise level hits its bound
         warnings.simplefilter("ignore", ConvergenceWarning)
-        return [GPSurrogate(n_restarts_optimizer=1, random_state=0)
-                .fit(P, f(*P.T) * np.exp(rng.normal(0, 0.003, len(P))))
-                for f in (f_alpha, f_rho)]
+        return [
+            GPSurrogate(n_restarts_optimizer=1, random_state=0).fit(
+                P, f(*P.T) * np.exp(rng.normal(0, 0.003, len(P)))
+            )
+            for f in (f_alpha, f_rho)
+        ]
 
 
 def _two_parameter_problem(models, targets, pm=0.03, bounds=((0.5, 2.0), (0.5, 2.0))):
     measured = {name: Measurement(value, pm * value) for name, value in targets.items()}
-    return InverseProblem(models, lambda p, m: ([p, p], [m["alpha"], m["rho"]]), measured,
-                          bounds=bounds, names=["p1", "p2"], target_names=["alpha", "rho"])
+    return InverseProblem(
+        models,
+        lambda p, m: ([p, p], [m["alpha"], m["rho"]]),
+        measured,
+        bounds=bounds,
+        names=["p1", "p2"],
+        target_names=["alpha", "rho"],
+    )
 
 
 def test_gp_inverse_recovers_two_parameters_within_its_interval(gp_pair):
@@ -198,14 +213,16 @@ def test_a_target_outside_the_training_data_is_unreachable(gp_pair):
     assert np.all((result.estimate >= 0.5 - 1e-9) & (result.estimate <= 2 + 1e-9))
     assert result.predicted[0] == pytest.approx(top, rel=0.05)  # nearest reachable alpha
     # wide bounds do not help: the models are never evaluated outside their data
-    wide = _two_parameter_problem(gp_pair, {"alpha": 3 * top, "rho": f_rho(1.0, 1.0)},
-                                  bounds=((0.1, 50.0), (0.1, 50.0)))
+    wide = _two_parameter_problem(
+        gp_pair, {"alpha": 3 * top, "rho": f_rho(1.0, 1.0)}, bounds=((0.1, 50.0), (0.1, 50.0))
+    )
     far = solve_inverse(wide)
     assert far.status == "unreachable"
     assert np.all(far.estimate <= 2.0 * (1 + 1e-5)) and np.all(far.estimate >= 0.5 * (1 - 1e-5))
 
 
 # --- identifiability ----------------------------------------------------------------------
+
 
 def _exact_law(a, b, c=1.0):
     axis = np.geomspace(0.5, 2.0, 5)
@@ -223,8 +240,9 @@ def test_only_a_curve_is_identified_when_only_the_product_matters():
     assert np.prod(result.estimate) == pytest.approx(np.prod(truth), rel=1e-6)
     ident = identifiability(problem, result, n_profile=11)
     assert ident.condition_number > 1e6
-    assert ident.verdict.startswith("only a curve of (p1, p2) pairs is identified: "
-                                    "p1^1.00 * p2^1.00 = const")
+    assert ident.verdict.startswith(
+        "only a curve of (p1, p2) pairs is identified: p1^1.00 * p2^1.00 = const"
+    )
     grid, chi2 = ident.profiles["p1"]
     assert np.all(chi2[grid >= 0.6] < 1e-6)  # flat wherever some p2 in bounds compensates
     region = confidence_region(problem, result, n_grid=21)
@@ -272,8 +290,10 @@ def test_numerical_monte_carlo_intervals_cover_the_truth():
     rng = np.random.default_rng(3)
     hits, trials = np.zeros(2), 200
     for trial in range(trials):
-        targets = {"alpha": 0.8 * truth[0] * truth[1] * (1 + rng.normal(0, 0.01)),
-                   "rho": 1500.0 * truth[0] / truth[1] * (1 + rng.normal(0, 0.01))}
+        targets = {
+            "alpha": 0.8 * truth[0] * truth[1] * (1 + rng.normal(0, 0.01)),
+            "rho": 1500.0 * truth[0] / truth[1] * (1 + rng.normal(0, 0.01)),
+        }
         problem = _two_parameter_problem(models, targets, pm=0.0196)
         result = solve_inverse(problem, n_draws=100, random_state=trial)
         hits += (result.interval[:, 0] <= truth) & (truth <= result.interval[:, 1])

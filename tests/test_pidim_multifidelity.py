@@ -18,8 +18,12 @@ def expensive(x):
 
 def data(n_low=40, n_high=6, seed=0, noise=0.01):
     rng = np.random.default_rng(seed)
-    X = np.column_stack([rng.uniform(0.02, 0.3, n_low + n_high),
-                         np.exp(rng.uniform(np.log(1e-4), np.log(3e-3), n_low + n_high))])
+    X = np.column_stack(
+        [
+            rng.uniform(0.02, 0.3, n_low + n_high),
+            np.exp(rng.uniform(np.log(1e-4), np.log(3e-3), n_low + n_high)),
+        ]
+    )
     level = np.r_[np.zeros(n_low), np.ones(n_high)]
     y = np.where(level == 0, cheap(X), expensive(X)) * np.exp(rng.normal(0, noise, len(level)))
     return np.column_stack([X, level]), y
@@ -28,8 +32,8 @@ def data(n_low=40, n_high=6, seed=0, noise=0.01):
 def test_the_correction_beats_the_cheap_level_on_held_out_expensive_samples():
     X, y = data(n_high=8)
     two, cheap_only = holdout_error(TwoFidelity(random_state=0), X, y)
-    rms = lambda e: float(np.sqrt(np.mean(e ** 2)))  # noqa: E731
-    assert rms(cheap_only) > 0.3          # the cheap level alone is far off
+    rms = lambda e: float(np.sqrt(np.mean(e**2)))  # noqa: E731
+    assert rms(cheap_only) > 0.3  # the cheap level alone is far off
     assert rms(two) < 0.35 * rms(cheap_only)
 
 
@@ -43,11 +47,14 @@ def test_prediction_std_covers_the_truth():
     assert m.input_range_.shape == (2, 2) and m.n_high_ == 8
 
 
-@pytest.mark.parametrize("bad, message", [
-    ("level", "last column of X is the fidelity level"),
-    ("few", "needs >= 3 cheap and >= 2 expensive"),
-    ("negative", "every output must be > 0"),
-])
+@pytest.mark.parametrize(
+    "bad, message",
+    [
+        ("level", "last column of X is the fidelity level"),
+        ("few", "needs >= 3 cheap and >= 2 expensive"),
+        ("negative", "every output must be > 0"),
+    ],
+)
 def test_bad_inputs_are_named(bad, message):
     X, y = data()
     if bad == "level":

@@ -30,9 +30,9 @@ def test_printed_expression_matches_group():
 
 
 def test_evaluation_in_si_as_printed():
-    expected = E ** -2.5 * (W * RHO) * (A * RHO) ** -0.5 * RHO_S
+    expected = E**-2.5 * (W * RHO) * (A * RHO) ** -0.5 * RHO_S
     assert paper.pi_rho_s(E, W, RHO, A, RHO_S) == pytest.approx(expected, rel=1e-14)
-    expected_a = E ** 1.25 * (W * RHO) ** -0.5 * (A * RHO) ** -0.25 * TAN
+    expected_a = E**1.25 * (W * RHO) ** -0.5 * (A * RHO) ** -0.25 * TAN
     assert paper.pi_alpha_s(E, W, RHO, A, TAN) == pytest.approx(expected_a, rel=1e-14)
     g_rho, g_alpha = paper.paper_groups()
     data = {"E": E, "w": W, "rho": RHO, "A": A, "rho_s": RHO_S, "tan_alpha_s": TAN}
@@ -42,8 +42,9 @@ def test_evaluation_in_si_as_printed():
 
 def test_quantities_converted_to_si_and_value_depends_on_units():
     si = paper.pi_rho_s(E, W, RHO, A, RHO_S)
-    q = paper.pi_rho_s(Q(5, "MPa"), Q(20, "mJ/m^2"), Q(2.5, "g/cm^3"), Q(0.03, "mm^2"),
-                       Q(1400, "kg/m^3"))
+    q = paper.pi_rho_s(
+        Q(5, "MPa"), Q(20, "mJ/m^2"), Q(2.5, "g/cm^3"), Q(0.03, "mm^2"), Q(1400, "kg/m^3")
+    )
     assert q == pytest.approx(si, rel=1e-12)
     # dimensional: the number depends on the unit system (s^3/m^3 -> s^3/mm^3)
     assert Q(si, "s^3/m^3").to("s^3/mm^3").magnitude == pytest.approx(si * 1e-9)
@@ -58,7 +59,7 @@ def test_k_and_k_groups_and_fit():
     assert pak == pytest.approx(paper.pi_alpha_s(E, W, RHO, A, TAN) ** 2, rel=1e-12)
     assert paper.C1 == 5.0561 and paper.C2 == -1.291
     x = np.array([1.0, 2.0, 10.0])
-    np.testing.assert_allclose(paper.fit_pi_rho_s_k(x), 5.0561 * x ** -1.291, rtol=1e-14)
+    np.testing.assert_allclose(paper.fit_pi_rho_s_k(x), 5.0561 * x**-1.291, rtol=1e-14)
 
 
 def test_vectorised():
@@ -72,8 +73,11 @@ def test_consistent_set_is_complete_and_dimensionless():
     groups = paper.consistent_groups(include_g=True)
     assert [g.name for g in groups] == ["Pi_rho", "Pi_E", "Pi_alpha", "Pi_g"]
     assert all(g.is_dimensionless for g in groups)
-    core = [v for v in paper.paper_variables(include_g=True)
-            if v.name in ("E", "w", "rho", "A", "rho_s", "tan_alpha_s", "g")]
+    core = [
+        v
+        for v in paper.paper_variables(include_g=True)
+        if v.name in ("E", "w", "rho", "A", "rho_s", "tan_alpha_s", "g")
+    ]
     pidim.check_complete(groups, core)
     no_g = [v for v in core if v.name != "g"]
     pidim.check_complete(paper.consistent_groups(include_g=False), no_g)
@@ -84,6 +88,13 @@ def test_consistent_set_is_complete_and_dimensionless():
 
 def test_report_mentions_everything():
     text = paper.paper_report()
-    for needle in ["[length]^-3 [time]^3", "[length]^1/2 [time]^-3/2", "5.0561",
-                   "-1.291", "NOT dimensionless", "n - rank = 7 - 3 = 4", "w/(A*g*rho)"]:
+    for needle in [
+        "[length]^-3 [time]^3",
+        "[length]^1/2 [time]^-3/2",
+        "5.0561",
+        "-1.291",
+        "NOT dimensionless",
+        "n - rank = 7 - 3 = 4",
+        "w/(A*g*rho)",
+    ]:
         assert needle in text

@@ -22,7 +22,8 @@ def unit_string(vector, base=SI):
 
 exponent_vectors = st.lists(
     st.lists(st.integers(-3, 3), min_size=7, max_size=7),
-    min_size=1, max_size=9,
+    min_size=1,
+    max_size=9,
 )
 
 
@@ -89,8 +90,9 @@ def test_order_independence(vectors, rnd):
 def test_values_unchanged_in_other_units(vectors, data):
     variables = make_variables(vectors)
     n = len(variables)
-    values = data.draw(st.lists(st.lists(st.floats(0.1, 10.0), min_size=3, max_size=3),
-                                min_size=n, max_size=n))
+    values = data.draw(
+        st.lists(st.lists(st.floats(0.1, 10.0), min_size=3, max_size=3), min_size=n, max_size=n)
+    )
     si = {v.name: np.array(x) for v, x in zip(variables, values)}
     other = {
         v.name: pidim.ureg.Quantity(np.array(x), unit_string(vec)).to(unit_string(vec, OTHER))
@@ -108,18 +110,26 @@ def test_absolute_temperature_celsius_vs_kelvin(temps, alpha):
     # thermal expansion coefficient times absolute temperature
     variables = [Variable("alpha", "1/K"), Variable("T", "K")]
     (g,) = pi_groups(variables, repeating=["T"])
-    kelvin = {"alpha": pidim.ureg.Quantity(alpha, "1/K"),
-              "T": pidim.ureg.Quantity(np.array(temps), "K")}
-    celsius = {"alpha": pidim.ureg.Quantity(alpha, "1/delta_degC"),
-               "T": pidim.ureg.Quantity(np.array(temps) - 273.15, "degC")}
+    kelvin = {
+        "alpha": pidim.ureg.Quantity(alpha, "1/K"),
+        "T": pidim.ureg.Quantity(np.array(temps), "K"),
+    }
+    celsius = {
+        "alpha": pidim.ureg.Quantity(alpha, "1/delta_degC"),
+        "T": pidim.ureg.Quantity(np.array(temps) - 273.15, "degC"),
+    }
     np.testing.assert_allclose(g.evaluate(celsius), g.evaluate(kelvin), rtol=1e-9)
     np.testing.assert_allclose(g.evaluate(kelvin), alpha * np.array(temps), rtol=1e-12)
 
 
 def test_pathological_half_integer_case_is_exact():
     # a case where clearing by the largest denominator would not give integers
-    variables = [Variable("a", "m**2"), Variable("b", "m**3"), Variable("c", "m*s"),
-                 Variable("d", "s**2")]
+    variables = [
+        Variable("a", "m**2"),
+        Variable("b", "m**3"),
+        Variable("c", "m*s"),
+        Variable("d", "s**2"),
+    ]
     for rep in repeating_sets(variables):
         for g in pi_groups(variables, rep):
             assert g.is_dimensionless

@@ -13,18 +13,35 @@ Q = pidim.ureg.Quantity
 
 # --- the scikit-learn contract -------------------------------------------------------
 
-_ZERO = ("scikit-learn's positive-only test data are X - X.min(), which holds an exact 0; "
-         "ln 0 is undefined, so a model fitted on ln X must reject it")
+_ZERO = (
+    "scikit-learn's positive-only test data are X - X.min(), which holds an exact 0; "
+    "ln 0 is undefined, so a model fitted on ln X must reject it"
+)
 _ZERO_CHECKS = [
-    "check_dict_unchanged", "check_dont_overwrite_parameters", "check_dtype_object",
-    "check_estimators_dtypes", "check_estimators_fit_returns_self", "check_estimators_nan_inf",
-    "check_estimators_overwrite_params", "check_estimators_pickle",
-    "check_f_contiguous_array_estimator", "check_fit2d_1feature", "check_fit2d_predict1d",
-    "check_fit_check_is_fitted", "check_fit_idempotent", "check_fit_score_takes_y",
-    "check_methods_sample_order_invariance", "check_methods_subset_invariance",
-    "check_n_features_in", "check_n_features_in_after_fitting", "check_pipeline_consistency",
-    "check_readonly_memmap_input", "check_regressor_data_not_an_array", "check_regressors_int",
-    "check_regressors_train", "check_supervised_y_2d",
+    "check_dict_unchanged",
+    "check_dont_overwrite_parameters",
+    "check_dtype_object",
+    "check_estimators_dtypes",
+    "check_estimators_fit_returns_self",
+    "check_estimators_nan_inf",
+    "check_estimators_overwrite_params",
+    "check_estimators_pickle",
+    "check_f_contiguous_array_estimator",
+    "check_fit2d_1feature",
+    "check_fit2d_predict1d",
+    "check_fit_check_is_fitted",
+    "check_fit_idempotent",
+    "check_fit_score_takes_y",
+    "check_methods_sample_order_invariance",
+    "check_methods_subset_invariance",
+    "check_n_features_in",
+    "check_n_features_in_after_fitting",
+    "check_pipeline_consistency",
+    "check_readonly_memmap_input",
+    "check_regressor_data_not_an_array",
+    "check_regressors_int",
+    "check_regressors_train",
+    "check_supervised_y_2d",
 ]
 
 
@@ -43,16 +60,19 @@ def _expected_failures(estimator):
 # about a minute with the hyperparameter search on a busy 2-core machine.
 @parametrize_with_checks(
     [PowerLaw(), GPSurrogate(optimizer=None), GPSurrogate(log_inputs=False, optimizer=None)],
-    expected_failed_checks=_expected_failures, xfail_strict=True)
+    expected_failed_checks=_expected_failures,
+    xfail_strict=True,
+)
 def test_sklearn_estimator_checks(estimator, check):
     check(estimator)
 
 
 # --- PowerLaw ---------------------------------------------------------------------
 
+
 def test_power_law_recovers_noiseless_constants():
     x = np.logspace(-2, 3, 15)
-    model = PowerLaw().fit(x[:, None], paper.C1 * x ** paper.C2)
+    model = PowerLaw().fit(x[:, None], paper.C1 * x**paper.C2)
     assert model.c1_ == pytest.approx(paper.C1, rel=1e-10)
     assert model.c2_ == pytest.approx(paper.C2, rel=1e-10)
     assert model.r2_ == pytest.approx(1.0, abs=1e-12)
@@ -113,6 +133,7 @@ def test_power_law_rejects_non_positive_values_naming_the_group():
 
 # --- GPSurrogate ---------------------------------------------------------------------
 
+
 def _gp_data(noise, n=40, seed=0):
     rng = np.random.default_rng(seed)
     X = np.exp(rng.uniform(np.log(0.5), np.log(20), (n, 2)))
@@ -126,7 +147,7 @@ def test_gp_fits_in_log_space_and_separates_scatter():
     X_new, _, ln_true = _gp_data(noise=0.0, n=20, seed=5)
     pred, std = gp.predict(X_new, return_std=True)
     err = np.log(pred) - ln_true
-    assert np.sqrt(np.mean(err ** 2)) < 0.05
+    assert np.sqrt(np.mean(err**2)) < 0.05
     assert 0.03 < gp.sigma_log_ < 0.08  # the seed scatter, not in return_std
     assert np.all(std < gp.sigma_log_)  # the mean is better known than one sample
     far = gp.predict(np.array([[1e4, 1e4]]), return_std=True)[1]
@@ -135,8 +156,8 @@ def test_gp_fits_in_log_space_and_separates_scatter():
     Z = (np.log(X_new) - gp.x_mean_) / gp.x_scale_
     mean_sk, std_sk = gp.gp_.predict(Z, return_std=True)
     np.testing.assert_allclose(np.log(pred), mean_sk * gp.y_scale_ + gp.y_mean_, rtol=1e-10)
-    latent = (std_sk ** 2 - gp.kernel_.k2.noise_level) * gp.y_scale_ ** 2
-    np.testing.assert_allclose(std ** 2, latent, rtol=1e-6, atol=1e-12)
+    latent = (std_sk**2 - gp.kernel_.k2.noise_level) * gp.y_scale_**2
+    np.testing.assert_allclose(std**2, latent, rtol=1e-6, atol=1e-12)
 
 
 def test_predict_interval_is_multiplicative():
@@ -145,7 +166,7 @@ def test_predict_interval_is_multiplicative():
     median, lower, upper, factor = predict_interval(gp, X[:3], confidence=0.95)
     _, std = gp.predict(X[:3], return_std=True)
     np.testing.assert_allclose(factor, np.exp(1.959964 * std), rtol=1e-5)
-    np.testing.assert_allclose(lower * upper, median ** 2, rtol=1e-12)
+    np.testing.assert_allclose(lower * upper, median**2, rtol=1e-12)
     wide = predict_interval(gp, X[:3], scatter=True)[3]
     assert np.all(wide > factor)
 
@@ -164,12 +185,13 @@ def test_gp_unlogged_column_accepts_negative_values():
 
 # --- Π groups on data frames ------------------------------------------------------------
 
+
 def _paper_frame(n=10):
     w = np.logspace(-4.5, -3, n)
     tan = 0.6 + 0.1 * np.log(w / 1e-4)
     frame = pd.DataFrame({"E": 5e6, "w": w, "rho": 2650.0, "A": 3e-9, "tan_alpha_s": tan})
     x = paper.pi_alpha_s(5e6, w, 2650.0, 3e-9, tan)
-    frame["rho_s"] = 2.0 * x ** -1.2 / paper.pi_rho_s(5e6, w, 2650.0, 3e-9, 1.0)
+    frame["rho_s"] = 2.0 * x**-1.2 / paper.pi_rho_s(5e6, w, 2650.0, 3e-9, 1.0)
     return frame
 
 
@@ -201,7 +223,7 @@ def test_pi_surrogate_column_inputs_and_errors():
 def test_collapse_quality_ranks_a_good_collapse_above_a_bad_one():
     rng = np.random.default_rng(6)
     x = np.exp(rng.uniform(0, 3, 40))
-    y = 2.0 * x ** -0.5 * np.exp(rng.normal(0, 0.02, 40))
+    y = 2.0 * x**-0.5 * np.exp(rng.normal(0, 0.02, 40))
     noise = np.exp(rng.uniform(0, 3, 40))
     good = collapse_quality(PowerLaw(), x[:, None], y, n_splits=5)
     bad = collapse_quality(PowerLaw(), noise[:, None], y, n_splits=5)

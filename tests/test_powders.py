@@ -1,4 +1,4 @@
-"""The shipped powder data (paper Tables 1-5, SPEC section 4) and its loader dem.powders."""
+"""The shipped powder data (paper Tables 1-5, docs/physics.md) and its loader dem.powders."""
 
 import math
 import shutil
@@ -46,17 +46,62 @@ def test_three_powders(powders):
             p.mu_s = 1.0  # frozen
 
 
-@pytest.mark.parametrize("name, e, nu, rho, median, gsd, caps, a_ref, mu_s, mu_r, c_res, w, "
-                         "alpha, rho_s", [
-    ("AlSi10Mg", 75e9, 0.33, 2670, 33.95e-6, 1.23, (20e-6, 60e-6), 3.27e-9, 0.2,
-     (0.02, 0.12), 0.54, (5e-4, 3.5e-3), (60.73, 4.62), (1330, 12)),
-    ("Al2O3", 390e9, 0.225, 3970, 42.75e-6, 1.24, (25e-6, 80e-6), 6.14e-9, 0.14,
-     (0.014, 0.14), 0.84, (5e-4, 2e-2), (61.96, 6.12), (1950, 16)),
-    ("PEEK", 3.7e9, 0.36, 1300, 47.71e-6, 1.20, (30e-6, 80e-6), 7.46e-9, 0.52,
-     (0.26, 0.52), 0.84, (5e-4, 4e-3), (70.09, 5.62), (290, 3.5)),
-])
-def test_spot_values_against_spec(powders, name, e, nu, rho, median, gsd, caps, a_ref, mu_s,
-                                  mu_r, c_res, w, alpha, rho_s):
+@pytest.mark.parametrize(
+    "name, e, nu, rho, median, gsd, caps, a_ref, mu_s, mu_r, c_res, w, alpha, rho_s",
+    [
+        (
+            "AlSi10Mg",
+            75e9,
+            0.33,
+            2670,
+            33.95e-6,
+            1.23,
+            (20e-6, 60e-6),
+            3.27e-9,
+            0.2,
+            (0.02, 0.12),
+            0.54,
+            (5e-4, 3.5e-3),
+            (60.73, 4.62),
+            (1330, 12),
+        ),
+        (
+            "Al2O3",
+            390e9,
+            0.225,
+            3970,
+            42.75e-6,
+            1.24,
+            (25e-6, 80e-6),
+            6.14e-9,
+            0.14,
+            (0.014, 0.14),
+            0.84,
+            (5e-4, 2e-2),
+            (61.96, 6.12),
+            (1950, 16),
+        ),
+        (
+            "PEEK",
+            3.7e9,
+            0.36,
+            1300,
+            47.71e-6,
+            1.20,
+            (30e-6, 80e-6),
+            7.46e-9,
+            0.52,
+            (0.26, 0.52),
+            0.84,
+            (5e-4, 4e-3),
+            (70.09, 5.62),
+            (290, 3.5),
+        ),
+    ],
+)
+def test_spot_values_against_spec(
+    powders, name, e, nu, rho, median, gsd, caps, a_ref, mu_s, mu_r, c_res, w, alpha, rho_s
+):
     p = powders[name]
     approx = lambda v: pytest.approx(v, rel=1e-12)  # noqa: E731
     assert p.material.youngs_modulus == approx(e)
@@ -128,7 +173,8 @@ def test_powder_lookup_and_unknown():
 
 
 # ---------------------------------------------------------------------------- A_ref, T_r
-# Independent references: SPEC section 4 / Table 5 as printed, the PSD integrated with scipy's
+# Independent references: docs/physics.md ("Powders and their data") / Table 5 as printed, the PSD
+# integrated with scipy's
 # quadrature (no use of dem.LogNormalPSD), eq. 22 written out here.
 SPEC_T5 = {  # median_N [m], gsd_N, c_low [m], c_high [m], A_refN [m^2], E [Pa], nu, rho, T_r [s]
     "AlSi10Mg": (33.95e-6, 1.23, 20e-6, 60e-6, 3.27e-9, 75e9, 0.33, 2670.0, 1.04e-8),
@@ -178,11 +224,12 @@ def test_rayleigh_time_matches_table5(powders, name):
     t = _rayleigh(c_low / 2, e, nu, rho)
     assert p.rayleigh_time() == pytest.approx(t, rel=1e-12)
     assert dem.rayleigh_time(p.psd.d_min / 2, p.material) == pytest.approx(t, rel=1e-12)
-    # Table 5 prints T_r to three figures (SPEC section 3)
+    # Table 5 prints T_r to three figures (docs/physics.md, "Time step and scaling")
     assert t == pytest.approx(t_table, rel=0.01) and p.T_r == pytest.approx(t_table, rel=1e-12)
     # upper end of T_sim: Rayleigh time at the smallest E_sim (1e-4 E_real), 100 T_r
-    assert p.rayleigh_time(1e-4) == pytest.approx(_rayleigh(c_low / 2, 1e-4 * e, nu, rho),
-                                                  rel=1e-12)
+    assert p.rayleigh_time(1e-4) == pytest.approx(
+        _rayleigh(c_low / 2, 1e-4 * e, nu, rho), rel=1e-12
+    )
     assert p.t_sim_range[1] == pytest.approx(100 * t_table, rel=1e-12)
 
 
@@ -214,8 +261,11 @@ def test_angle_unit_is_not_dimensionless(tmp_path):
 def test_convertible_unit_is_converted(tmp_path):
     d = _copy(tmp_path)
     _edit(d / T5, "c_low [um]", "c_low [mm]")
-    _edit(d / T5, "AlSi10Mg,75e9,75e5,75e9,0.33,2670,5e-4,3.5e-3,3.27e-9,33.95,1.23,20,",
-          "AlSi10Mg,75e9,75e5,75e9,0.33,2670,5e-4,3.5e-3,3.27e-9,33.95,1.23,0.020,")
+    _edit(
+        d / T5,
+        "AlSi10Mg,75e9,75e5,75e9,0.33,2670,5e-4,3.5e-3,3.27e-9,33.95,1.23,20,",
+        "AlSi10Mg,75e9,75e5,75e9,0.33,2670,5e-4,3.5e-3,3.27e-9,33.95,1.23,0.020,",
+    )
     _edit(d / T5, ",1.24,25,", ",1.24,0.025,")
     _edit(d / T5, ",1.20,30,", ",1.20,0.030,")
     p = load_powders(d)
@@ -244,8 +294,11 @@ def test_poisson_ratio_out_of_range(tmp_path):
 def test_restitution_out_of_range(tmp_path):
     d = _copy(tmp_path)
     _edit(d / "table3_restitution.csv", ",0.97,", ",1.07,")
-    with pytest.raises(PowderDataError, match=r"table3_restitution.csv.*'c_res_real'.*"
-                                              r"0 < c_res_real <= 1"):
+    with pytest.raises(
+        PowderDataError,
+        match=r"table3_restitution.csv.*'c_res_real'.*"
+        r"0 < c_res_real <= 1",
+    ):
         load_powders(d)
 
 
@@ -264,8 +317,11 @@ def test_non_finite_value_is_refused(tmp_path):
     # the range check is dem.units.check_range: inf is refused even where unbounded above
     d = _copy(tmp_path)
     _edit(d / T5, "AlSi10Mg,75e9,", "AlSi10Mg,inf,")
-    with pytest.raises(PowderDataError, match=r"table5_simulation.csv line 2 \(AlSi10Mg\): "
-                                              r"column 'E_real'.*not finite"):
+    with pytest.raises(
+        PowderDataError,
+        match=r"table5_simulation.csv line 2 \(AlSi10Mg\): "
+        r"column 'E_real'.*not finite",
+    ):
         load_powders(d)
 
 
@@ -317,33 +373,48 @@ def test_make_tables_check_passes_and_can_fail(tmp_path):
     assert ok.returncode == 0, ok.stderr
     d = _copy(tmp_path)
     _edit(d / "table4_targets.csv", "60.73", "60.74")
-    bad = subprocess.run([sys.executable, str(script), "--check", "--out", str(d)],
-                         capture_output=True, text=True)
+    bad = subprocess.run(
+        [sys.executable, str(script), "--check", "--out", str(d)], capture_output=True, text=True
+    )
     assert bad.returncode == 1 and "table4_targets.csv" in bad.stderr
 
 
 def test_make_tables_regenerates_identical_files(tmp_path):
     script = REPO / "datasets" / "make_tables.py"
-    subprocess.run([sys.executable, str(script), "--out", str(tmp_path)], check=True,
-                   capture_output=True)
+    subprocess.run(
+        [sys.executable, str(script), "--out", str(tmp_path)], check=True, capture_output=True
+    )
     for f in DATA.glob("*.csv"):
         assert (tmp_path / f.name).read_bytes() == f.read_bytes()
 
 
 def test_cli_prints_table():
-    r = subprocess.run([sys.executable, "-m", "dem.powders"], capture_output=True, text=True,
-                       cwd=REPO)
+    r = subprocess.run(
+        [sys.executable, "-m", "dem.powders"], capture_output=True, text=True, cwd=REPO
+    )
     assert r.returncode == 0, r.stderr
     out = r.stdout
     gap = f"{_a_ref_quad('AlSi10Mg') / 3.27e-9 - 1:+.1%}"  # eq. 31 by quadrature vs Table 5
-    for s in ("AlSi10Mg", "Al2O3", "PEEK", "A_refN Table 5", "3.27e-09", gap,
-              "60.73 +- 4.62", "0.02 - 0.12"):
+    for s in (
+        "AlSi10Mg",
+        "Al2O3",
+        "PEEK",
+        "A_refN Table 5",
+        "3.27e-09",
+        gap,
+        "60.73 +- 4.62",
+        "0.02 - 0.12",
+    ):
         assert s in out
 
 
 def test_cli_refuses_a_bad_folder(tmp_path):
-    r = subprocess.run([sys.executable, "-m", "dem.powders", "--path", str(tmp_path / "none")],
-                       capture_output=True, text=True, cwd=REPO)
+    r = subprocess.run(
+        [sys.executable, "-m", "dem.powders", "--path", str(tmp_path / "none")],
+        capture_output=True,
+        text=True,
+        cwd=REPO,
+    )
     assert r.returncode == 2 and "does not exist" in r.stderr
 
 
@@ -357,9 +428,22 @@ def test_dem_does_not_import_pidim():
 def test_public_names_of_the_package():
     import dem.powders as P
 
-    for name in ("AL2O3_SUBSTRATE_CORRECTION", "ENV_VAR", "FILES", "OPTIONAL", "ORDERED",
-                 "ROUGH_SUBSTRATE", "Measurement", "Powder", "PowderDataError", "datasets_dir",
-                 "format_table", "load_powders", "main", "powder"):
+    for name in (
+        "AL2O3_SUBSTRATE_CORRECTION",
+        "ENV_VAR",
+        "FILES",
+        "OPTIONAL",
+        "ORDERED",
+        "ROUGH_SUBSTRATE",
+        "Measurement",
+        "Powder",
+        "PowderDataError",
+        "datasets_dir",
+        "format_table",
+        "load_powders",
+        "main",
+        "powder",
+    ):
         assert hasattr(P, name), name
     assert issubclass(P.PowderDataError, DemInputError)
     assert P.AL2O3_SUBSTRATE_CORRECTION == 1.0 / 2.37  # section 3.2

@@ -21,14 +21,14 @@ from dem.scenes.measure import cup_status, heap_profile, heap_status
 from dem.scenes.storage import load_checkpoint, save_checkpoint
 
 # a tiny cup (~6 particles wide) that runs in seconds
-TINY = dict(scale=0.2, coarse_graining=2.0, feed_rate=2e-3, max_time=0.3, chunk=1000,
-            settle_speed=0.05)
+TINY = dict(
+    scale=0.2, coarse_graining=2.0, feed_rate=2e-3, max_time=0.3, chunk=1000, settle_speed=0.05
+)
 TINY_SET = [f"--set={k}={v}" for k, v in TINY.items()]
 
 
 def cup(**kw):
-    return BulkDensity(BulkDensityConfig(**{**dict(mu_r=0.05, w_jkr=5e-4, seed=3), **TINY,
-                                            **kw}))
+    return BulkDensity(BulkDensityConfig(**{**dict(mu_r=0.05, w_jkr=5e-4, seed=3), **TINY, **kw}))
 
 
 @pytest.fixture(scope="module")
@@ -42,9 +42,16 @@ def finished(tmp_path_factory):
 def test_key_covers_every_input_and_only_inputs():
     base = cup()
     assert cup().key() == base.key()
-    for change in (dict(mu_r=0.06), dict(w_jkr=6e-4), dict(seed=4), dict(cohesion="jkr"),
-                   dict(rolling="epsd"), dict(chunk=999), dict(overfill=1.4),
-                   dict(e_scale=2e-3)):
+    for change in (
+        dict(mu_r=0.06),
+        dict(w_jkr=6e-4),
+        dict(seed=4),
+        dict(cohesion="jkr"),
+        dict(rolling="epsd"),
+        dict(chunk=999),
+        dict(overfill=1.4),
+        dict(e_scale=2e-3),
+    ):
         assert cup(**change).key() != base.key(), change
     # output-only settings do not change the result, so not the key either
     assert cup(checkpoint_every=5.0, vtk_every=0.01).key() == base.key()
@@ -68,8 +75,19 @@ def test_mismatched_folder_is_refused_finished_or_half_done(tmp_path, finished):
 
 def test_cli_refuses_a_folder_of_other_inputs_in_one_line(tmp_path, finished, capsys):
     out, _ = finished
-    argv = ["run", "bulk-density", "--mu-r", "0.2", "--w-jkr", "5e-4", "--seed", "3",
-            "--out", str(out), "--no-progress"] + TINY_SET
+    argv = [
+        "run",
+        "bulk-density",
+        "--mu-r",
+        "0.2",
+        "--w-jkr",
+        "5e-4",
+        "--seed",
+        "3",
+        "--out",
+        str(out),
+        "--no-progress",
+    ] + TINY_SET
     assert main(argv) == 2
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and "mu_r 0.05 -> 0.2" in err and "--fresh" in err
@@ -115,12 +133,29 @@ def test_sigint_checkpoints_and_the_run_resumes_to_the_same_result(tmp_path, fin
 
 def test_sigterm_to_the_cli_exits_with_a_one_line_message_and_a_checkpoint(tmp_path):
     """The real command in a subprocess: SIGTERM once the kernels are ready."""
-    code = ("import sys, dem.simulation; dem.simulation.SPECIALISE = False; "
-            "from dem.cli import main; sys.exit(main(sys.argv[1:]))")
+    code = (
+        "import sys, dem.simulation; dem.simulation.SPECIALISE = False; "
+        "from dem.cli import main; sys.exit(main(sys.argv[1:]))"
+    )
     never_settles = [a for a in TINY_SET if "max_time" not in a and "settle_speed" not in a]
-    argv = [sys.executable, "-c", code, "run", "bulk-density", "--out", str(tmp_path),
-            "--mu-r", "0.05", "--w-jkr", "5e-4", "--seed", "3", *never_settles,
-            "--set=max_time=5", "--set=settle_speed=1e-9"]  # still running when signalled
+    argv = [
+        sys.executable,
+        "-c",
+        code,
+        "run",
+        "bulk-density",
+        "--out",
+        str(tmp_path),
+        "--mu-r",
+        "0.05",
+        "--w-jkr",
+        "5e-4",
+        "--seed",
+        "3",
+        *never_settles,
+        "--set=max_time=5",
+        "--set=settle_speed=1e-9",
+    ]  # still running when signalled
     proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     for line in proc.stderr:
         if "kernels ready" in line:
@@ -137,8 +172,19 @@ def test_sigterm_to_the_cli_exits_with_a_one_line_message_and_a_checkpoint(tmp_p
 # --------------------------------------------------------------------------- broken files
 @pytest.mark.parametrize("damage", ["truncate", "garbage"])
 def test_a_broken_checkpoint_says_use_fresh(tmp_path, capsys, damage):
-    argv = ["run", "bulk-density", "--out", str(tmp_path), "--no-progress", "--seed", "3",
-            "--mu-r", "0.05", "--w-jkr", "5e-4"] + TINY_SET
+    argv = [
+        "run",
+        "bulk-density",
+        "--out",
+        str(tmp_path),
+        "--no-progress",
+        "--seed",
+        "3",
+        "--mu-r",
+        "0.05",
+        "--w-jkr",
+        "5e-4",
+    ] + TINY_SET
     with pytest.raises(Interrupted):
         cup().run(tmp_path, progress=False, stop_after_chunks=2)
     ck = tmp_path / "checkpoint.npz"
@@ -176,8 +222,7 @@ def test_out_that_is_not_a_writable_folder(tmp_path, capsys, where):
 
 def test_no_empty_folder_is_left_by_an_input_error(tmp_path):
     out = tmp_path / "new"
-    assert main(["run", "repose", "--dt-fraction", "2", "--out", str(out),
-                 "--no-progress"]) == 2
+    assert main(["run", "repose", "--dt-fraction", "2", "--out", str(out), "--no-progress"]) == 2
     assert not out.exists()
 
 
@@ -192,8 +237,25 @@ def test_quick_sets_defaults_and_explicit_flags_win():
 
 
 def test_header_shows_the_values_the_run_uses(tmp_path, capsys):
-    assert main(["run", "bulk-density", "--set", "mu_r=0.2", "--w-jkr", "5e-4", "--out",
-                 str(tmp_path), "--no-progress", "--seed", "3"] + TINY_SET) == 0
+    assert (
+        main(
+            [
+                "run",
+                "bulk-density",
+                "--set",
+                "mu_r=0.2",
+                "--w-jkr",
+                "5e-4",
+                "--out",
+                str(tmp_path),
+                "--no-progress",
+                "--seed",
+                "3",
+            ]
+            + TINY_SET
+        )
+        == 0
+    )
     out = capsys.readouterr().out
     assert "mu_r = 0.2," in out
     rec = json.loads((tmp_path / "result.json").read_text())
@@ -213,10 +275,34 @@ def test_a_flag_and_set_make_the_same_run(finished, capsys):
     """``--overfill 1.3`` (a field's own flag) and ``--set overfill=1.3`` are one input: the
     finished folder is handed back, not refused."""
     out, full = finished
-    argv = ["run", "bulk-density", "--mu-r", "0.05", "--w-jkr", "5e-4", "--seed", "3",
-            "--out", str(out), "--no-progress", "--json", "--overfill", "1.3",
-            "--scale", "0.2", "--coarse-graining", "2", "--feed-rate", "2e-3",
-            "--max-time", "0.3", "--chunk", "1000", "--settle-speed", "0.05"]
+    argv = [
+        "run",
+        "bulk-density",
+        "--mu-r",
+        "0.05",
+        "--w-jkr",
+        "5e-4",
+        "--seed",
+        "3",
+        "--out",
+        str(out),
+        "--no-progress",
+        "--json",
+        "--overfill",
+        "1.3",
+        "--scale",
+        "0.2",
+        "--coarse-graining",
+        "2",
+        "--feed-rate",
+        "2e-3",
+        "--max-time",
+        "0.3",
+        "--chunk",
+        "1000",
+        "--settle-speed",
+        "0.05",
+    ]
     assert main(argv) == 0
     rec = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert rec["key"] == full["key"] and rec["result"] == full["result"]

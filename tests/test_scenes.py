@@ -35,8 +35,9 @@ from dem.scenes.measure import plot_heap_profile
 SMALL_REPOSE = QUICK["repose"]
 SMALL_CUP = QUICK["bulk-density"]
 # a tiny cup (~6 particles wide), for resuming
-TINY_CUP = dict(scale=0.2, coarse_graining=2.0, feed_rate=2e-3, max_time=0.3, chunk=1000,
-                settle_speed=0.05)
+TINY_CUP = dict(
+    scale=0.2, coarse_graining=2.0, feed_rate=2e-3, max_time=0.3, chunk=1000, settle_speed=0.05
+)
 #: the solid density of the paper's AlSi10Mg, from the shipped tables (Table 5: 2670 kg/m^3)
 RHO = powder("AlSi10Mg").material.density
 
@@ -47,22 +48,26 @@ def psd_moment_by_quadrature(psd, k):
     s, mu = math.log(psd.gsd), math.log(psd.median)
 
     def f(d):
-        return math.exp(-(math.log(d) - mu) ** 2 / (2 * s * s)) / (d * s * math.sqrt(2 * math.pi))
+        return math.exp(-((math.log(d) - mu) ** 2) / (2 * s * s)) / (d * s * math.sqrt(2 * math.pi))
 
     kw = dict(points=[psd.median], epsabs=0, epsrel=1e-12, limit=200)
     norm = integrate.quad(f, psd.d_min, psd.d_max, **kw)[0]
-    return integrate.quad(lambda d: d ** k * f(d), psd.d_min, psd.d_max, **kw)[0] / norm
+    return integrate.quad(lambda d: d**k * f(d), psd.d_min, psd.d_max, **kw)[0] / norm
 
 
 def test_strike_off_accounting_is_exact():
     r = 1e-4
-    x = np.array([[0, 0, 0.5e-3],          # fully inside
-                  [2e-4, 0, 1e-3],          # centre on the rim plane: half counted
-                  [-2e-4, 0, 1e-3 - 0.5 * r],  # cap of height 1.5 r below the rim
-                  [0, 2e-4, 1e-3 + 2 * r],  # above the rim: not counted
-                  [2e-3, 0, 0.5e-3]])      # outside the cup radially: not counted
+    x = np.array(
+        [
+            [0, 0, 0.5e-3],  # fully inside
+            [2e-4, 0, 1e-3],  # centre on the rim plane: half counted
+            [-2e-4, 0, 1e-3 - 0.5 * r],  # cap of height 1.5 r below the rim
+            [0, 2e-4, 1e-3 + 2 * r],  # above the rim: not counted
+            [2e-3, 0, 0.5e-3],
+        ]
+    )  # outside the cup radially: not counted
     rr = np.full(5, r)
-    v = 4 / 3 * math.pi * r ** 3
+    v = 4 / 3 * math.pi * r**3
     h = 1.5 * r
     cap = math.pi * h * h * (3 * r - h) / 3
     res = cup_density(x, rr, 2000.0, (0, 0), 1e-3, 0.0, 1e-3)
@@ -96,8 +101,11 @@ def heaps(tmp_path_factory):
     out.folders = {}
     # the rolling effect is compared at the cohesive w: at w = 1e-4 the angle has already
     # saturated in mu_r between 0.15 and 0.25 (31-39 degrees, within the sector spread)
-    for key, (mu_r, w) in {"base": (0.15, 1e-4), "cohesive": (0.15, 2.5e-4),
-                           "less_rolling": (0.05, 2.5e-4)}.items():
+    for key, (mu_r, w) in {
+        "base": (0.15, 1e-4),
+        "cohesive": (0.15, 2.5e-4),
+        "less_rolling": (0.05, 2.5e-4),
+    }.items():
         cfg = ReposeConfig(mu_r=mu_r, w_jkr=w, seed=1, **SMALL_REPOSE)
         out.folders[key] = tmp_path_factory.mktemp(key)
         out[key] = Repose(cfg).run(out.folders[key], progress=False)
@@ -148,8 +156,17 @@ def test_profile_png_of_a_built_cone(tmp_path):
 @pytest.mark.slow
 def test_result_record_and_profile_png(heaps, tmp_path):
     rec = heaps["base"]
-    for key in ("inputs", "result", "particles_inserted", "particles_left", "steps",
-                "simulated_time_s", "wall_time_s", "engine", "seed"):
+    for key in (
+        "inputs",
+        "result",
+        "particles_inserted",
+        "particles_left",
+        "steps",
+        "simulated_time_s",
+        "wall_time_s",
+        "engine",
+        "seed",
+    ):
         assert key in rec
     assert rec["particles_inserted"] >= rec["particles_left"] > 0
     assert rec["inputs"]["mu_r"] == 0.15 and rec["inputs"]["coarse_graining"] == 2.0
@@ -178,7 +195,8 @@ def test_cup_density_falls_with_cohesion(tmp_path):
     for w in (1e-4, 1e-3):
         cfg = BulkDensityConfig(mu_r=0.15, w_jkr=w, seed=2, **SMALL_CUP)
         frac[w] = BulkDensity(cfg).run(tmp_path / f"w{w:g}", progress=False)["result"][
-            "solid_fraction"]
+            "solid_fraction"
+        ]
     assert frac[1e-3] < frac[1e-4] - 0.05
 
 
@@ -193,15 +211,21 @@ def test_killed_run_resumes_to_the_same_result(tmp_path):
     assert resumed["particles_inserted"] == full["particles_inserted"]
 
 
-@pytest.mark.parametrize("argv, message", [
-    (["run", "repose", "--mu-r", "-0.1"], "mu_r = -0.1 is out of range"),
-    (["run", "repose", "--dt-fraction", "1.5"], "dt_fraction = 1.5 is out of range"),
-    (["run", "bulk-density", "--e-scale", "0"], "e_scale = 0.0 is out of range"),
-    (["run", "repose", "--material", "Unobtainium"], "Unobtainium"),
-    (["run", "repose", "--set", "table_radius=1e-3"], "--set 'table_radius=1e-3'"),
-    (["run", "repose", "--set", "table_diameter=wide"], "'wide' is not a float"),
-    (["run", "bulk-density", "--set", "cup_diameter=-1"], "cup_diameter = -1.0 is out of range"),
-])
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["run", "repose", "--mu-r", "-0.1"], "mu_r = -0.1 is out of range"),
+        (["run", "repose", "--dt-fraction", "1.5"], "dt_fraction = 1.5 is out of range"),
+        (["run", "bulk-density", "--e-scale", "0"], "e_scale = 0.0 is out of range"),
+        (["run", "repose", "--material", "Unobtainium"], "Unobtainium"),
+        (["run", "repose", "--set", "table_radius=1e-3"], "--set 'table_radius=1e-3'"),
+        (["run", "repose", "--set", "table_diameter=wide"], "'wide' is not a float"),
+        (
+            ["run", "bulk-density", "--set", "cup_diameter=-1"],
+            "cup_diameter = -1.0 is out of range",
+        ),
+    ],
+)
 def test_cli_bad_parameters_are_one_line_errors(argv, message, capsys, tmp_path):
     assert main(argv + ["--out", str(tmp_path), "--no-progress"]) == 2
     err = capsys.readouterr().err
@@ -217,14 +241,21 @@ def test_feeder_speed_passes_its_rate_and_a_blocked_feeder_stops_the_pour():
     f = scene.feeder
     rho = RHO
     speed = f.exit_speed(rho)
-    assert speed * f.fill * rho * math.pi * f.radius ** 2 == pytest.approx(f.rate, rel=1e-12)
+    assert speed * f.fill * rho * math.pi * f.radius**2 == pytest.approx(f.rate, rel=1e-12)
     sim = scene.build()
     psd = scene.config.psd
     # jam the feeder region full of resting powder, as a pile grown into it would
     lo = (-f.radius, -f.radius, f.z0 - psd.d_max)
     hi = (f.radius, f.radius, f.z1 + psd.d_max)
-    x, r = insert_random(lo, hi, np.full(4000, psd.d_min), np.random.default_rng(0),
-                         cylinder=True, max_tries=20000, require_all=False)
+    x, r = insert_random(
+        lo,
+        hi,
+        np.full(4000, psd.d_min),
+        np.random.default_rng(0),
+        cylinder=True,
+        max_tries=20000,
+        require_all=False,
+    )
     sim.add(Particles.spheres(x, r, 0, sim.materials))
     state = dict(phase="pour", inserted=0)
     rng = np.random.default_rng(1)
@@ -243,8 +274,9 @@ def test_feeder_keeps_the_psd_when_its_region_is_crowded():
 
     scene = BulkDensity(BulkDensityConfig(mu_r=0.0, w_jkr=0.0, **TINY_CUP))
     psd = scene.config.psd
-    feeder = replace(scene.feeder, radius=1.6 * psd.d_max, z1=scene.feeder.z0 + 3.2 * psd.d_max,
-                     rate=1e3)
+    feeder = replace(
+        scene.feeder, radius=1.6 * psd.d_max, z1=scene.feeder.z0 + 3.2 * psd.d_max, rate=1e3
+    )
     sim = scene.build()
     state, rng, d = {}, np.random.default_rng(4), []
     for _ in range(300):
@@ -284,8 +316,9 @@ def test_scene_stop_predicates_on_small_states():
     assert scene.budget_spent(sim, {"fed_mass": scene.feed_budget - 0.5 * mean})
     tol = scene.config.growth_tol
     assert scene.stopped_growing(sim, {"growth_samples": [[0, 1.0], [1, 2.0], [2, 2.0]]})
-    assert not scene.stopped_growing(sim, {"growth_samples": [[0, 1.0], [1, 2.0],
-                                                               [2, 2.0 * (1 + 2 * tol)]]})
+    assert not scene.stopped_growing(
+        sim, {"growth_samples": [[0, 1.0], [1, 2.0], [2, 2.0 * (1 + 2 * tol)]]}
+    )
     assert scene.settled(sim, {"settled_speed": 0.5 * scene.config.settle_speed})
     assert not scene.settled(sim, {"settled_speed": 2 * scene.config.settle_speed})
     assert not scene.feeder_blocked(sim, {"feed_pending": []})
@@ -300,9 +333,15 @@ def test_the_scenes_phase_lists():
     assert heap.phases.names() == ["feed", "settle"] and cup.phases.names() == ["pour", "settle"]
     assert [p.next for p in heap.phases] == ["settle", DONE]
     assert [s.reason for s in heap.phases["feed"].done] == [
-        "heap stopped growing", "fed mass reached", "heap reached the orifice"]
+        "heap stopped growing",
+        "fed mass reached",
+        "heap reached the orifice",
+    ]
     assert [s.reason for s in cup.phases["pour"].done] == [
-        "fed mass reached", "pile reached the feeder", "cup full"]
+        "fed mass reached",
+        "pile reached the feeder",
+        "cup full",
+    ]
     grown = {"growth_samples": [[0, 1.0], [1, 2.0], [2, 2.0]], "fed_mass": 1.0}  # both hold
     assert heap.phases["feed"].stop_reason(heap.build(), dict(grown)) == "heap stopped growing"
     assert cup.phases["pour"].stop_reason(cup.build(), dict(grown)) == "fed mass reached"
@@ -314,11 +353,18 @@ def test_phases_walk_the_list_and_record_why_and_when():
     def step(name):
         return lambda sim, state, rng: log.append(name)
 
-    phases = Phases([
-        Phase("fill", step("fill"), (Stop("full", lambda sim, st: st["n"] >= 2),),
-              next="rest", reason_key="fill_stop"),
-        Phase("rest", step("rest"), (Stop("calm", lambda sim, st: True),), next=DONE),
-    ])
+    phases = Phases(
+        [
+            Phase(
+                "fill",
+                step("fill"),
+                (Stop("full", lambda sim, st: st["n"] >= 2),),
+                next="rest",
+                reason_key="fill_stop",
+            ),
+            Phase("rest", step("rest"), (Stop("calm", lambda sim, st: True),), next=DONE),
+        ]
+    )
     sim, state = SimpleNamespace(time=0.0), {"phase": phases.first, "n": 0}
     seen = []
     while state["phase"] != DONE:
@@ -330,13 +376,16 @@ def test_phases_walk_the_list_and_record_why_and_when():
     assert state["phase_times"] == pytest.approx({"fill": 0.2, "rest": 0.3})
 
 
-@pytest.mark.parametrize("bad, message", [
-    ([], "at least one phase"),
-    ([("a", "b"), ("a", DONE)], "unique"),
-    ([("a", "nowhere")], "unknown 'nowhere'"),
-    ([("a", "b"), ("b", "a")], "loop"),
-    ([(DONE, DONE)], "unique and not"),
-])
+@pytest.mark.parametrize(
+    "bad, message",
+    [
+        ([], "at least one phase"),
+        ([("a", "b"), ("a", DONE)], "unique"),
+        ([("a", "nowhere")], "unknown 'nowhere'"),
+        ([("a", "b"), ("b", "a")], "loop"),
+        ([(DONE, DONE)], "unique and not"),
+    ],
+)
 def test_a_broken_phase_list_is_refused(bad, message):
     stop = (Stop("x", lambda sim, st: True),)
     with pytest.raises(ValueError, match=message):
@@ -353,8 +402,16 @@ def test_the_powder_record_is_the_shipped_table_row():
     pw = powder("Al2O3")
     cfg = BulkDensityConfig(powder=powder_spec("Al2O3"))
     rec = input_record("bulk-density", cfg)["powder"]
-    assert sorted(rec) == ["c_res", "material", "mu_s", "name", "psd", "wall_c_res",
-                           "wall_material", "wall_mu_s"]
+    assert sorted(rec) == [
+        "c_res",
+        "material",
+        "mu_s",
+        "name",
+        "psd",
+        "wall_c_res",
+        "wall_material",
+        "wall_mu_s",
+    ]
     assert rec["name"] == "Al2O3" and rec["wall_material"] is None
     assert float(rec["mu_s"]) == pw.mu_s and float(rec["c_res"]) == pw.c_res
     assert float(rec["material"]["density"]) == pw.material.density

@@ -21,16 +21,23 @@ def test_every_submodel_names_an_analytic_test_that_is_collected():
     parametrised test by its full id, e.g. ``...[thornton]``, or by its function)."""
     rows = list(REGISTRY.values())
     assert rows and all(r.test.startswith("tests/") and "::" in r.test for r in rows), [
-        f"{r.slot}/{r.keyword}: {r.test!r}" for r in rows if "::" not in r.test]
+        f"{r.slot}/{r.keyword}: {r.test!r}" for r in rows if "::" not in r.test
+    ]
     files = sorted({r.test.split("::")[0] for r in rows})
-    out = subprocess.run([sys.executable, "-m", "pytest", "--collect-only", "-q",
-                          "-p", "no:cacheprovider", *files],
-                         cwd=ROOT, capture_output=True, text=True, timeout=600)
+    out = subprocess.run(
+        [sys.executable, "-m", "pytest", "--collect-only", "-q", "-p", "no:cacheprovider", *files],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert out.returncode == 0, out.stdout[-2000:] + out.stderr[-2000:]
     collected = {line.strip() for line in out.stdout.splitlines() if "::" in line}
-    missing = [f"{r.slot}/{r.keyword}: {r.test}" for r in rows
-               if r.test not in collected
-               and not any(c.startswith(r.test + "[") for c in collected)]
+    missing = [
+        f"{r.slot}/{r.keyword}: {r.test}"
+        for r in rows
+        if r.test not in collected and not any(c.startswith(r.test + "[") for c in collected)
+    ]
     assert not missing, f"sub-models without a collected analytic test: {missing}"
 
 
@@ -47,7 +54,8 @@ def test_every_slot_has_rows_with_ids_that_fit_the_code():
         assert code not in seen
         seen.add(code)
         assert [registry.row_of(s, code).keyword for s in registry.SLOTS] == [
-            getattr(m, s) for s in registry.SLOTS]
+            getattr(m, s) for s in registry.SLOTS
+        ]
 
 
 def _all_models():
@@ -64,11 +72,21 @@ def _all_models():
 # the records of format dem-inputs-1 (dem.scenes.inputs), written by ContactModel.to_dict
 # before the registry: {"normal": "hertz", ..., "cohesion": ...}
 LEGACY = [
-    dict(normal="hertz", damping="tsuji", tangential="mindlin", cohesion="jkr-thornton",
-         rolling="cdt"),
+    dict(
+        normal="hertz",
+        damping="tsuji",
+        tangential="mindlin",
+        cohesion="jkr-thornton",
+        rolling="cdt",
+    ),
     dict(normal="hertz", damping="tsuji", tangential="mindlin", cohesion="jkr", rolling="epsd"),
-    dict(normal="hertz", damping="none", tangential="none", cohesion="jkr-overlap",
-         rolling="relative"),
+    dict(
+        normal="hertz",
+        damping="none",
+        tangential="none",
+        cohesion="jkr-overlap",
+        rolling="relative",
+    ),
     dict(normal="hertz", damping="tsuji", tangential="mindlin", cohesion="none", rolling="none"),
 ]
 
@@ -84,16 +102,21 @@ def test_earlier_records_are_read_and_written_unchanged(record):
 def test_default_model_and_scene_keywords_map_onto_the_slots():
     m = dem.ContactModel()
     assert (m.normal, m.damping, m.tangential, m.friction_load, m.rolling) == (
-        "jkr", "tsuji", "mindlin", "thornton", "cdt")
+        "jkr",
+        "tsuji",
+        "mindlin",
+        "thornton",
+        "cdt",
+    )
     assert m.to_dict() == LEGACY[0]
     for key, (normal, load) in COHESION.items():
         c = dem.ContactModel(cohesion=key, rolling="epsd")
         assert c.normal == normal and (load is None or c.friction_load == load)
-    assert dem.ContactModel(cohesion="jkr") == dem.ContactModel(normal="jkr",
-                                                                friction_load="net")
+    assert dem.ContactModel(cohesion="jkr") == dem.ContactModel(normal="jkr", friction_load="net")
     # positional form of earlier versions: normal, damping, tangential, cohesion, rolling
     assert dem.ContactModel("hertz", "none", "none", "none", "none") == dem.ContactModel(
-        normal="hertz", damping="none", tangential="none", rolling="none")
+        normal="hertz", damping="none", tangential="none", rolling="none"
+    )
 
 
 def test_every_model_round_trips_through_its_record():
@@ -103,14 +126,19 @@ def test_every_model_round_trips_through_its_record():
     assert dem.ContactModel(normal="hertz", friction_load="overlap").friction_load == "net"
 
 
-@pytest.mark.parametrize("kwargs, message", [
-    (dict(cohesion="glue"), r"cohesion model 'glue' is unknown; allowed: \['jkr', "),
-    (dict(normal="dmt"), r"normal model 'dmt' is unknown; allowed: \['hertz', 'jkr'\]"),
-    (dict(friction_load="half"), r"friction_load model 'half' is unknown"),
-    (dict(cohesion="none", normal="jkr"), r"cohesion='none' sets normal='hertz'; got normal"),
-    (dict(cohesion="jkr", friction_load="thornton"),
-     r"cohesion='jkr' sets friction_load='net'; got friction_load='thornton'"),
-])
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        (dict(cohesion="glue"), r"cohesion model 'glue' is unknown; allowed: \['jkr', "),
+        (dict(normal="dmt"), r"normal model 'dmt' is unknown; allowed: \['hertz', 'jkr'\]"),
+        (dict(friction_load="half"), r"friction_load model 'half' is unknown"),
+        (dict(cohesion="none", normal="jkr"), r"cohesion='none' sets normal='hertz'; got normal"),
+        (
+            dict(cohesion="jkr", friction_load="thornton"),
+            r"cohesion='jkr' sets friction_load='net'; got friction_load='thornton'",
+        ),
+    ],
+)
 def test_bad_model_keywords_name_the_slot(kwargs, message):
     with pytest.raises(dem.DemInputError, match=message):
         dem.ContactModel(**kwargs)
@@ -120,10 +148,12 @@ def test_reduction_follows_each_rows_inactive_rule():
     full = dem.ContactModel(rolling="epsd", friction_load="overlap")
     i = dem.Interaction(mu_s=0.3, mu_r=0.1, c_res=0.5, w_jkr=1e-3)
     assert full.reduced_to([i]) == full
-    assert full.reduced_to([dem.Interaction(mu_s=0.3, mu_r=0.1, c_res=0.5)]) == \
-        dem.ContactModel(normal="hertz", rolling="epsd")
+    assert full.reduced_to([dem.Interaction(mu_s=0.3, mu_r=0.1, c_res=0.5)]) == dem.ContactModel(
+        normal="hertz", rolling="epsd"
+    )
     assert full.reduced_to([dem.Interaction()]) == dem.ContactModel(
-        "hertz", "none", "none", "none", "none")
+        "hertz", "none", "none", "none", "none"
+    )
     # one pair that uses a model keeps it for all
     assert full.reduced_to([dem.Interaction(), i]) == full
 
@@ -133,8 +163,9 @@ def test_history_layout_keeps_the_checkpoint_columns():
     of dem-checkpoint-1)."""
     m = dem.ContactModel(rolling="epsd")
     assert m.history_size == 7
-    assert m.history_offsets() == dict(tangential=0, normal=3, rolling=4, damping=7,
-                                       friction_load=7)
+    assert m.history_offsets() == dict(
+        tangential=0, normal=3, rolling=4, damping=7, friction_load=7
+    )
     assert dem.ContactModel(tangential="none", rolling="epsd").history_offsets()["rolling"] == 1
 
 
@@ -172,14 +203,23 @@ def _viscoelastic_rebound(eta0, v0):
 
     def rhs(t, y):
         d = max(y[0], 0.0)
-        return [y[1], -(k * d ** 1.5 + eta0 * np.sqrt(R * d) * m * y[1]) / m]
+        return [y[1], -(k * d**1.5 + eta0 * np.sqrt(R * d) * m * y[1]) / m]
 
     def apart(t, y):
         return y[0]
+
     apart.terminal, apart.direction = True, -1
     tc = dem.hertz_contact_time(R, m, e_star(), v0)
-    sol = solve_ivp(rhs, (0, 5 * tc), [0.0, v0], method="DOP853", rtol=1e-11, atol=1e-16,
-                    events=apart, first_step=1e-6 * tc)
+    sol = solve_ivp(
+        rhs,
+        (0, 5 * tc),
+        [0.0, v0],
+        method="DOP853",
+        rtol=1e-11,
+        atol=1e-16,
+        events=apart,
+        first_step=1e-6 * tc,
+    )
     return -sol.y_events[0][0][1] / v0
 
 
@@ -191,8 +231,14 @@ def test_viscoelastic_restitution_matches_the_ode(eta0, v0):
     2 m/s)."""
     ms = materials(eta_n0=eta0)
     tc = dem.hertz_contact_time(R, mass(), e_star(), v0)
-    sim = sphere_on_floor(ms, z=R + 1e-9, v=(0, 0, -v0), dt=tc / 2000, gravity=(0, 0, 0),
-                          model=dem.ContactModel(normal="hertz", damping="viscoelastic"))
+    sim = sphere_on_floor(
+        ms,
+        z=R + 1e-9,
+        v=(0, 0, -v0),
+        dt=tc / 2000,
+        gravity=(0, 0, 0),
+        model=dem.ContactModel(normal="hertz", damping="viscoelastic"),
+    )
     assert sim.model.damping == "viscoelastic"
     sim.run(6000, chunk=6000)
     assert sim.p.v[0, 2] / v0 == pytest.approx(_viscoelastic_rebound(eta0, v0), abs=2e-4)

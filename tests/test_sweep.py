@@ -17,8 +17,9 @@ from dem.errors import DemInputError
 from dem.sweep import Axis, Sweep, design, sweep_runs
 
 # the tiny cup of the resume tests: seconds per run
-TINY = dict(scale=0.2, coarse_graining=2.0, feed_rate=2e-3, max_time=0.3, chunk=1000,
-            settle_speed=0.05)
+TINY = dict(
+    scale=0.2, coarse_graining=2.0, feed_rate=2e-3, max_time=0.3, chunk=1000, settle_speed=0.05
+)
 
 
 def tiny_runs(n=2, **fixed):
@@ -39,29 +40,42 @@ def test_lhs_design_fills_each_stratum_once_and_log_axes_are_log_spaced():
 
 
 def test_grid_design_and_fixed_axes():
-    pts = design([Axis("mu_r", 0.1, 0.3), Axis.parse("w_jkr", "1e-4:1e-2:log"),
-                  Axis.parse("c_res", "0.5")], "grid", 3)
+    pts = design(
+        [Axis("mu_r", 0.1, 0.3), Axis.parse("w_jkr", "1e-4:1e-2:log"), Axis.parse("c_res", "0.5")],
+        "grid",
+        3,
+    )
     assert len(pts) == 9
     assert sorted({p["w_jkr"] for p in pts}) == [1e-4, 1e-3, 1e-2]
     assert {p["c_res"] for p in pts} == {0.5}
 
 
-@pytest.mark.parametrize("name, text, message", [
-    ("w_jkr", "0:1e-3:log", "log axis needs low > 0"),
-    ("mu_r", "0.3:0.1", "low must not exceed high"),
-    ("mu_r", "a:b", "not numbers"),
-    ("mu_r", "0.1:inf", "must be finite"),
-    ("mu_r", "1:2:3", "expected LOW:HIGH"),
-    ("e_scale", "1e-3:1e-2", "cannot sweep 'e_scale'"),
-])
+@pytest.mark.parametrize(
+    "name, text, message",
+    [
+        ("w_jkr", "0:1e-3:log", "log axis needs low > 0"),
+        ("mu_r", "0.3:0.1", "low must not exceed high"),
+        ("mu_r", "a:b", "not numbers"),
+        ("mu_r", "0.1:inf", "must be finite"),
+        ("mu_r", "1:2:3", "expected LOW:HIGH"),
+        ("e_scale", "1e-3:1e-2", "cannot sweep 'e_scale'"),
+    ],
+)
 def test_bad_axes_are_refused(name, text, message):
     with pytest.raises(DemInputError, match=message):
         Axis.parse(name, text)
 
 
 def test_replicated_points_and_keys_are_unique():
-    runs = sweep_runs("AlSi10Mg", ["repose", "bulk-density"], [{"mu_r": 0.1}, {"mu_r": 0.2}],
-                      "quick", seeds=(0,), replicate=1, replicate_seeds=(1, 2))
+    runs = sweep_runs(
+        "AlSi10Mg",
+        ["repose", "bulk-density"],
+        [{"mu_r": 0.1}, {"mu_r": 0.2}],
+        "quick",
+        seeds=(0,),
+        replicate=1,
+        replicate_seeds=(1, 2),
+    )
     assert len(runs) == 2 * 3 + 2
     keys = [r.key for r in runs]
     assert len(set(keys)) == len(keys)
@@ -123,18 +137,27 @@ def test_a_killed_worker_costs_only_its_run_and_the_rerun_completes(tmp_path):
     out = tmp_path / "ds.csv"
     runs = tiny_runs(4, max_time=1.0, settle_speed=0.02)
     with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
-        cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                               dashboard_address=None, env={"NUMBA_NUM_THREADS": "1"})
+        cluster = LocalCluster(
+            n_workers=2,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            env={"NUMBA_NUM_THREADS": "1"},
+        )
         client = Client(cluster)
         try:
             # the workers run the generic step, whose compiled code the suite has cached
-            client.run(lambda: setattr(__import__("dem.simulation").simulation,
-                                       "SPECIALISE", False))
+            client.run(
+                lambda: setattr(__import__("dem.simulation").simulation, "SPECIALISE", False)
+            )
             pids = client.run(os.getpid)
             s = Sweep(runs, out)
             result = {}
-            th = threading.Thread(target=lambda: result.update(
-                s.run(scheduler=cluster.scheduler_address, progress=False)))
+            th = threading.Thread(
+                target=lambda: result.update(
+                    s.run(scheduler=cluster.scheduler_address, progress=False)
+                )
+            )
             th.start()
             started = _wait_for(lambda: len(list(s.runs_dir.glob("*/inputs.json"))) >= 2, 300)
             assert started
@@ -154,25 +177,51 @@ def test_a_killed_worker_costs_only_its_run_and_the_rerun_completes(tmp_path):
 
 
 def test_cli_dry_run_lists_the_runs(tmp_path, capsys):
-    argv = ["sweep", "--material", "AlSi10Mg", "--scene", "both", "--n", "3", "--mu-r",
-            "0.02:0.3", "--w-jkr", "5e-5:3e-3:log", "--out", str(tmp_path / "a.csv"),
-            "--replicate", "1", "--dry-run"]
+    argv = [
+        "sweep",
+        "--material",
+        "AlSi10Mg",
+        "--scene",
+        "both",
+        "--n",
+        "3",
+        "--mu-r",
+        "0.02:0.3",
+        "--w-jkr",
+        "5e-5:3e-3:log",
+        "--out",
+        str(tmp_path / "a.csv"),
+        "--replicate",
+        "1",
+        "--dry-run",
+    ]
     assert main(argv) == 0
     out = capsys.readouterr().out
     assert "10 runs (0 already in" in out and out.count("repose") == 5  # (3 + 2 seeds) x 1
 
 
-@pytest.mark.parametrize("extra, message", [
-    (["--w-jkr", "0:1:log"], "log axis needs low > 0"),
-    (["--n", "0"], "--n 0 must be an integer >= 1"),
-    (["--seeds", "a"], "comma-separated integers"),
-    (["--workers", "0"], "--workers 0: must be >= 1"),
-    (["--set", "nonsense=1"], "--set 'nonsense=1'"),
-    (["--fidelity", "best"], "invalid choice"),
-])
+@pytest.mark.parametrize(
+    "extra, message",
+    [
+        (["--w-jkr", "0:1:log"], "log axis needs low > 0"),
+        (["--n", "0"], "--n 0 must be an integer >= 1"),
+        (["--seeds", "a"], "comma-separated integers"),
+        (["--workers", "0"], "--workers 0: must be >= 1"),
+        (["--set", "nonsense=1"], "--set 'nonsense=1'"),
+        (["--fidelity", "best"], "invalid choice"),
+    ],
+)
 def test_cli_bad_sweeps_are_one_line_errors(tmp_path, capsys, extra, message):
-    argv = ["sweep", "--material", "AlSi10Mg", "--mu-r", "0.1:0.2",
-            "--out", str(tmp_path / "a.csv"), "--dry-run"] + extra
+    argv = [
+        "sweep",
+        "--material",
+        "AlSi10Mg",
+        "--mu-r",
+        "0.1:0.2",
+        "--out",
+        str(tmp_path / "a.csv"),
+        "--dry-run",
+    ] + extra
     assert main(argv) == 2
     err = capsys.readouterr().err.strip()
     assert message in err and err.count("\n") == 0
@@ -183,10 +232,23 @@ def _table(n=3):
     rows = []
     for i in range(n):
         row = {c: 1.0 for c in SCHEMA}
-        row.update(material="AlSi10Mg", scene="bulk-density", c_res=0.54, nu=0.33,
-                   coarse_graining=1.0, seed=i, fidelity="quick", alpha_s_deg=np.nan,
-                   alpha_s_sd_deg=np.nan, rho_s=1300.0 + i, status="ok", particles=10,
-                   particle_steps=1000, engine_version="dem 0.1.0", key=f"k{i}")
+        row.update(
+            material="AlSi10Mg",
+            scene="bulk-density",
+            c_res=0.54,
+            nu=0.33,
+            coarse_graining=1.0,
+            seed=i,
+            fidelity="quick",
+            alpha_s_deg=np.nan,
+            alpha_s_sd_deg=np.nan,
+            rho_s=1300.0 + i,
+            status="ok",
+            particles=10,
+            particle_steps=1000,
+            engine_version="dem 0.1.0",
+            key=f"k{i}",
+        )
         rows.append(row)
     return pd.DataFrame(rows)
 
@@ -195,7 +257,7 @@ def test_dataset_round_trip_is_atomic_and_checked(tmp_path):
     path = tmp_path / "d.csv"
     write_dataset(_table(), path)
     t = read_dataset(path)
-    assert list(t.columns[:len(SCHEMA)]) == list(SCHEMA) and len(t) == 3
+    assert list(t.columns[: len(SCHEMA)]) == list(SCHEMA) and len(t) == 3
     assert not list(tmp_path.glob("*.tmp"))
 
 
@@ -206,13 +268,16 @@ def test_dataset_missing_column_is_named(tmp_path):
         read_dataset(path)
 
 
-@pytest.mark.parametrize("col, value, message", [
-    ("rho_s", np.inf, "row 3, column rho_s"),
-    ("mu_r", np.nan, "row 3, column mu_r"),
-    ("c_res", 1.5, "column c_res: 1.5"),
-    ("seed", 1.5, "column seed: 1.5 is not an integer"),
-    ("scene", "heap", "scene 'heap' is not one of"),
-])
+@pytest.mark.parametrize(
+    "col, value, message",
+    [
+        ("rho_s", np.inf, "row 3, column rho_s"),
+        ("mu_r", np.nan, "row 3, column mu_r"),
+        ("c_res", 1.5, "column c_res: 1.5"),
+        ("seed", 1.5, "column seed: 1.5 is not an integer"),
+        ("scene", "heap", "scene 'heap' is not one of"),
+    ],
+)
 def test_dataset_bad_values_are_named(tmp_path, col, value, message):
     t = _table()
     t[col] = t[col].astype(object)

@@ -11,8 +11,14 @@ import pytest
 import dem
 from dem import vtk as dvtk
 
-_DTYPES = {"Float64": "f8", "Float32": "f4", "Int64": "i8", "Int32": "i4", "UInt8": "u1",
-           "UInt64": "u8"}
+_DTYPES = {
+    "Float64": "f8",
+    "Float32": "f4",
+    "Int64": "i8",
+    "Int32": "i4",
+    "UInt8": "u1",
+    "UInt64": "u8",
+}
 
 
 def read_vtp(path):
@@ -23,32 +29,40 @@ def read_vtp(path):
     root = ET.fromstring(head + b"</VTKFile>")
     assert root.get("header_type") == "UInt64"
     order = "<" if root.get("byte_order") == "LittleEndian" else ">"
-    blob = tail[tail.index(b"_") + 1:]
+    blob = tail[tail.index(b"_") + 1 :]
     assert raw.rstrip().endswith(b"</AppendedData>\n</VTKFile>")
     arrays = {}
     for parent in root.iter():
         for da in parent.findall("DataArray"):
             assert da.get("format") == "appended"
             off = int(da.get("offset"))
-            (nbytes,) = struct.unpack(order + "Q", blob[off:off + 8])
-            a = np.frombuffer(blob[off + 8:off + 8 + nbytes],
-                              dtype=order + _DTYPES[da.get("type")])
+            (nbytes,) = struct.unpack(order + "Q", blob[off : off + 8])
+            a = np.frombuffer(
+                blob[off + 8 : off + 8 + nbytes], dtype=order + _DTYPES[da.get("type")]
+            )
             ncomp = int(da.get("NumberOfComponents", 1))
             arrays[f"{parent.tag}/{da.get('Name')}"] = a.reshape(-1, ncomp) if ncomp > 1 else a
     return root, arrays
 
 
 def _materials():
-    return dem.MaterialSet([dem.Material("glass", 1e8, 0.3, 2500.0),
-                            dem.Material("steel", 2e8, 0.3, 7800.0)])
+    return dem.MaterialSet(
+        [dem.Material("glass", 1e8, 0.3, 2500.0), dem.Material("steel", 2e8, 0.3, 7800.0)]
+    )
 
 
 def _particles(n=7, seed=1):
     rng = np.random.default_rng(seed)
     ms = _materials()
-    p = dem.Particles.spheres(rng.uniform(-1e-3, 1e-3, (n, 3)), rng.uniform(1e-5, 1e-4, n),
-                              rng.integers(0, 2, n), ms, v=rng.normal(size=(n, 3)),
-                              w=rng.normal(size=(n, 3)), ids=np.arange(n) * 3 + 5)
+    p = dem.Particles.spheres(
+        rng.uniform(-1e-3, 1e-3, (n, 3)),
+        rng.uniform(1e-5, 1e-4, n),
+        rng.integers(0, 2, n),
+        ms,
+        v=rng.normal(size=(n, 3)),
+        w=rng.normal(size=(n, 3)),
+        ids=np.arange(n) * 3 + 5,
+    )
     return p, ms
 
 
@@ -99,8 +113,7 @@ def _cells(a, root):
 
 def _wall_points(a, root, index):
     cells = _cells(a, root)
-    used = np.unique(np.concatenate([c for c, w in zip(cells, a["CellData/wall"])
-                                     if w == index]))
+    used = np.unique(np.concatenate([c for c, w in zip(cells, a["CellData/wall"]) if w == index]))
     return a["Points/Points"][used]
 
 
@@ -114,13 +127,18 @@ def _axial_radial(x, centre, axis):
 def test_wall_meshes(tmp_path):
     res = 24
     tilted = (1.0, -2.0, 0.5)
-    walls = [dem.Cylinder((0.1, 0.2, -0.3), 0.01, 0.02, "glass", axis=tilted),
-             dem.Disc((0.0, 0.0, 0.004), 0.015, "steel"),
-             dem.Cone((0.0, 0.0, 0.03), 0.002, 0.01, 0.012, "steel"),
-             dem.Cone((0.0, 0.0, 0.1), 0.0, 0.005, 0.01, "glass", axis=(0, 1, 0)),
-             dem.Plane((0.0, 0.0, -0.01), (0.0, 1.0, 1.0), "steel")]
-    root, a = read_vtp(dvtk.write_walls(tmp_path / "walls", walls, resolution=res,
-                                        plane_size=0.05, materials=_materials()))
+    walls = [
+        dem.Cylinder((0.1, 0.2, -0.3), 0.01, 0.02, "glass", axis=tilted),
+        dem.Disc((0.0, 0.0, 0.004), 0.015, "steel"),
+        dem.Cone((0.0, 0.0, 0.03), 0.002, 0.01, 0.012, "steel"),
+        dem.Cone((0.0, 0.0, 0.1), 0.0, 0.005, 0.01, "glass", axis=(0, 1, 0)),
+        dem.Plane((0.0, 0.0, -0.01), (0.0, 1.0, 1.0), "steel"),
+    ]
+    root, a = read_vtp(
+        dvtk.write_walls(
+            tmp_path / "walls", walls, resolution=res, plane_size=0.05, materials=_materials()
+        )
+    )
     cells = _cells(a, root)
     wall, mat = a["CellData/wall"], a["CellData/material"]
     np.testing.assert_array_equal(np.bincount(wall), [res] * 4 + [1])
@@ -155,7 +173,7 @@ def test_wall_meshes(tmp_path):
     edges = np.linalg.norm(np.roll(q, -1, axis=0) - q, axis=1)
     np.testing.assert_allclose(edges, 0.05, rtol=1e-12)
     np.testing.assert_allclose(np.linalg.norm(q[2] - q[0]), 0.05 * np.sqrt(2), rtol=1e-12)
-    np.testing.assert_allclose(np.cross(q[1] - q[0], q[2] - q[1]) @ n, 0.05 ** 2, rtol=1e-12)
+    np.testing.assert_allclose(np.cross(q[1] - q[0], q[2] - q[1]) @ n, 0.05**2, rtol=1e-12)
 
 
 def test_walls_input_errors(tmp_path):
@@ -180,8 +198,10 @@ class _FakeSim:
 
     def __init__(self):
         self.p, self.materials = _particles()
-        self.walls = (dem.Plane((0, 0, 0), (0, 0, 1), "steel"),
-                      dem.Cylinder((0, 0, 0), 1e-3, 2e-3, "glass"))
+        self.walls = (
+            dem.Plane((0, 0, 0), (0, 0, 1), "steel"),
+            dem.Cylinder((0, 0, 0), 1e-3, 2e-3, "glass"),
+        )
         self.lo, self.hi = np.full(3, -2e-3), np.full(3, 2e-3)
         self.time = 0.0
 
@@ -200,9 +220,13 @@ def test_series_pvd(tmp_path):
             listed = _read_pvd(series.pvd_path)  # valid after every snapshot
             assert [t for t, _ in listed] == times
     out = tmp_path / "out"
-    assert sorted(os.listdir(out)) == ["cup_particles.pvd", "cup_particles_000000.vtp",
-                                       "cup_particles_000001.vtp", "cup_particles_000002.vtp",
-                                       "cup_walls.vtp"]
+    assert sorted(os.listdir(out)) == [
+        "cup_particles.pvd",
+        "cup_particles_000000.vtp",
+        "cup_particles_000001.vtp",
+        "cup_particles_000002.vtp",
+        "cup_walls.vtp",
+    ]
     listed = _read_pvd(series.pvd_path)
     assert [f for _, f in listed] == [f"cup_particles_{k:06d}.vtp" for k in range(3)]
     assert [t for t, _ in listed] == times  # exact: written with repr precision
@@ -221,8 +245,10 @@ def test_write_series_and_crash_keeps_collection(tmp_path, monkeypatch):
     p, ms = _particles()
     series = dvtk.write_series(tmp_path, "run", [(0.0, p), (0.5, p)], materials=ms)
     before = open(series.pvd_path, "rb").read()
-    assert _read_pvd(series.pvd_path) == [(0.0, "run_particles_000000.vtp"),
-                                          (0.5, "run_particles_000001.vtp")]
+    assert _read_pvd(series.pvd_path) == [
+        (0.0, "run_particles_000000.vtp"),
+        (0.5, "run_particles_000001.vtp"),
+    ]
 
     def crash(*args, **kwargs):
         raise OSError("disk full")

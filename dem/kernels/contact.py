@@ -33,8 +33,9 @@ rolling_offset = history_offset("rolling")
 
 
 @njit(cache=True, inline="always")
-def contact_law(code, nx, ny, nz, delta, rstar, mstar, irot, vx, vy, vz, wx, wy, wz,
-                hist, k, prm, dt):
+def contact_law(
+    code, nx, ny, nz, delta, rstar, mstar, irot, vx, vy, vz, wx, wy, wz, hist, k, prm, dt
+):
     """Forces of one contact, body i against body j (or a wall).
 
     Parameters
@@ -65,10 +66,30 @@ def contact_law(code, nx, ny, nz, delta, rstar, mstar, irot, vx, vy, vz, wx, wy,
     fn, eta_t = damping_force(code, fne, vn, prm, a, mstar)
     load = friction_load(code, fne, fc, delta, rstar, prm)
     fx, fy, fz, cx, cy, cz = tangential_force(
-        code, fn * nx, fn * ny, fn * nz, nx, ny, nz, vx, vy, vz, vn, hist, k,
-        tangential_offset(code), prm, a, mstar, eta_t, load, dt)
-    mx, my, mz, fmu = rolling_torque(code, nx, ny, nz, wx, wy, wz, hist, k,
-                                     rolling_offset(code), prm, a, rstar, irot, load, dt)
+        code,
+        fn * nx,
+        fn * ny,
+        fn * nz,
+        nx,
+        ny,
+        nz,
+        vx,
+        vy,
+        vz,
+        vn,
+        hist,
+        k,
+        tangential_offset(code),
+        prm,
+        a,
+        mstar,
+        eta_t,
+        load,
+        dt,
+    )
+    mx, my, mz, fmu = rolling_torque(
+        code, nx, ny, nz, wx, wy, wz, hist, k, rolling_offset(code), prm, a, rstar, irot, load, dt
+    )
     return fx, fy, fz, cx, cy, cz, mx, my, mz, fmu
 
 
@@ -92,6 +113,15 @@ def clear_history(hist, k):
         hist[k, c] = 0.0
 
 
-__all__ = ["jkr_contact_radius", "jkr_sqrt_radius", "pair_params", "jkr_critical_overlap",
-           "contact_law", "in_contact", "clear_history", "capped", "spin_cap",
-           "rolling_inertia"]
+__all__ = [
+    "jkr_contact_radius",
+    "jkr_sqrt_radius",
+    "pair_params",
+    "jkr_critical_overlap",
+    "contact_law",
+    "in_contact",
+    "clear_history",
+    "capped",
+    "spin_cap",
+    "rolling_inertia",
+]

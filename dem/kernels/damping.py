@@ -23,10 +23,15 @@ def no_damping(fne, vn, prm, a, mstar):
     return fne, 0.0
 
 
-NONE = register(SubModel(
-    "damping", "none", no_damping,
-    test="tests/test_dem_contacts.py::test_elastic_wall_impact_duration_peak_overlap",
-    doc="no damping"))
+NONE = register(
+    SubModel(
+        "damping",
+        "none",
+        no_damping,
+        test="tests/test_dem_contacts.py::test_elastic_wall_impact_duration_peak_overlap",
+        doc="no damping",
+    )
+)
 
 
 @njit(cache=True, inline="always")
@@ -37,11 +42,17 @@ def tsuji(fne, vn, prm, a, mstar):
     return fn, prm[P_DAMP] * math.sqrt(8.0 * prm[P_GSTAR] * a * mstar)
 
 
-TSUJI = register(SubModel(
-    "damping", "tsuji", tsuji, params=("P_DAMP", "P_ESTAR", "P_GSTAR"),
-    inactive=lambda i: i.c_res == 1.0,
-    test="tests/test_dem_contacts.py::test_restitution_matches_input",
-    doc="Tsuji (eq. 10, 17), S_n = 2E*a, S_t = 8G*a; restitution c_res"))
+TSUJI = register(
+    SubModel(
+        "damping",
+        "tsuji",
+        tsuji,
+        params=("P_DAMP", "P_ESTAR", "P_GSTAR"),
+        inactive=lambda i: i.c_res == 1.0,
+        test="tests/test_dem_contacts.py::test_restitution_matches_input",
+        doc="Tsuji (eq. 10, 17), S_n = 2E*a, S_t = 8G*a; restitution c_res",
+    )
+)
 
 
 @njit(cache=True, inline="always")
@@ -52,8 +63,14 @@ def viscoelastic(fne, vn, prm, a, mstar):
     return fne - eta * vn, eta
 
 
-VISCOELASTIC = register(SubModel(
-    "damping", "viscoelastic", viscoelastic, params=("P_ETA_N0",),
-    inactive=lambda i: i.eta_n0 == 0.0,
-    test="tests/test_submodels.py::test_viscoelastic_restitution_matches_the_ode",
-    doc="LAMMPS viscoelastic, eta_n = eta_n0 a m* (Interaction.eta_n0)"))
+VISCOELASTIC = register(
+    SubModel(
+        "damping",
+        "viscoelastic",
+        viscoelastic,
+        params=("P_ETA_N0",),
+        inactive=lambda i: i.eta_n0 == 0.0,
+        test="tests/test_submodels.py::test_viscoelastic_restitution_matches_the_ode",
+        doc="LAMMPS viscoelastic, eta_n = eta_n0 a m* (Interaction.eta_n0)",
+    )
+)

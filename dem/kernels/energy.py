@@ -30,7 +30,7 @@ def potential_and_forces(x, r, params, mat, walls, reach, lo, cell, dims):
             delta = r[i] + r[j] - dist
             if delta > 0.0:
                 rs = r[i] * r[j] / (r[i] + r[j])
-                e += 8.0 / 15.0 * params[mat[i], mat[j], P_ESTAR] * math.sqrt(rs) * delta ** 2.5
+                e += 8.0 / 15.0 * params[mat[i], mat[j], P_ESTAR] * math.sqrt(rs) * delta**2.5
         for wi in range(walls.shape[0]):
             if walls[wi, W_KIND] == WALL_PLANE:
                 dist, nx, ny, nz = plane_distance(walls, wi, x[i, 0], x[i, 1], x[i, 2])
@@ -39,8 +39,8 @@ def potential_and_forces(x, r, params, mat, walls, reach, lo, cell, dims):
             delta = r[i] - dist
             if delta > 0.0:
                 es = params[mat[i], int(walls[wi, W_MAT]), P_ESTAR]
-                e += 8.0 / 15.0 * es * math.sqrt(r[i]) * delta ** 2.5
-                fn = 4.0 / 3.0 * es * math.sqrt(r[i]) * delta ** 1.5
+                e += 8.0 / 15.0 * es * math.sqrt(r[i]) * delta**2.5
+                fn = 4.0 / 3.0 * es * math.sqrt(r[i]) * delta**1.5
                 f[i, 0] += fn * nx
                 f[i, 1] += fn * ny
                 f[i, 2] += fn * nz
@@ -56,7 +56,7 @@ def potential_and_forces(x, r, params, mat, walls, reach, lo, cell, dims):
             delta = r[i] + r[j] - dist
             if delta > 0.0:
                 rs = r[i] * r[j] / (r[i] + r[j])
-                fn = 4.0 / 3.0 * params[mat[i], mat[j], P_ESTAR] * math.sqrt(rs) * delta ** 1.5
+                fn = 4.0 / 3.0 * params[mat[i], mat[j], P_ESTAR] * math.sqrt(rs) * delta**1.5
                 f[i, 0] += fn * d0 / dist
                 f[i, 1] += fn * d1 / dist
                 f[i, 2] += fn * d2 / dist

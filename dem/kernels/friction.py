@@ -27,11 +27,16 @@ def net(fne, fc, delta, rstar, prm):
     return abs(fne)
 
 
-NET = register(SubModel(
-    "friction_load", "net", net,
-    test="tests/test_dem_contacts.py::test_adhesion_alone_loads_rolling_friction_as_each_"
-         "model_states[net]",
-    doc="|F_n|, the net elastic force (eq. 16 as printed)"))
+NET = register(
+    SubModel(
+        "friction_load",
+        "net",
+        net,
+        test="tests/test_dem_contacts.py::test_adhesion_alone_loads_rolling_friction_as_each_"
+        "model_states[net]",
+        doc="|F_n|, the net elastic force (eq. 16 as printed)",
+    )
+)
 
 
 @njit(cache=True, inline="always")
@@ -41,21 +46,32 @@ def thornton(fne, fc, delta, rstar, prm):
     return abs(fne + 2.0 * fc)
 
 
-THORNTON = register(SubModel(
-    "friction_load", "thornton", thornton,
-    test="tests/test_dem_contacts.py::test_adhesion_alone_loads_rolling_friction_as_each_"
-         "model_states[thornton]",
-    doc="|F_n + 2F_c| (Thornton & Yin 1991, LAMMPS)"))
+THORNTON = register(
+    SubModel(
+        "friction_load",
+        "thornton",
+        thornton,
+        test="tests/test_dem_contacts.py::test_adhesion_alone_loads_rolling_friction_as_each_"
+        "model_states[thornton]",
+        doc="|F_n + 2F_c| (Thornton & Yin 1991, LAMMPS)",
+    )
+)
 
 
 @njit(cache=True, inline="always")
 def overlap(fne, fc, delta, rstar, prm):
     """The Hertz force of the overlap, 4/3 E* sqrt(r*) delta^(3/2), and nothing in tension."""
-    return 4.0 / 3.0 * prm[P_ESTAR] * math.sqrt(rstar) * delta ** 1.5 if delta > 0.0 else 0.0
+    return 4.0 / 3.0 * prm[P_ESTAR] * math.sqrt(rstar) * delta**1.5 if delta > 0.0 else 0.0
 
 
-OVERLAP = register(SubModel(
-    "friction_load", "overlap", overlap, params=("P_ESTAR",),
-    test="tests/test_dem_contacts.py::test_adhesion_alone_loads_rolling_friction_as_each_"
-         "model_states[overlap]",
-    doc="the Hertz force of the overlap (0 in tension)"))
+OVERLAP = register(
+    SubModel(
+        "friction_load",
+        "overlap",
+        overlap,
+        params=("P_ESTAR",),
+        test="tests/test_dem_contacts.py::test_adhesion_alone_loads_rolling_friction_as_each_"
+        "model_states[overlap]",
+        doc="the Hertz force of the overlap (0 in tension)",
+    )
+)

@@ -10,8 +10,16 @@ from ..errors import DemInputError
 
 #: numba parallel options: only explicit ``prange`` loops become parallel regions; numpy
 #: array expressions stay serial (each implicit parallel region costs seconds of compilation)
-PARALLEL = dict(prange=True, comprehension=False, numpy=False, reduction=False,
-                setitem=False, stencil=False, fusion=False, inplace_binop=False)
+PARALLEL = dict(
+    prange=True,
+    comprehension=False,
+    numpy=False,
+    reduction=False,
+    setitem=False,
+    stencil=False,
+    fusion=False,
+    inplace_binop=False,
+)
 
 #: the id of every slot's ``"none"`` row (the first of its slot)
 NONE = 0

@@ -11,7 +11,7 @@ Hooks
     ``holds(delta, was_active, rstar, prm) -> bool``: whether the contact is active (default:
     touching, ``delta > 0``).
 
-Equation numbers are those of Girnth et al. 2024 (``shared/SPEC.md`` section 2).
+Equation numbers are those of Girnth et al. 2024 (``docs/physics.md``, "Contact model").
 """
 
 import math
@@ -42,10 +42,17 @@ def hertz(delta, rstar, prm, hist, k, o):
     return a, 4.0 / 3.0 * prm[P_ESTAR] * a * delta, 0.0
 
 
-HERTZ = register(SubModel(
-    "normal", "hertz", hertz, history=0, params=("P_ESTAR",),
-    test="tests/test_dem_contacts.py::test_elastic_pair_duration_peak_overlap_momentum",
-    doc="Hertz, F = 4/3 E* sqrt(r*) delta^(3/2) (eq. 7)"))
+HERTZ = register(
+    SubModel(
+        "normal",
+        "hertz",
+        hertz,
+        history=0,
+        params=("P_ESTAR",),
+        test="tests/test_dem_contacts.py::test_elastic_pair_duration_peak_overlap_momentum",
+        doc="Hertz, F = 4/3 E* sqrt(r*) delta^(3/2) (eq. 7)",
+    )
+)
 
 
 # --------------------------------------------------------------------------- JKR (eq. 18)
@@ -124,7 +131,8 @@ def jkr(delta, rstar, prm, hist, k, o):
     hist[k, o] = xa
     a = xa * xa
     fne = 4.0 * estar * a * a * a / (3.0 * rstar) - 4.0 * math.sqrt(
-        math.pi * gamma * estar * a * a * a)
+        math.pi * gamma * estar * a * a * a
+    )
     return a, fne, 3.0 * math.pi * gamma * rstar
 
 
@@ -141,13 +149,25 @@ def jkr_holds(delta, was_active, rstar, prm):
 def jkr_reach(r_max, pairs):
     """|delta_c| [m] at the largest r* and surface energy and the smallest E* of ``pairs``
     (rows of the pair table): the widest gap at which a JKR contact still holds."""
-    return -jkr_critical_overlap(r_max, float(pairs[:, P_ESTAR].min()),
-                                 float(pairs[:, P_GAMMA].max()))
+    return -jkr_critical_overlap(
+        r_max, float(pairs[:, P_ESTAR].min()), float(pairs[:, P_GAMMA].max())
+    )
 
 
-JKR = register(SubModel(
-    "normal", "jkr", jkr, history=1, params=("P_ESTAR", "P_GAMMA"),
-    hooks=dict(holds=jkr_holds), inactive=lambda i: i.w_jkr == 0.0, fallback="hertz",
-    adhesive=True, reach=jkr_reach, energy_guard=False,
-    test="tests/test_dem_contacts.py::test_jkr_pull_off_under_load_control",
-    doc="JKR (eq. 18), hysteresis down to delta_c, pull-off 3 pi gamma r*"))
+JKR = register(
+    SubModel(
+        "normal",
+        "jkr",
+        jkr,
+        history=1,
+        params=("P_ESTAR", "P_GAMMA"),
+        hooks=dict(holds=jkr_holds),
+        inactive=lambda i: i.w_jkr == 0.0,
+        fallback="hertz",
+        adhesive=True,
+        reach=jkr_reach,
+        energy_guard=False,
+        test="tests/test_dem_contacts.py::test_jkr_pull_off_under_load_control",
+        doc="JKR (eq. 18), hysteresis down to delta_c, pull-off 3 pi gamma r*",
+    )
+)

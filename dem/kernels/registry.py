@@ -115,28 +115,36 @@ def declare_slot(slot, contract, **hooks):
 def register(row):
     """Add ``row`` to its slot and return it with its id set."""
     if row.slot not in ROWS:
-        raise DemInputError(f"sub-model {row.keyword!r}: unknown slot {row.slot!r}; "
-                            f"slots: {list(SLOTS)}")
+        raise DemInputError(
+            f"sub-model {row.keyword!r}: unknown slot {row.slot!r}; slots: {list(SLOTS)}"
+        )
     rows = ROWS[row.slot]
     if any(r.keyword == row.keyword for r in rows):
         raise DemInputError(f"{row.slot} model {row.keyword!r} is registered twice")
     if len(rows) > ids.SLOT_MASK:
-        raise DemInputError(f"slot {row.slot!r} is full ({ids.SLOT_MASK + 1} models); "
-                            "widen ids.SLOT_BITS")
+        raise DemInputError(
+            f"slot {row.slot!r} is full ({ids.SLOT_MASK + 1} models); widen ids.SLOT_BITS"
+        )
     if row.slot not in CONTRACTS:
         raise DemInputError(f"slot {row.slot!r} is not declared (declare_slot)")
     if parameters(row.kernel) != CONTRACTS[row.slot]:
-        raise DemInputError(f"{row.slot} model {row.keyword!r}: kernel parameters "
-                            f"{parameters(row.kernel)} differ from the slot's contract "
-                            f"{CONTRACTS[row.slot]}")
+        raise DemInputError(
+            f"{row.slot} model {row.keyword!r}: kernel parameters "
+            f"{parameters(row.kernel)} differ from the slot's contract "
+            f"{CONTRACTS[row.slot]}"
+        )
     for name, fn in row.hooks.items():
         if name in HOOKS[row.slot] and parameters(fn) != parameters(HOOKS[row.slot][name]):
-            raise DemInputError(f"{row.slot} model {row.keyword!r}: hook {name!r} parameters "
-                                f"{parameters(fn)} differ from the default's")
+            raise DemInputError(
+                f"{row.slot} model {row.keyword!r}: hook {name!r} parameters "
+                f"{parameters(fn)} differ from the default's"
+            )
     unknown = set(row.hooks) - set(HOOKS[row.slot])
     if unknown:
-        raise DemInputError(f"{row.slot} model {row.keyword!r}: unknown hooks "
-                            f"{sorted(unknown)}; the slot has {sorted(HOOKS[row.slot])}")
+        raise DemInputError(
+            f"{row.slot} model {row.keyword!r}: unknown hooks "
+            f"{sorted(unknown)}; the slot has {sorted(HOOKS[row.slot])}"
+        )
     bad = [p for p in row.params if not hasattr(ids, p)]
     if bad:
         raise DemInputError(f"{row.slot} model {row.keyword!r}: unknown pair parameters {bad}")
@@ -186,15 +194,18 @@ def dispatcher(slot, hook=None):
     name = f"{slot}_{hook or 'kernel'}"
     signature = ("code",) + params
     call = ", ".join(params)
-    stub = _source_function(name, signature, "    raise NotImplementedError(\"a slot "
-                            "dispatcher runs in numba-compiled code only\")\n", {})
+    stub = _source_function(
+        name,
+        signature,
+        '    raise NotImplementedError("a slot dispatcher runs in numba-compiled code only")\n',
+        {},
+    )
     shift = SLOTS.index(slot) * ids.SLOT_BITS
 
     def select(code, *args):
         if isinstance(code, types.IntegerLiteral):
             fn = _function(row_of(slot, code.literal_value), hook)
-            return _source_function("impl", signature, f"    return fn({call})\n",
-                                    dict(fn=fn))
+            return _source_function("impl", signature, f"    return fn({call})\n", dict(fn=fn))
         if isinstance(code, types.Integer):
             rows = ROWS[slot]
             body = f"    sid = (code >> {shift}) & {ids.SLOT_MASK}\n"
@@ -205,8 +216,9 @@ def dispatcher(slot, hook=None):
             return _source_function("impl", signature, body, env)
         return None
 
-    typer = _source_function("typer", signature, f"    return select({', '.join(signature)})\n",
-                             dict(select=select))
+    typer = _source_function(
+        "typer", signature, f"    return select({', '.join(signature)})\n", dict(select=select)
+    )
     overload(stub, prefer_literal=True, inline="always")(typer)
     return stub
 
@@ -227,6 +239,7 @@ def has_hook(slot, hook):
 
             def impl(code):
                 return value
+
             return impl
         if isinstance(code, types.Integer):
             shift = SLOTS.index(slot) * ids.SLOT_BITS
@@ -234,6 +247,7 @@ def has_hook(slot, hook):
 
             def impl(code):
                 return flags[(code >> shift) & ids.SLOT_MASK]
+
             return impl
         return None
 
@@ -257,7 +271,7 @@ def history_offset(slot):
         raise NotImplementedError("a slot dispatcher runs in numba-compiled code only")
 
     stub.__name__ = stub.__qualname__ = f"{slot}_history_offset"
-    earlier = tuple(SLOTS.index(s) for s in HISTORY_ORDER[:HISTORY_ORDER.index(slot)])
+    earlier = tuple(SLOTS.index(s) for s in HISTORY_ORDER[: HISTORY_ORDER.index(slot)])
 
     @overload(stub, prefer_literal=True, inline="always")
     def _typer(code):
@@ -267,16 +281,20 @@ def history_offset(slot):
 
             def impl(code):
                 return value
+
             return impl
         if isinstance(code, types.Integer):
             if not earlier:
+
                 def impl(code):
                     return 0
+
                 return impl
             # the history sizes of the earlier slots' rows, one slot after the other
             shifts = tuple(s * ids.SLOT_BITS for s in earlier)
-            bases = tuple(sum(len(ROWS[SLOTS[t]]) for t in earlier[:j])
-                          for j in range(len(earlier)))
+            bases = tuple(
+                sum(len(ROWS[SLOTS[t]]) for t in earlier[:j]) for j in range(len(earlier))
+            )
             table = tuple(row.history for s in earlier for row in ROWS[SLOTS[s]])
             n = len(earlier)
 
@@ -285,6 +303,7 @@ def history_offset(slot):
                 for j in range(n):
                     o += table[bases[j] + ((code >> shifts[j]) & ids.SLOT_MASK)]
                 return o
+
             return impl
         return None
 

@@ -39,8 +39,12 @@ def no_cap(w, p, wx0, wy0, wz0, g, mroll):
     return None
 
 
-declare_slot("rolling", "nx, ny, nz, wx, wy, wz, hist, k, o, prm, a, rstar, irot, load, dt",
-             inertia=own_inertia, spin_cap=no_cap)
+declare_slot(
+    "rolling",
+    "nx, ny, nz, wx, wy, wz, hist, k, o, prm, a, rstar, irot, load, dt",
+    inertia=own_inertia,
+    spin_cap=no_cap,
+)
 
 
 def _no_rolling_friction(i):
@@ -52,10 +56,15 @@ def no_rolling(nx, ny, nz, wx, wy, wz, hist, k, o, prm, a, rstar, irot, load, dt
     return 0.0, 0.0, 0.0, 0.0
 
 
-NONE = register(SubModel(
-    "rolling", "none", no_rolling,
-    test="tests/test_dem_contacts.py::test_sliding_sphere_ends_rolling_at_five_sevenths",
-    doc="no rolling resistance"))
+NONE = register(
+    SubModel(
+        "rolling",
+        "none",
+        no_rolling,
+        test="tests/test_dem_contacts.py::test_sliding_sphere_ends_rolling_at_five_sevenths",
+        doc="no rolling resistance",
+    )
+)
 
 
 # --------------------------------------------------------------------------- CDT (eq. 20)
@@ -82,12 +91,19 @@ def cdt_cap(w, p, wx0, wy0, wz0, g, mroll):
             w[p, 2] -= dw * uz
 
 
-CDT = register(SubModel(
-    "rolling", "cdt", cdt, params=("P_MUR",), hooks=dict(spin_cap=cdt_cap),
-    inactive=_no_rolling_friction,
-    test="tests/test_dem_contacts.py::test_rolling_resistance_decelerates_at_five_sevenths_"
-         "mu_r_g[cdt]",
-    doc="constant directional torque mu_r L R_i against omega_i (eq. 20, model 1)"))
+CDT = register(
+    SubModel(
+        "rolling",
+        "cdt",
+        cdt,
+        params=("P_MUR",),
+        hooks=dict(spin_cap=cdt_cap),
+        inactive=_no_rolling_friction,
+        test="tests/test_dem_contacts.py::test_rolling_resistance_decelerates_at_five_sevenths_"
+        "mu_r_g[cdt]",
+        doc="constant directional torque mu_r L R_i against omega_i (eq. 20, model 1)",
+    )
+)
 
 
 # --------------------------------------------------------------------------- relative (eq. 21)
@@ -106,11 +122,18 @@ def relative(nx, ny, nz, wx, wy, wz, hist, k, o, prm, a, rstar, irot, load, dt):
     return mx, my, mz, 0.0
 
 
-RELATIVE = register(SubModel(
-    "rolling", "relative", relative, params=("P_MUR",), inactive=_no_rolling_friction,
-    test="tests/test_dem_contacts.py::test_rolling_resistance_decelerates_at_five_sevenths_"
-         "mu_r_g[relative]",
-    doc="mu_r L r* against omega_i - omega_j (eq. 21, model 2)"))
+RELATIVE = register(
+    SubModel(
+        "rolling",
+        "relative",
+        relative,
+        params=("P_MUR",),
+        inactive=_no_rolling_friction,
+        test="tests/test_dem_contacts.py::test_rolling_resistance_decelerates_at_five_sevenths_"
+        "mu_r_g[relative]",
+        doc="mu_r L r* against omega_i - omega_j (eq. 21, model 2)",
+    )
+)
 
 
 # --------------------------------------------------------------------------- EPSD
@@ -173,9 +196,17 @@ def epsd(nx, ny, nz, wx, wy, wz, hist, k, o, prm, a, rstar, irot, load, dt):
     return mx, my, mz, 0.0
 
 
-EPSD = register(SubModel(
-    "rolling", "epsd", epsd, history=3, params=("P_ESTAR", "P_MUR", "P_ROLL_DAMP"),
-    hooks=dict(inertia=contact_point_inertia), inactive=_no_rolling_friction,
-    test="tests/test_dem_contacts.py::test_rolling_resistance_decelerates_at_five_sevenths_"
-         "mu_r_g[epsd]",
-    doc="elastic-plastic spring-dashpot (Ai et al. 2011, type C)"))
+EPSD = register(
+    SubModel(
+        "rolling",
+        "epsd",
+        epsd,
+        history=3,
+        params=("P_ESTAR", "P_MUR", "P_ROLL_DAMP"),
+        hooks=dict(inertia=contact_point_inertia),
+        inactive=_no_rolling_friction,
+        test="tests/test_dem_contacts.py::test_rolling_resistance_decelerates_at_five_sevenths_"
+        "mu_r_g[epsd]",
+        doc="elastic-plastic spring-dashpot (Ai et al. 2011, type C)",
+    )
+)

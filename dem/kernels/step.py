@@ -51,8 +51,9 @@ def wall_kinds(code):
 
 
 @njit(cache=True, parallel=PARALLEL)
-def pair_forces(x, v, w, r, m, inertia, mat, params, pi, pj, hist, active,
-                pf, pti, ptj, pm, dt, nchunks, code):
+def pair_forces(
+    x, v, w, r, m, inertia, mat, params, pi, pj, hist, active, pf, pti, ptj, pm, dt, nchunks, code
+):
     """Contact forces of every listed pair; returns the largest overlap / smaller radius.
     ``code`` is the literal specialisation code (:func:`dem.kernels.ids.encode`)."""
     npair = pj.shape[0]
@@ -104,8 +105,25 @@ def pair_forces(x, v, w, r, m, inertia, mat, params, pi, pj, hist, active,
             ij = rolling_inertia(code, inertia[j], m[j], r[j])
             irot = ii * ij / (ii + ij)
             fx, fy, fz, cx, cy, cz, mx, my, mz, fmu = contact_law(
-                code, nx, ny, nz, delta, rstar, mstar, irot, vx, vy, vz,
-                w[i, 0] - w[j, 0], w[i, 1] - w[j, 1], w[i, 2] - w[j, 2], hist, k, prm, dt)
+                code,
+                nx,
+                ny,
+                nz,
+                delta,
+                rstar,
+                mstar,
+                irot,
+                vx,
+                vy,
+                vz,
+                w[i, 0] - w[j, 0],
+                w[i, 1] - w[j, 1],
+                w[i, 2] - w[j, 2],
+                hist,
+                k,
+                prm,
+                dt,
+            )
             pf[k, 0] = fx
             pf[k, 1] = fy
             pf[k, 2] = fz
@@ -126,8 +144,32 @@ def pair_forces(x, v, w, r, m, inertia, mat, params, pi, pj, hist, active,
 
 
 @njit(cache=True, parallel=PARALLEL)
-def integrate(x, v, w, r, m, inertia, mat, params, walls, whist, wactive,
-              row, rev_row, rev, active, pf, pti, ptj, pm, gravity, dt, x_ref, nchunks, code):
+def integrate(
+    x,
+    v,
+    w,
+    r,
+    m,
+    inertia,
+    mat,
+    params,
+    walls,
+    whist,
+    wactive,
+    row,
+    rev_row,
+    rev,
+    active,
+    pf,
+    pti,
+    ptj,
+    pm,
+    gravity,
+    dt,
+    x_ref,
+    nchunks,
+    code,
+):
     """Sum forces per particle, add gravity and walls, advance one leapfrog step.
 
     Returns (largest squared displacement since ``x_ref`` [m^2], largest wall overlap /
@@ -182,8 +224,7 @@ def integrate(x, v, w, r, m, inertia, mat, params, walls, whist, wactive,
                     else:
                         if not (wall_mask & WALL_REVOLVED):
                             continue
-                        dist, nx, ny, nz = revolved_distance(walls, wi, x[p, 0], x[p, 1],
-                                                             x[p, 2])
+                        dist, nx, ny, nz = revolved_distance(walls, wi, x[p, 0], x[p, 1], x[p, 2])
                     delta = r[p] - dist
                     if delta < 0.0 and not wactive[p, wi]:
                         continue  # apart and not held
@@ -201,8 +242,25 @@ def integrate(x, v, w, r, m, inertia, mat, params, walls, whist, wactive,
                     vz = v[p, 2] - ri * (w[p, 0] * ny - w[p, 1] * nx)
                     irot = rolling_inertia(code, inertia[p], m[p], r[p])
                     wfx, wfy, wfz, cx, cy, cz, mx, my, mz, fmu = contact_law(
-                        code, nx, ny, nz, delta, r[p], m[p], irot, vx, vy, vz,
-                        w[p, 0], w[p, 1], w[p, 2], hw, wi, prm, dt)
+                        code,
+                        nx,
+                        ny,
+                        nz,
+                        delta,
+                        r[p],
+                        m[p],
+                        irot,
+                        vx,
+                        vy,
+                        vz,
+                        w[p, 0],
+                        w[p, 1],
+                        w[p, 2],
+                        hw,
+                        wi,
+                        prm,
+                        dt,
+                    )
                     fx += wfx
                     fy += wfy
                     fz += wfz
@@ -235,8 +293,11 @@ def integrate(x, v, w, r, m, inertia, mat, params, walls, whist, wactive,
             ddy = x[p, 1] - x_ref[p, 1]
             ddz = x[p, 2] - x_ref[p, 2]
             d2 = ddx * ddx + ddy * ddy + ddz * ddz
-            if not (d2 < 1e300 and abs(w[p, 0]) + abs(w[p, 1]) + abs(w[p, 2]) < 1e300 and
-                    abs(v[p, 0]) + abs(v[p, 1]) + abs(v[p, 2]) < 1e300):
+            if not (
+                d2 < 1e300
+                and abs(w[p, 0]) + abs(w[p, 1]) + abs(w[p, 2]) < 1e300
+                and abs(v[p, 0]) + abs(v[p, 1]) + abs(v[p, 2]) < 1e300
+            ):
                 bad[c] = 1
             if d2 > dmax:
                 dmax = d2
@@ -262,10 +323,39 @@ def rebuild(x, r, reach, lo, cell, dims, row, pj, hist, active):
 
 
 @njit(cache=True)
-def advance(n_steps, x, v, w, r, m, inertia, mat, params, walls, whist, wactive,
-            row, pj, pi, rev_row, rev, hist, active, x_ref,
-            gravity, dt, reach, trigger2, lo, cell, dims, max_overlap, nchunks,
-            code, force_rebuild):
+def advance(
+    n_steps,
+    x,
+    v,
+    w,
+    r,
+    m,
+    inertia,
+    mat,
+    params,
+    walls,
+    whist,
+    wactive,
+    row,
+    pj,
+    pi,
+    rev_row,
+    rev,
+    hist,
+    active,
+    x_ref,
+    gravity,
+    dt,
+    reach,
+    trigger2,
+    lo,
+    cell,
+    dims,
+    max_overlap,
+    nchunks,
+    code,
+    force_rebuild,
+):
     """Advance up to ``n_steps`` steps. Rebuilds the pair list when a particle has moved more
     than sqrt(trigger2) since the last build. Stops early on a stability violation.
 
@@ -285,7 +375,8 @@ def advance(n_steps, x, v, w, r, m, inertia, mat, params, walls, whist, wactive,
     for s in range(n_steps):
         if need:
             row, pj, pi, rev_row, rev, hist, active = rebuild(
-                x, r, reach, lo, cell, dims, row, pj, hist, active)
+                x, r, reach, lo, cell, dims, row, pj, hist, active
+            )
             for q in range(x.shape[0]):
                 for d in range(3):
                     x_ref[q, d] = x[q, d]
@@ -295,11 +386,53 @@ def advance(n_steps, x, v, w, r, m, inertia, mat, params, walls, whist, wactive,
             ptj = np.zeros((npair, 3))
             pm = np.zeros((npair if cap else 1, 2))
             rebuilds += 1
-        over = pair_forces(x, v, w, r, m, inertia, mat, params, pi, pj, hist, active,
-                           pf, pti, ptj, pm, dt, nchunks, code)
+        over = pair_forces(
+            x,
+            v,
+            w,
+            r,
+            m,
+            inertia,
+            mat,
+            params,
+            pi,
+            pj,
+            hist,
+            active,
+            pf,
+            pti,
+            ptj,
+            pm,
+            dt,
+            nchunks,
+            code,
+        )
         disp2, wover, bad = integrate(
-            x, v, w, r, m, inertia, mat, params, walls, whist, wactive, row, rev_row, rev,
-            active, pf, pti, ptj, pm, gravity, dt, x_ref, nchunks, code)
+            x,
+            v,
+            w,
+            r,
+            m,
+            inertia,
+            mat,
+            params,
+            walls,
+            whist,
+            wactive,
+            row,
+            rev_row,
+            rev,
+            active,
+            pf,
+            pti,
+            ptj,
+            pm,
+            gravity,
+            dt,
+            x_ref,
+            nchunks,
+            code,
+        )
         done = s + 1
         if bad:
             status = NONFINITE
@@ -314,17 +447,75 @@ def advance(n_steps, x, v, w, r, m, inertia, mat, params, walls, whist, wactive,
 
 
 @njit(cache=True)
-def advance_specialised(n_steps, x, v, w, r, m, inertia, mat, params, walls, whist, wactive,
-                        row, pj, pi, rev_row, rev, hist, active, x_ref,
-                        gravity, dt, reach, trigger2, lo, cell, dims, max_overlap, nchunks,
-                        code, force_rebuild):
+def advance_specialised(
+    n_steps,
+    x,
+    v,
+    w,
+    r,
+    m,
+    inertia,
+    mat,
+    params,
+    walls,
+    whist,
+    wactive,
+    row,
+    pj,
+    pi,
+    rev_row,
+    rev,
+    hist,
+    active,
+    x_ref,
+    gravity,
+    dt,
+    reach,
+    trigger2,
+    lo,
+    cell,
+    dims,
+    max_overlap,
+    nchunks,
+    code,
+    force_rebuild,
+):
     """:func:`advance` compiled for one combination of sub-models and wall kinds: ``code``
     (:func:`dem.kernels.ids.encode`) becomes a compile-time literal, so the code of every
     unused sub-model and wall kind is left out of the machine code."""
-    return advance(n_steps, x, v, w, r, m, inertia, mat, params, walls, whist, wactive,
-                   row, pj, pi, rev_row, rev, hist, active, x_ref,
-                   gravity, dt, reach, trigger2, lo, cell, dims, max_overlap, nchunks,
-                   literally(code), force_rebuild)
+    return advance(
+        n_steps,
+        x,
+        v,
+        w,
+        r,
+        m,
+        inertia,
+        mat,
+        params,
+        walls,
+        whist,
+        wactive,
+        row,
+        pj,
+        pi,
+        rev_row,
+        rev,
+        hist,
+        active,
+        x_ref,
+        gravity,
+        dt,
+        reach,
+        trigger2,
+        lo,
+        cell,
+        dims,
+        max_overlap,
+        nchunks,
+        literally(code),
+        force_rebuild,
+    )
 
 
 def call_specialised(*args):

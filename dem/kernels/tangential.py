@@ -18,20 +18,29 @@ from numba import njit
 from .ids import P_GSTAR, P_MUS
 from .registry import SubModel, declare_slot, register
 
-declare_slot("tangential", "fx, fy, fz, nx, ny, nz, vx, vy, vz, vn, hist, k, o, prm, a, mstar, "
-             "eta_t, load, dt")
+declare_slot(
+    "tangential",
+    "fx, fy, fz, nx, ny, nz, vx, vy, vz, vn, hist, k, o, prm, a, mstar, eta_t, load, dt",
+)
 
 
 @njit(cache=True, inline="always")
-def no_tangential(fx, fy, fz, nx, ny, nz, vx, vy, vz, vn, hist, k, o, prm, a, mstar, eta_t,
-                  load, dt):
+def no_tangential(
+    fx, fy, fz, nx, ny, nz, vx, vy, vz, vn, hist, k, o, prm, a, mstar, eta_t, load, dt
+):
     return fx, fy, fz, 0.0, 0.0, 0.0
 
 
-NONE = register(SubModel(
-    "tangential", "none", no_tangential, inactive=None,
-    test="tests/test_dem_contacts.py::test_elastic_pair_duration_peak_overlap_momentum",
-    doc="frictionless"))
+NONE = register(
+    SubModel(
+        "tangential",
+        "none",
+        no_tangential,
+        inactive=None,
+        test="tests/test_dem_contacts.py::test_elastic_pair_duration_peak_overlap_momentum",
+        doc="frictionless",
+    )
+)
 
 
 @njit(cache=True, inline="always")
@@ -55,8 +64,7 @@ def rotate_into_plane(h, k, o, nx, ny, nz):
 
 
 @njit(cache=True, inline="always")
-def mindlin(fx, fy, fz, nx, ny, nz, vx, vy, vz, vn, hist, k, o, prm, a, mstar, eta_t, load,
-            dt):
+def mindlin(fx, fy, fz, nx, ny, nz, vx, vy, vz, vn, hist, k, o, prm, a, mstar, eta_t, load, dt):
     """Mindlin no-slip spring S_t = 8 G* a (eq. 13-15) on the tangential displacement
     (history o:o+3, rotated into the tangent plane each step), damping -eta_t v_t (eq. 17)
     and the Coulomb cap mu_s L (eq. 16): on slip the spring is reset so that spring plus
@@ -86,13 +94,26 @@ def mindlin(fx, fy, fz, nx, ny, nz, vx, vy, vz, vn, hist, k, o, prm, a, mstar, e
     hist[k, o] = sx
     hist[k, o + 1] = sy
     hist[k, o + 2] = sz
-    return (fx + ftx, fy + fty, fz + ftz,
-            ny * ftz - nz * fty, nz * ftx - nx * ftz, nx * fty - ny * ftx)
+    return (
+        fx + ftx,
+        fy + fty,
+        fz + ftz,
+        ny * ftz - nz * fty,
+        nz * ftx - nx * ftz,
+        nx * fty - ny * ftx,
+    )
 
 
-MINDLIN = register(SubModel(
-    "tangential", "mindlin", mindlin, history=3, params=("P_GSTAR", "P_MUS"),
-    inactive=lambda i: i.mu_s == 0.0,
-    test="tests/test_dem_contacts.py::test_oblique_impact_sliding_regime_matches_impulse_"
-         "solution",
-    doc="Mindlin spring S_t = 8G*a with history, Coulomb cap mu_s L (eq. 13-17)"))
+MINDLIN = register(
+    SubModel(
+        "tangential",
+        "mindlin",
+        mindlin,
+        history=3,
+        params=("P_GSTAR", "P_MUS"),
+        inactive=lambda i: i.mu_s == 0.0,
+        test="tests/test_dem_contacts.py::test_oblique_impact_sliding_regime_matches_impulse_"
+        "solution",
+        doc="Mindlin spring S_t = 8G*a with history, Coulomb cap mu_s L (eq. 13-17)",
+    )
+)

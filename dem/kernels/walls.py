@@ -69,8 +69,12 @@ def revolved_distance(walls, w, x, y, z):
     dr = rho - (r0 + t * lr)
     dist = math.sqrt(ds * ds + dr * dr)
     if dist > 0.0:
-        return dist, (ds * ax + dr * ex) / dist, (ds * ay + dr * ey) / dist, (
-            ds * az + dr * ez) / dist
+        return (
+            dist,
+            (ds * ax + dr * ex) / dist,
+            (ds * ay + dr * ey) / dist,
+            (ds * az + dr * ez) / dist,
+        )
     # centre exactly on the surface: use the segment's own normal (-lr, ls)
     ln = math.sqrt(ls * ls + lr * lr)
     ns = -lr / ln

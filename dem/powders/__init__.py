@@ -48,7 +48,18 @@ from .report import format_table
 from .schema import FILES, OPTIONAL, ORDERED
 
 __all__ = [
-    "AL2O3_SUBSTRATE_CORRECTION", "ENV_VAR", "FILES", "OPTIONAL", "ORDERED", "ROUGH_SUBSTRATE",
-    "Measurement", "Powder", "PowderDataError", "datasets_dir", "format_table", "load_powders",
-    "main", "powder",
+    "AL2O3_SUBSTRATE_CORRECTION",
+    "ENV_VAR",
+    "FILES",
+    "OPTIONAL",
+    "ORDERED",
+    "ROUGH_SUBSTRATE",
+    "Measurement",
+    "Powder",
+    "PowderDataError",
+    "datasets_dir",
+    "format_table",
+    "load_powders",
+    "main",
+    "powder",
 ]

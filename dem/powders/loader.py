@@ -34,14 +34,16 @@ def datasets_dir() -> Path:
         if not p.is_dir():
             raise PowderDataError(
                 f"{ENV_VAR}={env!r} is set but {p} is not a folder; point {ENV_VAR} at the "
-                f"repository's datasets/ folder (the one that holds powders/)")
+                f"repository's datasets/ folder (the one that holds powders/)"
+            )
         return p
     p = Path(__file__).resolve().parents[2] / "datasets" / "powders"
     if not p.is_dir():
         raise PowderDataError(
             f"powder data not found at {p}: dem.powders reads the CSVs from the source tree's "
             f"datasets/powders/ (editable install). Set {ENV_VAR} to the folder that holds "
-            f"powders/, or pass path= to load_powders()")
+            f"powders/, or pass path= to load_powders()"
+        )
     return p
 
 
@@ -50,8 +52,9 @@ def _by(rows: list[Row], fname: str, path: Path, *keys: str) -> dict:
     for r in rows:
         k = tuple(r[c] for c in keys) if len(keys) > 1 else r[keys[0]]
         if k in out:
-            raise PowderDataError(f"{fname} line {r['_line']}: duplicate {keys} = {k!r} "
-                                  f"(file {path / fname})")
+            raise PowderDataError(
+                f"{fname} line {r['_line']}: duplicate {keys} = {k!r} (file {path / fname})"
+            )
         out[k] = r
     return out
 
@@ -62,10 +65,14 @@ def _load(folder: str | Path) -> dict[str, Powder]:
         raise PowderDataError(f"powder data folder {folder} does not exist")
     t = {f: read_table(folder / f, FILES[f], OPTIONAL.get(f, ())) for f in FILES}
     t1 = _by(t["table1_psd.csv"], "table1_psd.csv", folder, "powder")
-    t2 = _by(t["table2_sliding_friction.csv"], "table2_sliding_friction.csv", folder,
-             "powder", "substrate")
-    t3 = _by(t["table3_restitution.csv"], "table3_restitution.csv", folder,
-             "powder", "substrate")
+    t2 = _by(
+        t["table2_sliding_friction.csv"],
+        "table2_sliding_friction.csv",
+        folder,
+        "powder",
+        "substrate",
+    )
+    t3 = _by(t["table3_restitution.csv"], "table3_restitution.csv", folder, "powder", "substrate")
     t4 = _by(t["table4_targets.csv"], "table4_targets.csv", folder, "powder")
     t5 = _by(t["table5_simulation.csv"], "table5_simulation.csv", folder, "powder")
 
@@ -75,14 +82,17 @@ def _load(folder: str | Path) -> dict[str, Powder]:
                 raise PowderDataError(
                     f"{fname} line {r['_line']} ({r['powder']}): columns {lo!r} = {r[lo]:g} "
                     f"and {hi!r} = {r[hi]:g} (SI): allowed {lo} {'<' if strict else '<='} "
-                    f"{hi} (file {folder / fname})")
+                    f"{hi} (file {folder / fname})"
+                )
 
     names = list(t5)
     for fname, table in (("table1_psd.csv", t1), ("table4_targets.csv", t4)):
         missing = [n for n in names if n not in table]
         if missing:
-            raise PowderDataError(f"{fname}: no row for powder(s) {missing} of "
-                                  f"table5_simulation.csv (file {folder / fname})")
+            raise PowderDataError(
+                f"{fname}: no row for powder(s) {missing} of "
+                f"table5_simulation.csv (file {folder / fname})"
+            )
     substrates = list(dict.fromkeys(s for _, s in t3))  # table order
     solids = {n: Material(n, r["E_real"], r["nu"], r["rho"]) for n, r in t5.items()}
 
@@ -94,21 +104,31 @@ def _load(folder: str | Path) -> dict[str, Powder]:
         for s in substrates:
             row2 = t2.get((n, s))
             if row2 is None:
-                raise PowderDataError(f"table2_sliding_friction.csv: no row for powder {n!r} "
-                                      f"on substrate {s!r} (leave the value empty if it was "
-                                      f"not measured) (file {folder})")
+                raise PowderDataError(
+                    f"table2_sliding_friction.csv: no row for powder {n!r} "
+                    f"on substrate {s!r} (leave the value empty if it was "
+                    f"not measured) (file {folder})"
+                )
             rz[s] = row2["substrate_Rz"]
             if row2["mu_s_real"] is None:
                 fr[s] = wmu[s] = None
             else:
-                fr[s] = Measurement(row2["mu_s_real"], row2["mu_s_real_U95"] or 0.0,
-                                    row2["k"] or float("nan"), row2["p"] or float("nan"), "")
-                wmu[s] = row2["mu_s_real"] * (AL2O3_SUBSTRATE_CORRECTION
-                                              if s == ROUGH_SUBSTRATE else 1.0)
+                fr[s] = Measurement(
+                    row2["mu_s_real"],
+                    row2["mu_s_real_U95"] or 0.0,
+                    row2["k"] or float("nan"),
+                    row2["p"] or float("nan"),
+                    "",
+                )
+                wmu[s] = row2["mu_s_real"] * (
+                    AL2O3_SUBSTRATE_CORRECTION if s == ROUGH_SUBSTRATE else 1.0
+                )
             for a, b in ((n, s), (s, n)):
                 if (a, b) not in t3:
-                    raise PowderDataError(f"table3_restitution.csv: no row for the {a} sphere "
-                                          f"on the {b} substrate (file {folder})")
+                    raise PowderDataError(
+                        f"table3_restitution.csv: no row for the {a} sphere "
+                        f"on the {b} substrate (file {folder})"
+                    )
             r3 = t3[(n, s)]
             rs[s] = Measurement(r3["c_res_real"], r3["c_res_real_U95"], r3["k"], r3["p"], "")
             wc[s] = 0.5 * (t3[(n, s)]["c_res_real"] + t3[(s, n)]["c_res_real"])
@@ -128,10 +148,12 @@ def _load(folder: str | Path) -> dict[str, Powder]:
             t_sim_range=(r5["T_sim_min"], r5["T_sim_max"]),
             A_refN=r5["A_refN"],
             T_r=r5["T_sim_min"],
-            angle_of_repose=Measurement(r4["alpha_s_real"], r4["alpha_s_real_U95"],
-                                        r4["alpha_s_real_k"], r4["p"], "deg"),
-            bulk_density=Measurement(r4["rho_s_real"], r4["rho_s_real_U95"],
-                                     r4["rho_s_real_k"], r4["p"], "kg/m^3"),
+            angle_of_repose=Measurement(
+                r4["alpha_s_real"], r4["alpha_s_real_U95"], r4["alpha_s_real_k"], r4["p"], "deg"
+            ),
+            bulk_density=Measurement(
+                r4["rho_s_real"], r4["rho_s_real_U95"], r4["rho_s_real_k"], r4["p"], "kg/m^3"
+            ),
             sliding_friction_real=MappingProxyType(fr),
             restitution_real=MappingProxyType(rs),
             wall_mu_s=MappingProxyType(wmu),
@@ -163,5 +185,6 @@ def powder(name: str, path: str | Path | None = None) -> Powder:
     try:
         return allp[name]
     except KeyError:
-        raise PowderDataError(f"unknown powder {name!r}; known: {sorted(allp)} "
-                              f"(from {folder})") from None
+        raise PowderDataError(
+            f"unknown powder {name!r}; known: {sorted(allp)} (from {folder})"
+        ) from None

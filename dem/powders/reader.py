@@ -46,15 +46,22 @@ def _allowed(name, rng, si):
 def _column_factor(fname, path, name, expected, si, unit_text):
     """Factor from the header's unit to ``si``, after checking the header's dimension."""
     if unit_text is None:
-        raise PowderDataError(f"{fname}: column {name!r} has no unit; expected "
-                              f"'{name} [{expected}]' (file {path})")
+        raise PowderDataError(
+            f"{fname}: column {name!r} has no unit; expected '{name} [{expected}]' (file {path})"
+        )
     try:
         unit = parse_unit(unit_text)
-    except (pint.errors.UndefinedUnitError, pint.errors.DefinitionSyntaxError,
-            AttributeError, TypeError, ValueError) as exc:
+    except (
+        pint.errors.UndefinedUnitError,
+        pint.errors.DefinitionSyntaxError,
+        AttributeError,
+        TypeError,
+        ValueError,
+    ) as exc:
         raise PowderDataError(
             f"{fname}: column {name!r}: cannot parse unit [{unit_text}] ({exc}); expected "
-            f"[{expected}] (file {path})") from None
+            f"[{expected}] (file {path})"
+        ) from None
     exp = parse_unit(expected)
     ok = unit.dimensionality == exp.dimensionality
     if ok and exp.dimensionality == ureg.dimensionless.dimensionality:
@@ -62,12 +69,14 @@ def _column_factor(fname, path, name, expected, si, unit_text):
     if not ok:
         raise PowderDataError(
             f"{fname}: column {name!r} has unit [{unit_text}] ({unit.dimensionality}); "
-            f"expected [{expected}] ({exp.dimensionality}) (file {path})")
+            f"expected [{expected}] ({exp.dimensionality}) (file {path})"
+        )
     return float(ureg.Quantity(1.0, unit).to(parse_unit(si)).magnitude)
 
 
-def read_table(path: Path, schema: Mapping[str, ColumnSpec],
-               optional: Iterable[str] = ()) -> list[Row]:
+def read_table(
+    path: Path, schema: Mapping[str, ColumnSpec], optional: Iterable[str] = ()
+) -> list[Row]:
     """Rows of one CSV as dicts of bare column name -> SI float (text columns: str, or None
     where empty and allowed), each with its file line number under ``"_line"``.
 
@@ -103,7 +112,8 @@ def read_table(path: Path, schema: Mapping[str, ColumnSpec],
         if name not in found:
             raise PowderDataError(
                 f"{fname}: missing column {name!r}; expected a header '{name} [{expected}]' "
-                f"(file {path})")
+                f"(file {path})"
+            )
         idx, unit_text = found[name]
         factor = _column_factor(fname, path, name, expected, si, unit_text)
         conv[name] = (idx, factor, rng, si, unit_text)
@@ -119,28 +129,34 @@ def read_table(path: Path, schema: Mapping[str, ColumnSpec],
             if spec[1] is None:
                 d[name] = cell or None
                 if cell == "" and name not in opt:
-                    raise PowderDataError(f"{fname} line {ln}: column {name!r} is empty "
-                                          f"(file {path})")
+                    raise PowderDataError(
+                        f"{fname} line {ln}: column {name!r} is empty (file {path})"
+                    )
                 continue
             _, factor, rng, si, unit_text = spec
             if cell == "":
                 if name in opt:
                     d[name] = None
                     continue
-                raise PowderDataError(f"{fname} line {ln} ({label}): column {name!r} is "
-                                      f"empty; allowed {_allowed(name, rng, si)} "
-                                      f"(file {path})")
+                raise PowderDataError(
+                    f"{fname} line {ln} ({label}): column {name!r} is "
+                    f"empty; allowed {_allowed(name, rng, si)} "
+                    f"(file {path})"
+                )
             try:
                 v = float(cell) * factor
             except ValueError:
-                raise PowderDataError(f"{fname} line {ln} ({label}): column {name!r}: "
-                                      f"{cell!r} is not a number (file {path})") from None
+                raise PowderDataError(
+                    f"{fname} line {ln} ({label}): column {name!r}: "
+                    f"{cell!r} is not a number (file {path})"
+                ) from None
             try:
                 check_range(v, name, *rng)
             except DemInputError as exc:
                 raise PowderDataError(
                     f"{fname} line {ln} ({label}): column {name!r} = {cell} [{unit_text}]: "
-                    f"{exc}{f' [{si}]' if si not in ('', '-') else ''} (file {path})") from None
+                    f"{exc}{f' [{si}]' if si not in ('', '-') else ''} (file {path})"
+                ) from None
             d[name] = v
         d["_line"] = ln
         out.append(d)

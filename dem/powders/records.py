@@ -117,17 +117,35 @@ class Powder:
         return rayleigh_time(0.5 * self.psd.d_min, self.scaled_material(e_scale))
 
     # -- interactions --------------------------------------------------------------------
-    def interaction(self, mu_r: float = 0.0, w_jkr: float = 0.0, *, mu_s: float | None = None,
-                    c_res: float | None = None, rolling_damping: float = 0.3) -> Interaction:
+    def interaction(
+        self,
+        mu_r: float = 0.0,
+        w_jkr: float = 0.0,
+        *,
+        mu_s: float | None = None,
+        c_res: float | None = None,
+        rolling_damping: float = 0.3,
+    ) -> Interaction:
         """Particle-particle :class:`dem.Interaction` with Table 5's mu_s and c_res; mu_r and
         w_jkr [J/m^2] are the caller's (see ``mu_r_range``, ``w_jkr_range``)."""
-        return Interaction(mu_s=self.mu_s if mu_s is None else mu_s, mu_r=mu_r,
-                           c_res=self.c_res if c_res is None else c_res, w_jkr=w_jkr,
-                           rolling_damping=rolling_damping)
+        return Interaction(
+            mu_s=self.mu_s if mu_s is None else mu_s,
+            mu_r=mu_r,
+            c_res=self.c_res if c_res is None else c_res,
+            w_jkr=w_jkr,
+            rolling_damping=rolling_damping,
+        )
 
-    def wall_interaction(self, substrate: str, mu_r: float = 0.0, w_jkr: float = 0.0, *,
-                         mu_s: float | None = None, c_res: float | None = None,
-                         rolling_damping: float = 0.3) -> Interaction:
+    def wall_interaction(
+        self,
+        substrate: str,
+        mu_r: float = 0.0,
+        w_jkr: float = 0.0,
+        *,
+        mu_s: float | None = None,
+        c_res: float | None = None,
+        rolling_damping: float = 0.3,
+    ) -> Interaction:
         """Particle-wall :class:`dem.Interaction` against a wall of ``substrate`` material.
 
         mu_s: Table 2 (this powder on that substrate), divided by 2.37 on the rough Al2O3
@@ -136,21 +154,33 @@ class Powder:
         A coefficient the paper did not measure (PEEK powder on Al2O3) must be given.
         """
         if substrate not in self.wall_c_res:
-            raise DemInputError(f"{self.name}: unknown substrate {substrate!r}; known: "
-                                f"{sorted(self.wall_c_res)}")
+            raise DemInputError(
+                f"{self.name}: unknown substrate {substrate!r}; known: {sorted(self.wall_c_res)}"
+            )
         if mu_s is None:
             mu_s = self.wall_mu_s[substrate]
             if mu_s is None:
                 raise DemInputError(
                     f"{self.name} on a {substrate} wall: Table 2 has no sliding friction for "
-                    f"this pair; pass mu_s= explicitly")
-        return Interaction(mu_s=mu_s, mu_r=mu_r,
-                           c_res=self.wall_c_res[substrate] if c_res is None else c_res,
-                           w_jkr=w_jkr, rolling_damping=rolling_damping)
+                    f"this pair; pass mu_s= explicitly"
+                )
+        return Interaction(
+            mu_s=mu_s,
+            mu_r=mu_r,
+            c_res=self.wall_c_res[substrate] if c_res is None else c_res,
+            w_jkr=w_jkr,
+            rolling_damping=rolling_damping,
+        )
 
-    def material_set(self, mu_r: float = 0.0, w_jkr: float = 0.0, walls: Iterable[str] = (),
-                     e_scale: float = 1.0, wall_mu_r: float | None = None,
-                     wall_w_jkr: float | None = None) -> MaterialSet:
+    def material_set(
+        self,
+        mu_r: float = 0.0,
+        w_jkr: float = 0.0,
+        walls: Iterable[str] = (),
+        e_scale: float = 1.0,
+        wall_mu_r: float | None = None,
+        wall_w_jkr: float | None = None,
+    ) -> MaterialSet:
         """A :class:`dem.MaterialSet` for this powder and walls of the given substrates.
 
         The particle material is named ``self.name``, a wall material ``"wall:<substrate>"``.
@@ -160,14 +190,18 @@ class Powder:
         inter = {(self.name, self.name): self.interaction(mu_r, w_jkr)}
         for s in walls:
             if s not in self.wall_materials:
-                raise DemInputError(f"{self.name}: unknown wall substrate {s!r}; known: "
-                                    f"{sorted(self.wall_materials)}")
+                raise DemInputError(
+                    f"{self.name}: unknown wall substrate {s!r}; known: "
+                    f"{sorted(self.wall_materials)}"
+                )
             wm = self.wall_materials[s].scaled(e_scale)
             wname = f"wall:{s}"
             mats.append(Material(wname, wm.youngs_modulus, wm.poisson_ratio, wm.density))
             inter[(self.name, wname)] = self.wall_interaction(
-                s, mu_r if wall_mu_r is None else wall_mu_r,
-                w_jkr if wall_w_jkr is None else wall_w_jkr)
+                s,
+                mu_r if wall_mu_r is None else wall_mu_r,
+                w_jkr if wall_w_jkr is None else wall_w_jkr,
+            )
         return MaterialSet(mats, inter)
 
     # -- reference particle --------------------------------------------------------------
@@ -190,6 +224,11 @@ class Powder:
         a = self.reference_surface()
         r = self.reference_radius()
         a_r = 4.0 * math.pi * r * r
-        return {"table": self.A_refN, "computed": a, "rel_diff": a / self.A_refN - 1.0,
-                "r_ref": r, "surface_of_r_ref": a_r,
-                "rel_diff_r_ref": a_r / self.A_refN - 1.0}
+        return {
+            "table": self.A_refN,
+            "computed": a,
+            "rel_diff": a / self.A_refN - 1.0,
+            "r_ref": r,
+            "surface_of_r_ref": a_r,
+            "rel_diff_r_ref": a_r / self.A_refN - 1.0,
+        }

@@ -22,13 +22,13 @@ class Range(NamedTuple):
 
 ColumnSpec = tuple[str, str, Range] | None
 
-POS = Range(0, None, True)                # > 0
-NONNEG = Range(0, None)                   # >= 0
-NU = Range(0, 0.5, True, True)            # 0 < nu < 0.5
-CRES = Range(0, 1, True)                  # 0 < c_res <= 1
-GSD = Range(1, None, True)                # a geometric standard deviation > 1
-PCT = Range(0, 1, True)                   # confidence level 0 < p <= 1 (after conversion)
-ANGLE = Range(0, 90, True, True)          # degrees
+POS = Range(0, None, True)  # > 0
+NONNEG = Range(0, None)  # >= 0
+NU = Range(0, 0.5, True, True)  # 0 < nu < 0.5
+CRES = Range(0, 1, True)  # 0 < c_res <= 1
+GSD = Range(1, None, True)  # a geometric standard deviation > 1
+PCT = Range(0, 1, True)  # confidence level 0 < p <= 1 (after conversion)
+ANGLE = Range(0, 90, True, True)  # degrees
 
 FILES: dict[str, dict[str, ColumnSpec]] = {
     "table1_psd.csv": {

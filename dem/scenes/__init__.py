@@ -29,7 +29,26 @@ from .repose import Repose, ReposeConfig
 from .scene import Scene
 from .signals import Interrupted
 
-__all__ = ["DEFAULT_POWDER", "DONE", "QUICK", "BulkDensity", "BulkDensityConfig", "Feeder",
-           "Interrupted", "Phase", "Phases", "PowderSpec", "Repose", "ReposeConfig", "SCENES",
-           "Scene", "SceneConfig", "Stop", "alsi10mg", "cup_density", "heap_profile",
-           "powder_spec", "volume_below"]
+__all__ = [
+    "DEFAULT_POWDER",
+    "DONE",
+    "QUICK",
+    "BulkDensity",
+    "BulkDensityConfig",
+    "Feeder",
+    "Interrupted",
+    "Phase",
+    "Phases",
+    "PowderSpec",
+    "Repose",
+    "ReposeConfig",
+    "SCENES",
+    "Scene",
+    "SceneConfig",
+    "Stop",
+    "alsi10mg",
+    "cup_density",
+    "heap_profile",
+    "powder_spec",
+    "volume_below",
+]

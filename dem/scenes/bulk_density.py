@@ -1,4 +1,4 @@
-"""The bulk-density virtual experiment (SPEC section 5; paper section 3.2).
+"""The bulk-density virtual experiment (paper 3.2; docs/physics.md, "The virtual experiments").
 
 A cup of diameter 1.95 mm and height 2.3 mm (6.5 % of the 25 cm^3 ISO 3923-1 cup) is filled
 from above by a feeder over its opening until it overflows: until ``overfill`` times the mass
@@ -58,11 +58,11 @@ class BulkDensityConfig(SceneConfig):
 
     cup_diameter: float = setting(1.95e-3, "cup diameter at scale 1", "m")
     cup_height: float = setting(2.3e-3, "cup height at scale 1", "m")
-    pour_height: float = setting(0.5e-3, "height of the feeder region over the rim at scale "
-                                         "1", "m")
+    pour_height: float = setting(0.5e-3, "height of the feeder region over the rim at scale 1", "m")
     feed_rate: float = setting(2e-4, "feeder mass rate at scale 1 (x scale^2.5)", "kg/s")
-    overfill: float = setting(1.3, "feed at most this many times the cup's mass at random "
-                                   "close packing (> 1)", "-")
+    overfill: float = setting(
+        1.3, "feed at most this many times the cup's mass at random close packing (> 1)", "-"
+    )
     growth_window: float = redefault(SceneConfig, "growth_window", 0.005)
 
     _positive = ("cup_diameter", "cup_height", "pour_height", "feed_rate")
@@ -84,25 +84,37 @@ class BulkDensity(Scene):
         self.cup_radius = 0.5 * c.cup_diameter * c.scale
         self.rim_z = c.cup_height * c.scale
         dmax = c.psd.d_max
-        self.walls = (Disc((0.0, 0.0, 0.0), self.cup_radius, "wall"),
-                      Cylinder((0.0, 0.0, 0.0), self.cup_radius, self.rim_z, "wall"))
+        self.walls = (
+            Disc((0.0, 0.0, 0.0), self.cup_radius, "wall"),
+            Cylinder((0.0, 0.0, 0.0), self.cup_radius, self.rim_z, "wall"),
+        )
         z0 = self.rim_z + dmax
-        self.feeder = Feeder((0.0, 0.0), 0.8 * self.cup_radius, z0,
-                             z0 + max(c.pour_height * c.scale, 8 * dmax),
-                             c.scaled_feed_rate(), speed=0.0)
-        volume = math.pi * self.cup_radius ** 2 * self.rim_z
+        self.feeder = Feeder(
+            (0.0, 0.0),
+            0.8 * self.cup_radius,
+            z0,
+            z0 + max(c.pour_height * c.scale, 8 * dmax),
+            c.scaled_feed_rate(),
+            speed=0.0,
+        )
+        volume = math.pi * self.cup_radius**2 * self.rim_z
         self.feed_mass = c.overfill * 0.64 * volume * c.powder.material.density
         self.feed_budget = self.feed_mass
 
     def phase_list(self) -> list[Phase]:
         return [
-            Phase("pour", self.pour_step,
-                  done=(Stop("fed mass reached", self.budget_spent),
-                        Stop(FEEDER_BLOCKED, self.feeder_blocked),
-                        Stop("cup full", self.stopped_growing)),
-                  next="settle", reason_key="feed_stop_reason"),
-            Phase("settle", self.cup_settle_step, done=(Stop("settled", self.settled),),
-                  next=DONE),
+            Phase(
+                "pour",
+                self.pour_step,
+                done=(
+                    Stop("fed mass reached", self.budget_spent),
+                    Stop(FEEDER_BLOCKED, self.feeder_blocked),
+                    Stop("cup full", self.stopped_growing),
+                ),
+                next="settle",
+                reason_key="feed_stop_reason",
+            ),
+            Phase("settle", self.cup_settle_step, done=(Stop("settled", self.settled),), next=DONE),
         ]
 
     def pour_step(self, sim: Simulation, state: dict, rng: np.random.Generator) -> None:
@@ -160,14 +172,19 @@ class BulkDensity(Scene):
         dens = np.array([sim.materials.materials[k].density for k in sim.p.mat])
         res = cup_density(sim.p.x, sim.p.r, dens, (0.0, 0.0), self.cup_radius, 0.0, self.rim_z)
         status, reason = cup_status(state.get("feed_stop_reason"), state["struck_off"])
-        return dict(status=status, status_reason=reason, bulk_density_kg_m3=res["bulk_density"],
-                    bulk_density_g_cm3=res["bulk_density"] / 1000.0,
-                    bulk_density_spread_kg_m3=res.get("spread"),
-                    solid_fraction=res["solid_fraction"],
-                    particles_in_cup=res["particles_in_cup"], struck_off=state["struck_off"],
-                    fed_mass_kg=float(state.get("fed_mass", 0.0)),
-                    feed_stop_reason=state.get("feed_stop_reason"),
-                    settled_max_speed=state.get("settled_speed"),
-                    method="solid volume below the rim plane (caps for cut spheres) of the "
-                           "particles inside the cup, over pi R^2 H; spread: std over four "
-                           "quadrants")
+        return dict(
+            status=status,
+            status_reason=reason,
+            bulk_density_kg_m3=res["bulk_density"],
+            bulk_density_g_cm3=res["bulk_density"] / 1000.0,
+            bulk_density_spread_kg_m3=res.get("spread"),
+            solid_fraction=res["solid_fraction"],
+            particles_in_cup=res["particles_in_cup"],
+            struck_off=state["struck_off"],
+            fed_mass_kg=float(state.get("fed_mass", 0.0)),
+            feed_stop_reason=state.get("feed_stop_reason"),
+            settled_max_speed=state.get("settled_speed"),
+            method="solid volume below the rim plane (caps for cut spheres) of the "
+            "particles inside the cup, over pi R^2 H; spread: std over four "
+            "quadrants",
+        )

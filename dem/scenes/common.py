@@ -9,6 +9,17 @@ from .scene import Scene
 from .signals import Interrupted, StopSignals
 from .storage import load_checkpoint, read_result, write_json_atomic
 
-__all__ = ["Feeder", "Interrupted", "PowderSpec", "Scene", "SceneConfig", "StopSignals",
-           "alsi10mg", "compile_notice", "load_checkpoint", "powder_spec", "read_result",
-           "write_json_atomic"]
+__all__ = [
+    "Feeder",
+    "Interrupted",
+    "PowderSpec",
+    "Scene",
+    "SceneConfig",
+    "StopSignals",
+    "alsi10mg",
+    "compile_notice",
+    "load_checkpoint",
+    "powder_spec",
+    "read_result",
+    "write_json_atomic",
+]

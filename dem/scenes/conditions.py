@@ -16,8 +16,11 @@ import numpy as np
 def stopped_growing(samples: Sequence[Sequence[float]], tol: float) -> bool:
     """True once there are at least three ``(time, mass)`` samples, the last mass is > 0, and
     it grew by less than ``tol`` (relative to the last mass) since the sample before."""
-    return (len(samples) >= 3 and samples[-1][1] > 0
-            and samples[-1][1] - samples[-2][1] < tol * samples[-1][1])
+    return (
+        len(samples) >= 3
+        and samples[-1][1] > 0
+        and samples[-1][1] - samples[-2][1] < tol * samples[-1][1]
+    )
 
 
 def budget_spent(left: float, mean_particle_mass: float) -> bool:
@@ -25,8 +28,9 @@ def budget_spent(left: float, mean_particle_mass: float) -> bool:
     return left < mean_particle_mass
 
 
-def feeder_blocked(pending_mass: float, rate: float, chunk: int, dt: float,
-                   mean_particle_mass: float) -> bool:
+def feeder_blocked(
+    pending_mass: float, rate: float, chunk: int, dt: float, mean_particle_mass: float
+) -> bool:
     """True when the powder has piled up into the feeder: the mass that found no room
     [kg] exceeds both five chunks of the feed ``rate`` [kg/s] (``chunk`` steps of ``dt`` s)
     and twenty mean particles."""
@@ -35,7 +39,7 @@ def feeder_blocked(pending_mass: float, rate: float, chunk: int, dt: float,
 
 def max_speed(v: np.ndarray) -> float:
     """The largest speed [m/s] of an (n, 3) array of velocities (0 for none)."""
-    return float(np.sqrt((v ** 2).sum(axis=1)).max()) if len(v) else 0.0
+    return float(np.sqrt((v**2).sum(axis=1)).max()) if len(v) else 0.0
 
 
 def slower_than(speed: float, limit: float) -> bool:

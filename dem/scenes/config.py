@@ -20,16 +20,24 @@ from ..units import check_range
 from .powder import PowderSpec, default_powder
 
 
-def setting(default, help: str, unit: str | None = None, *, slot: str | None = None,
-            kind: type | None = None, none: str | None = None) -> Field:
+def setting(
+    default,
+    help: str,
+    unit: str | None = None,
+    *,
+    slot: str | None = None,
+    kind: type | None = None,
+    none: str | None = None,
+) -> Field:
     """A config field with the metadata of its command-line flag.
 
     ``help`` and ``unit`` (``"-"`` for dimensionless, None for none) make the flag's help;
     ``slot`` names the :data:`dem.models.REGISTRY` slot whose model names are the allowed
     values; ``kind`` is the value's type where the default does not show it (a None
     default); ``none`` says what a None default means."""
-    return field(default=default, metadata=dict(help=help, unit=unit, slot=slot, kind=kind,
-                                                none=none))
+    return field(
+        default=default, metadata=dict(help=help, unit=unit, slot=slot, kind=kind, none=none)
+    )
 
 
 def redefault(config_cls: type, name: str, default) -> Field:
@@ -75,7 +83,7 @@ class SceneConfig:
     scale : float
         Scene scale factor on every geometric size (1 = the paper's geometry).
     coarse_graining : float
-        k: radii multiplied by k and w_jkr by k^2 (SPEC section 3).
+        k: radii multiplied by k and w_jkr by k^2 (docs/physics.md, "Time step and scaling").
     settle_speed : float
         "Settled" when the fastest particle in the scene is slower than this [m/s].
     max_time : float
@@ -110,25 +118,35 @@ class SceneConfig:
     dt_fraction: float = setting(0.4, "f = T_sim / T_r", "-")
     scale: float = setting(1.0, "scene scale factor on every geometric size", "-")
     coarse_graining: float = setting(1.0, "k: radii x k, w_jkr x k^2", "-")
-    settle_speed: float = setting(5e-3, "settled when the fastest measured particle is slower",
-                                  "m/s")
-    max_time: float = setting(2.0, "simulated time cap: an unfinished run stops with an "
-                                   "error", "s")
+    settle_speed: float = setting(
+        5e-3, "settled when the fastest measured particle is slower", "m/s"
+    )
+    max_time: float = setting(2.0, "simulated time cap: an unfinished run stops with an error", "s")
     chunk: int = setting(2000, "steps between two phase checks", "steps")
     checkpoint_every: float = setting(60.0, "wall-clock seconds between checkpoints", "s")
-    vtk_every: float | None = setting(None, "simulated seconds between VTK snapshots", "s",
-                                      kind=float, none="final state only")
+    vtk_every: float | None = setting(
+        None, "simulated seconds between VTK snapshots", "s", kind=float, none="final state only"
+    )
     seed: int = setting(0, "seed of every random choice")
     cohesion: str = setting(
-        "jkr-thornton", "JKR model, which sets the load of the sliding/rolling limits of an "
+        "jkr-thornton",
+        "JKR model, which sets the load of the sliding/rolling limits of an "
         "adhesive contact: |F_n + 2F_c| (jkr-thornton, as LAMMPS), the net force (jkr, eq. 16 "
-        "as printed) or the Hertz force of the overlap (jkr-overlap)", slot="cohesion")
-    rolling: str = setting("cdt", "rolling-friction model (cdt: the paper's model 1)",
-                           slot="rolling")
-    growth_window: float = setting(0.02, "feeding stops once the measured mass grew by less "
-                                         "than growth_tol over this much simulated time", "s")
-    growth_tol: float = setting(0.01, "relative growth over growth_window below which "
-                                      "feeding stops", "-")
+        "as printed) or the Hertz force of the overlap (jkr-overlap)",
+        slot="cohesion",
+    )
+    rolling: str = setting(
+        "cdt", "rolling-friction model (cdt: the paper's model 1)", slot="rolling"
+    )
+    growth_window: float = setting(
+        0.02,
+        "feeding stops once the measured mass grew by less "
+        "than growth_tol over this much simulated time",
+        "s",
+    )
+    growth_tol: float = setting(
+        0.01, "relative growth over growth_window below which feeding stops", "-"
+    )
 
     #: a scene's own settings that must be > 0 (checked by :meth:`validate`)
     _positive = ()
@@ -160,9 +178,9 @@ class SceneConfig:
 
     def materials(self) -> MaterialSet:
         """The scene's materials and pair interactions at this E scale."""
-        # coarse graining keeps the cohesion-to-weight ratio: w_jkr x k^2 (SPEC section 3)
-        return self.powder.materials(self.mu_r, self.w_jkr * self.coarse_graining ** 2,
-                                     self.e_scale)
+        # coarse graining keeps the cohesion-to-weight ratio: w_jkr x k^2 (docs/physics.md,
+        # "Time step and scaling")
+        return self.powder.materials(self.mu_r, self.w_jkr * self.coarse_graining**2, self.e_scale)
 
     def contact_model(self) -> ContactModel:
         """The paper's contact model with this scene's cohesion and rolling models."""
@@ -176,7 +194,7 @@ class SceneConfig:
         """Feed rate [kg/s] of a scene's ``feed_rate`` (given at scale 1): the powder's mass
         grows as scale^3 and its fall time as sqrt(scale), so the rate scales as scale^2.5
         to keep the filling time in proportion."""
-        return self.feed_rate * self.scale ** 2.5
+        return self.feed_rate * self.scale**2.5
 
     def to_record(self) -> dict:
         """The settings as a flat dict, the powder by name (a result record's ``inputs``)."""

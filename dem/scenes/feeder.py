@@ -34,15 +34,23 @@ class Feeder:
 
     def exit_speed(self, density: float) -> float:
         """Initial downward speed [m/s] of the inserted particles (solid ``density`` kg/m^3)."""
-        return max(self.speed, self.rate / (self.fill * density * math.pi * self.radius ** 2))
+        return max(self.speed, self.rate / (self.fill * density * math.pi * self.radius**2))
 
     @staticmethod
     def mean_particle_mass(sim: Simulation, psd: LogNormalPSD, mat_id: int = 0) -> float:
         """Mean particle mass [kg] of the PSD: a budget below it is complete."""
         return sim.materials.materials[mat_id].density * psd.mean_volume()
 
-    def feed(self, sim: Simulation, state: dict, rng: np.random.Generator, psd: LogNormalPSD,
-             dt_feed: float, mat_id: int = 0, budget: float = np.inf) -> float:
+    def feed(
+        self,
+        sim: Simulation,
+        state: dict,
+        rng: np.random.Generator,
+        psd: LogNormalPSD,
+        dt_feed: float,
+        mat_id: int = 0,
+        budget: float = np.inf,
+    ) -> float:
         """Insert about ``rate * dt_feed`` kg where there is room, at most ``budget`` kg in
         all (counting what waits); returns the mass inserted [kg].
 
@@ -54,7 +62,7 @@ class Feeder:
         mean_mass = rho * psd.mean_volume()
         pending = np.asarray(state.get("feed_pending", []), dtype=float)
         credit = state.get("feed_credit", 0.0) + self.rate * dt_feed
-        room = budget - rho * math.pi / 6.0 * float(np.sum(pending ** 3))
+        room = budget - rho * math.pi / 6.0 * float(np.sum(pending**3))
         n = max(0, int(min(credit, room) / mean_mass))
         state["feed_credit"] = min(credit - n * mean_mass, mean_mass)
         d = np.sort(np.concatenate([pending, psd.sample(n, rng)]))[::-1]
@@ -63,17 +71,28 @@ class Feeder:
             return 0.0
         lo = (self.centre[0] - self.radius, self.centre[1] - self.radius, self.z0)
         hi = (self.centre[0] + self.radius, self.centre[1] + self.radius, self.z1)
-        near = (np.abs(sim.p.x[:, 2] - 0.5 * (self.z0 + self.z1)) < 0.5 * (self.z1 - self.z0)
-                + 2 * psd.d_max)
-        x, r = insert_random(lo, hi, d, rng, sim.p.x[near], sim.p.r[near], cylinder=True,
-                             max_tries=200, require_all=False)
+        near = (
+            np.abs(sim.p.x[:, 2] - 0.5 * (self.z0 + self.z1))
+            < 0.5 * (self.z1 - self.z0) + 2 * psd.d_max
+        )
+        x, r = insert_random(
+            lo,
+            hi,
+            d,
+            rng,
+            sim.p.x[near],
+            sim.p.r[near],
+            cylinder=True,
+            max_tries=200,
+            require_all=False,
+        )
         if len(r):
             v = np.zeros((len(r), 3))
             v[:, 2] = -self.exit_speed(rho)
             sim.add(Particles.spheres(x, r, mat_id, sim.materials, v=v))
         # insert_random places the largest first and stops at the first that finds no room
-        state["feed_pending"] = d[len(r):].tolist()
-        return float(np.sum(rho * 4.0 / 3.0 * math.pi * r ** 3))
+        state["feed_pending"] = d[len(r) :].tolist()
+        return float(np.sum(rho * 4.0 / 3.0 * math.pi * r**3))
 
     @staticmethod
     def pending_mass(sim: Simulation, state: dict, mat_id: int = 0) -> float:

@@ -110,20 +110,24 @@ def claim_folder(out, record, fresh):
             try:
                 stored = json.loads(path.read_text())["inputs"]
             except (OSError, ValueError, KeyError, TypeError) as exc:
-                raise DemInputError(f"{path}: unreadable input record ({exc}); use --fresh to "
-                                    "start this folder again, or another --out") from None
+                raise DemInputError(
+                    f"{path}: unreadable input record ({exc}); use --fresh to "
+                    "start this folder again, or another --out"
+                ) from None
             diff = differences(stored, record)
             if diff:
-                shown = ", ".join(f"{k} {_pretty(a, b)} -> {_pretty(b, a)}"
-                                  for k, a, b in diff[:6])
+                shown = ", ".join(f"{k} {_pretty(a, b)} -> {_pretty(b, a)}" for k, a, b in diff[:6])
                 more = f" and {len(diff) - 6} more" if len(diff) > 6 else ""
                 raise DemInputError(
                     f"{out} holds a run with other inputs ({shown}{more}); use --fresh to "
-                    "replace it, or another --out")
+                    "replace it, or another --out"
+                )
             return True
         if (out / "checkpoint.npz").exists() or (out / "result.json").exists():
-            raise DemInputError(f"{out} holds a run with no input record (inputs.json), so "
-                                "it cannot be resumed safely; use --fresh, or another --out")
+            raise DemInputError(
+                f"{out} holds a run with no input record (inputs.json), so "
+                "it cannot be resumed safely; use --fresh, or another --out"
+            )
     try:
         out.mkdir(parents=True, exist_ok=True)
         if fresh:
@@ -131,9 +135,17 @@ def claim_folder(out, record, fresh):
                 (out / name).unlink(missing_ok=True)
         from .storage import write_json_atomic
 
-        write_json_atomic(path, {"format": INPUTS_FORMAT, "key": input_key(record),
-                                 "engine": f"dem {__version__}", "inputs": record})
+        write_json_atomic(
+            path,
+            {
+                "format": INPUTS_FORMAT,
+                "key": input_key(record),
+                "engine": f"dem {__version__}",
+                "inputs": record,
+            },
+        )
     except OSError as exc:
-        raise DemInputError(f"--out {out}: cannot write there ({exc.strerror or exc}); "
-                            "name a writable folder") from None
+        raise DemInputError(
+            f"--out {out}: cannot write there ({exc.strerror or exc}); name a writable folder"
+        ) from None
     return False

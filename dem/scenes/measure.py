@@ -26,9 +26,17 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 
-def heap_profile(x: ArrayLike, r: ArrayLike, centre: Sequence[float], table_radius: float,
-                 table_z: float, sectors: int = 8, bins: int = 12, fit_from: float = 0.2,
-                 fit_to: float = 0.8) -> dict:
+def heap_profile(
+    x: ArrayLike,
+    r: ArrayLike,
+    centre: Sequence[float],
+    table_radius: float,
+    table_z: float,
+    sectors: int = 8,
+    bins: int = 12,
+    fit_from: float = 0.2,
+    fit_to: float = 0.8,
+) -> dict:
     """Envelope points and per-sector line fits of a heap.
 
     Parameters are in metres; ``centre`` is the (x, y) of the table axis. Returns a dict with
@@ -64,29 +72,41 @@ def heap_profile(x: ArrayLike, r: ArrayLike, centre: Sequence[float], table_radi
             angles.append(math.degrees(math.atan(-coef[0])))
             resid = np.asarray(pts_z) - np.polyval(coef, pts_r)
             total = float(np.sum((np.asarray(pts_z) - np.mean(pts_z)) ** 2))
-            r2.append(1.0 - float(np.sum(resid ** 2)) / total if total > 0 else 0.0)
+            r2.append(1.0 - float(np.sum(resid**2)) / total if total > 0 else 0.0)
         else:
             angles.append(float("nan"))
             r2.append(float("nan"))
     a = np.array(angles)
     good = a[np.isfinite(a)]
-    return dict(angles_deg=a.tolist(), mean_deg=float(good.mean()) if good.size else float("nan"),
-                std_deg=float(good.std(ddof=1)) if good.size > 1 else float("nan"),
-                sectors_used=int(good.size), particles_on_table=int(on.sum()),
-                r2=r2, top=float(top[on].max()) if on.any() else 0.0,
-                rho=np.array(env_rho), z=np.array(env_z), sector=np.array(env_sec),
-                fit_from=fit_from, fit_to=fit_to)
+    return dict(
+        angles_deg=a.tolist(),
+        mean_deg=float(good.mean()) if good.size else float("nan"),
+        std_deg=float(good.std(ddof=1)) if good.size > 1 else float("nan"),
+        sectors_used=int(good.size),
+        particles_on_table=int(on.sum()),
+        r2=r2,
+        top=float(top[on].max()) if on.any() else 0.0,
+        rho=np.array(env_rho),
+        z=np.array(env_z),
+        sector=np.array(env_sec),
+        fit_from=fit_from,
+        fit_to=fit_to,
+    )
 
 
 #: the checks a heap must pass to be reported as an angle of repose (:func:`heap_status`)
 HEAP_CHECKS = dict(min_angle_deg=10.0, max_sector_sd_deg=15.0, min_r2=0.5)
 
 
-def heap_status(profile: dict, orifice_z: float, table_z: float = 0.0,
-                reached_orifice: bool = False,
-                min_angle_deg: float = HEAP_CHECKS["min_angle_deg"],
-                max_sector_sd_deg: float = HEAP_CHECKS["max_sector_sd_deg"],
-                min_r2: float = HEAP_CHECKS["min_r2"]) -> tuple[str, str]:
+def heap_status(
+    profile: dict,
+    orifice_z: float,
+    table_z: float = 0.0,
+    reached_orifice: bool = False,
+    min_angle_deg: float = HEAP_CHECKS["min_angle_deg"],
+    max_sector_sd_deg: float = HEAP_CHECKS["max_sector_sd_deg"],
+    min_r2: float = HEAP_CHECKS["min_r2"],
+) -> tuple[str, str]:
     """Whether a measured heap is a heap, as ``(status, reason)``.
 
     In this order:
@@ -104,24 +124,29 @@ def heap_status(profile: dict, orifice_z: float, table_z: float = 0.0,
     """
     top = profile.get("top", 0.0)
     if reached_orifice or top >= orifice_z - table_z:
-        return "column", (f"the powder reaches the orifice (top {top * 1e3:.3g} mm, orifice "
-                          f"{(orifice_z - table_z) * 1e3:.3g} mm above the table): a column, "
-                          "not a heap")
+        return "column", (
+            f"the powder reaches the orifice (top {top * 1e3:.3g} mm, orifice "
+            f"{(orifice_z - table_z) * 1e3:.3g} mm above the table): a column, "
+            "not a heap"
+        )
     n = len(profile["angles_deg"])
     if profile["sectors_used"] < max(1, n // 2):
         return "no_heap", f"only {profile['sectors_used']} of {n} sectors have a flank to fit"
     if not profile["mean_deg"] >= min_angle_deg:
-        return "mesa", (f"mean angle {profile['mean_deg']:.1f} deg < {min_angle_deg:g} deg: a "
-                        "flat top over the fitted radii, no flank")
+        return "mesa", (
+            f"mean angle {profile['mean_deg']:.1f} deg < {min_angle_deg:g} deg: a "
+            "flat top over the fitted radii, no flank"
+        )
     sd = profile["std_deg"]
     if sd == sd and sd > max_sector_sd_deg:
-        return "irregular", (f"the sectors disagree: sd {sd:.1f} deg > "
-                             f"{max_sector_sd_deg:g} deg")
+        return "irregular", (f"the sectors disagree: sd {sd:.1f} deg > {max_sector_sd_deg:g} deg")
     r2 = np.asarray(profile.get("r2", []), float)
     r2 = r2[np.isfinite(r2)]
     if r2.size and float(np.median(r2)) < min_r2:
-        return "irregular", (f"the envelope is no straight flank: median R^2 of the sector "
-                             f"lines {float(np.median(r2)):.3f} < {min_r2:g}")
+        return "irregular", (
+            f"the envelope is no straight flank: median R^2 of the sector "
+            f"lines {float(np.median(r2)):.3f} < {min_r2:g}"
+        )
     return "ok", ""
 
 
@@ -141,8 +166,15 @@ def cup_status(feed_stop_reason: str | None, struck_off: int) -> tuple[str, str]
     return "ok", ""
 
 
-def plot_heap_profile(path: str | Path, x: ArrayLike, r: ArrayLike, centre: Sequence[float],
-                      table_radius: float, table_z: float, profile: dict) -> None:
+def plot_heap_profile(
+    path: str | Path,
+    x: ArrayLike,
+    r: ArrayLike,
+    centre: Sequence[float],
+    table_radius: float,
+    table_z: float,
+    profile: dict,
+) -> None:
     """Save a PNG of the heap: all particles' tops (rho, z), the envelope per sector and the
     fitted lines, so a person can judge the automatic angle."""
     import matplotlib
@@ -166,12 +198,19 @@ def plot_heap_profile(path: str | Path, x: ArrayLike, r: ArrayLike, centre: Sequ
         if np.isfinite(ang):
             c = np.polyfit(profile["rho"][m], profile["z"][m], 1)
             ax.plot(grid * 1e3, np.polyval(c, grid) * 1e3, "-", lw=1, color=cmap(s % 10))
-    ax.axvspan(profile["fit_from"] * table_radius * 1e3, profile["fit_to"] * table_radius * 1e3,
-               color="0.9", zorder=-1, label="fitted range")
+    ax.axvspan(
+        profile["fit_from"] * table_radius * 1e3,
+        profile["fit_to"] * table_radius * 1e3,
+        color="0.9",
+        zorder=-1,
+        label="fitted range",
+    )
     ax.set_xlabel("distance from the table axis [mm]")
     ax.set_ylabel("height above the table [mm]")
-    ax.set_title(f"angle of repose {profile['mean_deg']:.1f}° ± {profile['std_deg']:.1f}° "
-                 f"({profile['sectors_used']} sectors)")
+    ax.set_title(
+        f"angle of repose {profile['mean_deg']:.1f}° ± {profile['std_deg']:.1f}° "
+        f"({profile['sectors_used']} sectors)"
+    )
     ax.set_xlim(0, table_radius * 1e3 * 1.05)
     ax.set_ylim(0, max(float(top[on].max()) if on.any() else 0.0, 0.5 * table_radius) * 1.1e3)
     ax.set_aspect("equal", adjustable="box")
@@ -189,8 +228,16 @@ def volume_below(z_centre: ArrayLike, r: ArrayLike, z_plane: float) -> np.ndarra
     return np.pi * h * h * (3.0 * r - h) / 3.0
 
 
-def cup_density(x: ArrayLike, r: ArrayLike, density: ArrayLike, centre: Sequence[float],
-                cup_radius: float, bottom_z: float, rim_z: float, quadrants: bool = True) -> dict:
+def cup_density(
+    x: ArrayLike,
+    r: ArrayLike,
+    density: ArrayLike,
+    centre: Sequence[float],
+    cup_radius: float,
+    bottom_z: float,
+    rim_z: float,
+    quadrants: bool = True,
+) -> dict:
     """Bulk density [kg/m^3] of the spheres in a cup: solid mass below the rim plane of the
     particles whose centres lie inside the cup, over the cup volume pi R^2 H.
 
@@ -204,10 +251,11 @@ def cup_density(x: ArrayLike, r: ArrayLike, density: ArrayLike, centre: Sequence
     dy = x[:, 1] - centre[1]
     inside = (np.hypot(dx, dy) < cup_radius) & (x[:, 2] > bottom_z)
     vol = volume_below(x[:, 2], r, rim_z) * inside
-    cup = math.pi * cup_radius ** 2 * (rim_z - bottom_z)
+    cup = math.pi * cup_radius**2 * (rim_z - bottom_z)
     mass = float(np.sum(vol * dens))
-    out = dict(bulk_density=mass / cup, solid_mass=mass, cup_volume=cup,
-               particles_in_cup=int(inside.sum()))
+    out = dict(
+        bulk_density=mass / cup, solid_mass=mass, cup_volume=cup, particles_in_cup=int(inside.sum())
+    )
     out["solid_fraction"] = float(np.sum(vol)) / cup
     if quadrants:
         q = (dx >= 0).astype(int) * 2 + (dy >= 0).astype(int)

@@ -68,8 +68,9 @@ class Phases:
         if not self.list:
             raise ValueError("a scene needs at least one phase")
         if len(self.by_name) != len(self.list) or DONE in self.by_name:
-            raise ValueError(f"phase names must be unique and not {DONE!r}: "
-                             f"{[p.name for p in self.list]}")
+            raise ValueError(
+                f"phase names must be unique and not {DONE!r}: {[p.name for p in self.list]}"
+            )
         for p in self.list:
             if not p.done:
                 raise ValueError(f"phase {p.name!r} has no stop condition")
@@ -96,8 +97,9 @@ class Phases:
         try:
             return self.by_name[name]
         except KeyError:
-            raise DemInputError(f"unknown phase {name!r}; this scene's phases: "
-                                f"{list(self.by_name)}") from None
+            raise DemInputError(
+                f"unknown phase {name!r}; this scene's phases: {list(self.by_name)}"
+            ) from None
 
     def names(self) -> list[str]:
         return [p.name for p in self.list]

@@ -50,8 +50,7 @@ class PowderSpec:
     @classmethod
     def of(cls, powder: Powder) -> PowderSpec:
         """The scenes' view of a :class:`dem.powders.Powder` (Table 5's mu_s and c_res)."""
-        return cls(powder.name, powder.material, powder.psd, mu_s=powder.mu_s,
-                   c_res=powder.c_res)
+        return cls(powder.name, powder.material, powder.psd, mu_s=powder.mu_s, c_res=powder.c_res)
 
     def materials(self, mu_r: float, w_jkr: float, e_scale: float) -> MaterialSet:
         """The scene's MaterialSet: the powder (named :attr:`name`) and the wall material
@@ -60,10 +59,16 @@ class PowderSpec:
         powder = self.material.scaled(e_scale)
         wall = (self.wall_material or self.material).scaled(e_scale)
         pp = Interaction(self.mu_s, mu_r, self.c_res, w_jkr)
-        pw = Interaction(self.mu_s if self.wall_mu_s is None else self.wall_mu_s, mu_r,
-                         self.c_res if self.wall_c_res is None else self.wall_c_res, w_jkr)
-        return MaterialSet([_named(powder, self.name), _named(wall, WALL)],
-                           {(self.name, self.name): pp, (self.name, WALL): pw})
+        pw = Interaction(
+            self.mu_s if self.wall_mu_s is None else self.wall_mu_s,
+            mu_r,
+            self.c_res if self.wall_c_res is None else self.wall_c_res,
+            w_jkr,
+        )
+        return MaterialSet(
+            [_named(powder, self.name), _named(wall, WALL)],
+            {(self.name, self.name): pp, (self.name, WALL): pw},
+        )
 
 
 def _named(m: Material, name: str) -> Material:

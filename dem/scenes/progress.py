@@ -22,13 +22,15 @@ def compile_notice(sim: Simulation, show: bool):
         return
     t0 = time.perf_counter()
     if show:
-        print("dem: compiling kernels (first run only, about a minute; cached afterwards) ...",
-              file=sys.stderr, flush=True)
+        print(
+            "dem: compiling kernels (first run only, about a minute; cached afterwards) ...",
+            file=sys.stderr,
+            flush=True,
+        )
     yield
     _COMPILED.add(tag)
     if show:
-        print(f"dem: kernels ready ({time.perf_counter() - t0:.0f} s)", file=sys.stderr,
-              flush=True)
+        print(f"dem: kernels ready ({time.perf_counter() - t0:.0f} s)", file=sys.stderr, flush=True)
 
 
 class ProgressBar:
@@ -39,9 +41,13 @@ class ProgressBar:
         from tqdm import tqdm
 
         self.estimate = estimate
-        self.bar = tqdm(total=round(estimate(state), 6), unit="s(sim)",
-                        bar_format="{l_bar}{bar}| {n:.4f}/~{total:.4f} s sim (end estimated) "
-                                   "[{elapsed}<{remaining}] {postfix}", dynamic_ncols=True)
+        self.bar = tqdm(
+            total=round(estimate(state), 6),
+            unit="s(sim)",
+            bar_format="{l_bar}{bar}| {n:.4f}/~{total:.4f} s sim (end estimated) "
+            "[{elapsed}<{remaining}] {postfix}",
+            dynamic_ncols=True,
+        )
         self.update(sim, state)
 
     def update(self, sim: Simulation, state: dict) -> None:

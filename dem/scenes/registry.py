@@ -12,9 +12,18 @@ SCENES = {"repose": (Repose, ReposeConfig), "bulk-density": (BulkDensity, BulkDe
 #: paper's size fed 2.5 x faster than the default. These values key the shipped ``quick``
 #: datasets: changing one changes those runs' keys.
 QUICK = {
-    "repose": dict(table_diameter=1.4e-3, orifice_diameter=0.35e-3, orifice_height=2.4e-3,
-                   coarse_graining=2.0, feed_rate=5e-6, growth_window=0.005, max_time=0.8,
-                   chunk=500, settle_speed=0.01),
-    "bulk-density": dict(scale=0.3, coarse_graining=2.0, feed_rate=5e-4, max_time=0.3,
-                         chunk=500, settle_speed=0.01),
+    "repose": dict(
+        table_diameter=1.4e-3,
+        orifice_diameter=0.35e-3,
+        orifice_height=2.4e-3,
+        coarse_graining=2.0,
+        feed_rate=5e-6,
+        growth_window=0.005,
+        max_time=0.8,
+        chunk=500,
+        settle_speed=0.01,
+    ),
+    "bulk-density": dict(
+        scale=0.3, coarse_graining=2.0, feed_rate=5e-4, max_time=0.3, chunk=500, settle_speed=0.01
+    ),
 }

@@ -1,4 +1,4 @@
-"""The angle-of-repose virtual experiment (SPEC section 5; paper section 3.2).
+"""The angle-of-repose virtual experiment (paper 3.2; docs/physics.md, "The virtual experiments").
 
 A table disc of diameter 2 mm; above it, at 4 mm, an orifice of diameter 0.5 mm at the foot
 of a funnel. Powder is created in the funnel just above the orifice at a mass rate (the
@@ -69,20 +69,27 @@ class ReposeConfig(SceneConfig):
 
     table_diameter: float = setting(2e-3, "diameter of the table disc at scale 1", "m")
     orifice_diameter: float = setting(0.5e-3, "diameter of the orifice at scale 1", "m")
-    orifice_height: float = setting(4e-3, "height of the orifice over the table at scale 1",
-                                    "m")
-    funnel_top_diameter: float = setting(1.5e-3, "top diameter of the optional funnel at "
-                                                 "scale 1", "m")
-    funnel_height: float = setting(0.0, "height of the funnel over the orifice at scale 1 "
-                                        "(0: no funnel)", "m")
+    orifice_height: float = setting(4e-3, "height of the orifice over the table at scale 1", "m")
+    funnel_top_diameter: float = setting(
+        1.5e-3, "top diameter of the optional funnel at scale 1", "m"
+    )
+    funnel_height: float = setting(
+        0.0, "height of the funnel over the orifice at scale 1 (0: no funnel)", "m"
+    )
     feed_rate: float = setting(1e-5, "feeder mass rate at scale 1 (x scale^2.5)", "kg/s")
-    max_feed_mass_factor: float = setting(2.0, "feed at most this many times the mass of a "
-                                               "75 degree cone on the table", "-")
-    rim_height: float = setting(0.5, "lip round the table's edge (0: none)",
-                                "largest diameters")
+    max_feed_mass_factor: float = setting(
+        2.0, "feed at most this many times the mass of a 75 degree cone on the table", "-"
+    )
+    rim_height: float = setting(0.5, "lip round the table's edge (0: none)", "largest diameters")
 
-    _positive = ("table_diameter", "orifice_diameter", "orifice_height",
-                 "funnel_top_diameter", "feed_rate", "max_feed_mass_factor")
+    _positive = (
+        "table_diameter",
+        "orifice_diameter",
+        "orifice_height",
+        "funnel_top_diameter",
+        "feed_rate",
+        "max_feed_mass_factor",
+    )
 
     def validate(self) -> ReposeConfig:
         super().validate()
@@ -109,33 +116,52 @@ class Repose(Scene):
         # a small scene keeps the orifice at least 5 of the largest particles wide under a
         # funnel, so the powder still flows, and 3 wide without one, so the feeder still has
         # room to create it (recorded as orifice_diameter_used)
-        self.orifice_radius = max(self.orifice_radius,
-                                  (2.5 if self.funnel_height > 0 else 1.5) * dmax)
+        self.orifice_radius = max(
+            self.orifice_radius, (2.5 if self.funnel_height > 0 else 1.5) * dmax
+        )
         self.funnel_top_radius = max(self.funnel_top_radius, 2 * self.orifice_radius)
         self.walls = (Disc((0.0, 0.0, 0.0), self.table_radius, "wall"),)
         if c.rim_height > 0:
-            self.walls += (Cylinder((0.0, 0.0, 0.0), self.table_radius, c.rim_height * dmax,
-                                    "wall"),)
+            self.walls += (
+                Cylinder((0.0, 0.0, 0.0), self.table_radius, c.rim_height * dmax, "wall"),
+            )
         if self.funnel_height > 0:
-            self.walls += (Cone((0.0, 0.0, self.orifice_z), self.orifice_radius,
-                                self.funnel_top_radius, self.funnel_height, "wall"),)
+            self.walls += (
+                Cone(
+                    (0.0, 0.0, self.orifice_z),
+                    self.orifice_radius,
+                    self.funnel_top_radius,
+                    self.funnel_height,
+                    "wall",
+                ),
+            )
         # the feeder creates powder in the orifice's cross-section, just above it
-        self.feeder = Feeder((0.0, 0.0), self.orifice_radius - 0.5 * dmax,
-                             self.orifice_z + 0.5 * dmax, self.orifice_z + 6 * dmax,
-                             c.scaled_feed_rate(), speed=0.05)
-        cone75 = math.pi * self.table_radius ** 3 * math.tan(math.radians(75)) / 3
+        self.feeder = Feeder(
+            (0.0, 0.0),
+            self.orifice_radius - 0.5 * dmax,
+            self.orifice_z + 0.5 * dmax,
+            self.orifice_z + 6 * dmax,
+            c.scaled_feed_rate(),
+            speed=0.05,
+        )
+        cone75 = math.pi * self.table_radius**3 * math.tan(math.radians(75)) / 3
         self.max_feed_mass = c.max_feed_mass_factor * 0.6 * cone75 * c.powder.material.density
         self.feed_budget = self.max_feed_mass
 
     def phase_list(self) -> list[Phase]:
         return [
-            Phase("feed", self.feed_step,
-                  done=(Stop("heap stopped growing", self.stopped_growing),
-                        Stop("fed mass reached", self.budget_spent),
-                        Stop(REACHED_ORIFICE, self.feeder_blocked)),
-                  next="settle", reason_key="feed_stop_reason"),
-            Phase("settle", self.settle_step, done=(Stop("settled", self.settled),),
-                  next=DONE),
+            Phase(
+                "feed",
+                self.feed_step,
+                done=(
+                    Stop("heap stopped growing", self.stopped_growing),
+                    Stop("fed mass reached", self.budget_spent),
+                    Stop(REACHED_ORIFICE, self.feeder_blocked),
+                ),
+                next="settle",
+                reason_key="feed_stop_reason",
+            ),
+            Phase("settle", self.settle_step, done=(Stop("settled", self.settled),), next=DONE),
         ]
 
     def build(self) -> Simulation:
@@ -146,7 +172,8 @@ class Repose(Scene):
         # under the disc)
         lo = (-self.funnel_top_radius - 4 * dmax,) * 2 + (-0.25 * c.psd.d_min,)
         hi = (self.funnel_top_radius + 4 * dmax,) * 2 + (
-            self.orifice_z + max(self.funnel_height, 6 * dmax) + 4 * dmax,)
+            self.orifice_z + max(self.funnel_height, 6 * dmax) + 4 * dmax,
+        )
         lo = (min(lo[0], -self.table_radius - 4 * dmax),) * 2 + lo[2:]
         hi = (max(hi[0], self.table_radius + 4 * dmax),) * 2 + hi[2:]
         return self.empty_simulation(lo, hi)
@@ -157,8 +184,11 @@ class Repose(Scene):
     def on_table(self, sim: Simulation) -> np.ndarray:
         """Mask of the particles resting on the table (centre over it, below the orifice)."""
         p = sim.p
-        return (np.hypot(p.x[:, 0], p.x[:, 1]) <= self.table_radius) & (p.x[:, 2] > 0.0) & (
-            p.x[:, 2] < self.orifice_z)
+        return (
+            (np.hypot(p.x[:, 0], p.x[:, 1]) <= self.table_radius)
+            & (p.x[:, 2] > 0.0)
+            & (p.x[:, 2] < self.orifice_z)
+        )
 
     def reaches_orifice(self, sim: Simulation, state: dict) -> bool:
         """True when the powder has piled up to the orifice: the feed stopped for it, or a
@@ -166,10 +196,12 @@ class Repose(Scene):
         if state.get("feed_stop_reason") == REACHED_ORIFICE:
             return True
         p = sim.p
-        speed = np.sqrt((p.v ** 2).sum(axis=1))
-        high = ((np.hypot(p.x[:, 0], p.x[:, 1]) <= self.table_radius)
-                & (p.x[:, 2] + p.r >= self.orifice_z - self.config.psd.d_max)
-                & (speed < self.config.settle_speed))
+        speed = np.sqrt((p.v**2).sum(axis=1))
+        high = (
+            (np.hypot(p.x[:, 0], p.x[:, 1]) <= self.table_radius)
+            & (p.x[:, 2] + p.r >= self.orifice_z - self.config.psd.d_max)
+            & (speed < self.config.settle_speed)
+        )
         return bool(high.any())
 
     def heap_mass(self, sim: Simulation) -> float:
@@ -190,16 +222,23 @@ class Repose(Scene):
         png = out_dir / "repose_profile.png"
         plot_heap_profile(png, p.x, p.r, (0.0, 0.0), self.table_radius, 0.0, prof)
         heap = self.on_table(sim)
-        status, reason = heap_status(prof, self.orifice_z,
-                                     reached_orifice=self.reaches_orifice(sim, state))
-        return dict(angle_of_repose_deg=prof["mean_deg"], angle_std_deg=prof["std_deg"],
-                    status=status, status_reason=reason,
-                    angle_per_sector_deg=prof["angles_deg"], sectors_used=prof["sectors_used"],
-                    heap_particles=int(heap.sum()), heap_mass_kg=float(p.m[heap].sum()),
-                    fed_mass_kg=float(state.get("fed_mass", 0.0)),
-                    feed_stop_reason=state.get("feed_stop_reason"),
-                    settled_max_speed=state.get("settled_speed"),
-                    orifice_diameter_used=2 * self.orifice_radius,
-                    method="outer envelope in 12 radial bins between 0.2 and 0.8 of the table "
-                           "radius, 8 azimuthal sectors, least-squares line per sector",
-                    profile_png=png.name)
+        status, reason = heap_status(
+            prof, self.orifice_z, reached_orifice=self.reaches_orifice(sim, state)
+        )
+        return dict(
+            angle_of_repose_deg=prof["mean_deg"],
+            angle_std_deg=prof["std_deg"],
+            status=status,
+            status_reason=reason,
+            angle_per_sector_deg=prof["angles_deg"],
+            sectors_used=prof["sectors_used"],
+            heap_particles=int(heap.sum()),
+            heap_mass_kg=float(p.m[heap].sum()),
+            fed_mass_kg=float(state.get("fed_mass", 0.0)),
+            feed_stop_reason=state.get("feed_stop_reason"),
+            settled_max_speed=state.get("settled_speed"),
+            orifice_diameter_used=2 * self.orifice_radius,
+            method="outer envelope in 12 radial bins between 0.2 and 0.8 of the table "
+            "radius, 8 azimuthal sectors, least-squares line per sector",
+            profile_png=png.name,
+        )

@@ -34,12 +34,16 @@ if TYPE_CHECKING:
 
 def new_state(first_phase: str) -> dict:
     """The state of a run that has not started: in ``first_phase``, nothing fed."""
-    return dict(phase=first_phase, wall_s=0.0, inserted=0, chunks=0, vtk_next=0.0,
-                phase_times={})
+    return dict(phase=first_phase, wall_s=0.0, inserted=0, chunks=0, vtk_next=0.0, phase_times={})
 
 
-def run_scene(scene: Scene, out_dir: str | Path, resume: bool = True, progress: bool = True,
-              stop_after_chunks: int | None = None) -> dict:
+def run_scene(
+    scene: Scene,
+    out_dir: str | Path,
+    resume: bool = True,
+    progress: bool = True,
+    stop_after_chunks: int | None = None,
+) -> dict:
     """Run ``scene`` to the end, writing into ``out_dir``: ``inputs.json`` (the input record),
     ``checkpoint.npz``, VTK files, the scene's measurement files (the heap's PNG) and
     ``result.json``. Returns the result record.
@@ -66,9 +70,11 @@ def run_scene(scene: Scene, out_dir: str | Path, resume: bool = True, progress: 
             sim, state = load_checkpoint(ckpt)
             rng.bit_generator.state = state.pop("rng")
             if state["phase"] != DONE and state["phase"] not in phases.by_name:
-                raise DemInputError(f"{ckpt}: checkpoint in phase {state['phase']!r}, which "
-                                    f"{scene.name} does not have ({', '.join(phases.names())})"
-                                    "; use --fresh to start the run again")
+                raise DemInputError(
+                    f"{ckpt}: checkpoint in phase {state['phase']!r}, which "
+                    f"{scene.name} does not have ({', '.join(phases.names())})"
+                    "; use --fresh to start the run again"
+                )
         else:
             sim, state = scene.build(), new_state(phases.first)
     except DemInputError:
@@ -108,21 +114,24 @@ def run_scene(scene: Scene, out_dir: str | Path, resume: bool = True, progress: 
                     raise DemInputError(
                         f"{scene.name}: phase {state['phase']!r} not finished after "
                         f"max_time = {cfg.max_time} s of simulated time; raise max_time "
-                        f"or settle_speed (now {cfg.settle_speed} m/s)")
+                        f"or settle_speed (now {cfg.settle_speed} m/s)"
+                    )
                 now = time.perf_counter()
                 stop = stop_after_chunks is not None and chunks_now >= stop_after_chunks
-                if (now - last_ckpt >= cfg.checkpoint_every or stop
-                        or signals.received) and running:
+                if (
+                    now - last_ckpt >= cfg.checkpoint_every or stop or signals.received
+                ) and running:
                     checkpoint(wall0)
                     last_ckpt = now
                 if signals.received and running:
                     raise Interrupted(
                         f"{signals.received} at t = {sim.time:.4g} s (simulated), phase "
                         f"{state['phase']!r}: checkpoint written to {ckpt}; run the same "
-                        "command again to resume", signal=signals.received)
+                        "command again to resume",
+                        signal=signals.received,
+                    )
                 if stop and running:
-                    raise Interrupted(f"stopped after {chunks_now} chunks; resume from "
-                                      f"{ckpt}")
+                    raise Interrupted(f"stopped after {chunks_now} chunks; resume from {ckpt}")
             if bar is not None:
                 bar.finish()
         finally:
@@ -140,18 +149,28 @@ def run_scene(scene: Scene, out_dir: str | Path, resume: bool = True, progress: 
 def result_record(scene: Scene, sim: Simulation, state: dict, result: dict) -> dict:
     """The record of a finished run: its key, status, inputs, the measurement and what the
     run cost."""
-    return dict(scene=scene.name, key=scene.key(), status=result.get("status", "ok"),
-                status_reason=result.get("status_reason", ""),
-                inputs=scene.config.to_record(), result=result,
-                particles_inserted=int(state["inserted"]),
-                particles_left=int(sim.p.n), particles_removed=int(sim.removed),
-                steps=int(sim.steps), particle_steps=int(state.get("particle_steps", 0)),
-                simulated_time_s=float(sim.time),
-                time_step_s=float(sim.dt), wall_time_s=float(state["wall_s"]),
-                numba_threads=int(numba.get_num_threads()),
-                phase_end_times_s=state["phase_times"], engine=f"dem {__version__}",
-                contact_model=sim.model.to_dict(), seed=scene.config.seed,
-                host=socket.gethostname())
+    return dict(
+        scene=scene.name,
+        key=scene.key(),
+        status=result.get("status", "ok"),
+        status_reason=result.get("status_reason", ""),
+        inputs=scene.config.to_record(),
+        result=result,
+        particles_inserted=int(state["inserted"]),
+        particles_left=int(sim.p.n),
+        particles_removed=int(sim.removed),
+        steps=int(sim.steps),
+        particle_steps=int(state.get("particle_steps", 0)),
+        simulated_time_s=float(sim.time),
+        time_step_s=float(sim.dt),
+        wall_time_s=float(state["wall_s"]),
+        numba_threads=int(numba.get_num_threads()),
+        phase_end_times_s=state["phase_times"],
+        engine=f"dem {__version__}",
+        contact_model=sim.model.to_dict(),
+        seed=scene.config.seed,
+        host=socket.gethostname(),
+    )
 
 
 def _vtk_series(out: Path, name: str, resume: bool):

@@ -74,17 +74,24 @@ class Scene:
         c = self.config
         ms = c.materials()
         empty = Particles.spheres(np.zeros((0, 3)), np.zeros(0), 0, ms)
-        return Simulation(empty, ms, c.time_step(), (lo, hi), self.walls,
-                          model=c.contact_model(), skin=0.2 * c.psd.d_min / 2)
+        return Simulation(
+            empty,
+            ms,
+            c.time_step(),
+            (lo, hi),
+            self.walls,
+            model=c.contact_model(),
+            skin=0.2 * c.psd.d_min / 2,
+        )
 
     # --- shared phase steps
-    def feed(self, sim: Simulation, state: dict, rng: np.random.Generator,
-             budget: float) -> float:
+    def feed(self, sim: Simulation, state: dict, rng: np.random.Generator, budget: float) -> float:
         """Run the scene's feeder for one chunk, at most ``budget`` kg; keeps the fed mass
         and the insertion count in ``state``; returns the total fed mass [kg]."""
         n0 = sim.p.n
         fed = state.get("fed_mass", 0.0) + self.feeder.feed(
-            sim, state, rng, self.config.psd, self.config.chunk * sim.dt, budget=budget)
+            sim, state, rng, self.config.psd, self.config.chunk * sim.dt, budget=budget
+        )
         state["inserted"] += sim.p.n - n0
         state["fed_mass"] = fed
         return fed
@@ -111,20 +118,25 @@ class Scene:
     def stopped_growing(self, sim: Simulation, state: dict) -> bool:
         """The watched mass grew by less than ``growth_tol`` over the last
         ``growth_window`` (:func:`dem.scenes.conditions.stopped_growing`)."""
-        return conditions.stopped_growing(state.get("growth_samples", []),
-                                          self.config.growth_tol)
+        return conditions.stopped_growing(state.get("growth_samples", []), self.config.growth_tol)
 
     def budget_spent(self, sim: Simulation, state: dict) -> bool:
         """What is left of ``feed_budget`` is less than a mean particle."""
-        return conditions.budget_spent(self.feed_budget - state.get("fed_mass", 0.0),
-                                       Feeder.mean_particle_mass(sim, self.config.psd))
+        return conditions.budget_spent(
+            self.feed_budget - state.get("fed_mass", 0.0),
+            Feeder.mean_particle_mass(sim, self.config.psd),
+        )
 
     def feeder_blocked(self, sim: Simulation, state: dict) -> bool:
         """The powder has piled up into the feeder: what it could not insert has grown
         beyond five chunks of its rate and twenty mean particles."""
-        return conditions.feeder_blocked(Feeder.pending_mass(sim, state), self.feeder.rate,
-                                         self.config.chunk, sim.dt,
-                                         Feeder.mean_particle_mass(sim, self.config.psd))
+        return conditions.feeder_blocked(
+            Feeder.pending_mass(sim, state),
+            self.feeder.rate,
+            self.config.chunk,
+            sim.dt,
+            Feeder.mean_particle_mass(sim, self.config.psd),
+        )
 
     def settled(self, sim: Simulation, state: dict) -> bool:
         """Every particle the measurement uses is slower than ``settle_speed``."""
@@ -139,12 +151,18 @@ class Scene:
         """Short hash of the input record: names the default run folder, keys sweep rows."""
         return input_key(self.input_record())
 
-    def run(self, out_dir: str | Path, resume: bool = True, progress: bool = True,
-            stop_after_chunks: int | None = None) -> dict:
+    def run(
+        self,
+        out_dir: str | Path,
+        resume: bool = True,
+        progress: bool = True,
+        stop_after_chunks: int | None = None,
+    ) -> dict:
         """Run the scene to the end in ``out_dir`` and return the result record
         (:func:`dem.scenes.runner.run_scene`, which documents the files, resuming and
         interrupts)."""
         from .runner import run_scene
 
-        return run_scene(self, out_dir, resume=resume, progress=progress,
-                         stop_after_chunks=stop_after_chunks)
+        return run_scene(
+            self, out_dir, resume=resume, progress=progress, stop_after_chunks=stop_after_chunks
+        )

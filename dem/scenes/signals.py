@@ -34,8 +34,12 @@ class StopSignals:
         if self.received == "SIGINT" and name == "SIGINT":
             raise KeyboardInterrupt
         self.received = name
-        print(f"\n{name}: stopping at the next chunk boundary with a checkpoint "
-              "(Ctrl-C again aborts without one)", file=sys.stderr, flush=True)
+        print(
+            f"\n{name}: stopping at the next chunk boundary with a checkpoint "
+            "(Ctrl-C again aborts without one)",
+            file=sys.stderr,
+            flush=True,
+        )
 
     def __enter__(self) -> StopSignals:
         if threading.current_thread() is threading.main_thread():

@@ -37,8 +37,9 @@ def _jsonable(o):
     return str(o)
 
 
-def save_checkpoint(path: str | Path, sim: Simulation, state: dict,
-                    rng: np.random.Generator, scene: str) -> None:
+def save_checkpoint(
+    path: str | Path, sim: Simulation, state: dict, rng: np.random.Generator, scene: str
+) -> None:
     """Save the simulation with the scene's state and the random generator's state."""
     s = dict(state)
     s["rng"] = rng.bit_generator.state
@@ -53,11 +54,19 @@ def load_checkpoint(path: str | Path) -> tuple[Simulation, dict]:
         sim = Simulation.load(path)
         state = sim.extra["state"]
         state["rng"]
-    except (DemInputError, zipfile.BadZipFile, EOFError, OSError, ValueError, KeyError,
-            TypeError) as exc:
+    except (
+        DemInputError,
+        zipfile.BadZipFile,
+        EOFError,
+        OSError,
+        ValueError,
+        KeyError,
+        TypeError,
+    ) as exc:
         why = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        raise DemInputError(f"{path}: unreadable checkpoint ({why}); use --fresh to start "
-                            "the run again") from None
+        raise DemInputError(
+            f"{path}: unreadable checkpoint ({why}); use --fresh to start the run again"
+        ) from None
     return sim, state
 
 
@@ -66,5 +75,6 @@ def read_result(path: str | Path) -> dict:
     try:
         return json.loads(Path(path).read_text())
     except (OSError, ValueError) as exc:
-        raise DemInputError(f"{path}: unreadable result ({exc}); use --fresh to run again") \
-            from None
+        raise DemInputError(
+            f"{path}: unreadable result ({exc}); use --fresh to run again"
+        ) from None
