@@ -10,8 +10,12 @@ Run the same command again to resume: rows already in the CSV are skipped.
 
 import sys
 
+#: ``--scene`` value that runs every scene of :data:`dem.scenes.SCENES` at each point
+ALL = "both"
+
 
 def add_sweep_parser(sub):
+    from .scenes import SCENES
     from .sweep import FIDELITY, SWEPT
 
     s = sub.add_parser(
@@ -26,9 +30,9 @@ def add_sweep_parser(sub):
     s.add_argument("--material", required=True, help="powder from datasets/powders")
     s.add_argument(
         "--scene",
-        default="both",
-        choices=["repose", "bulk-density", "both"],
-        help="scene(s) to run at every point (default: %(default)s)",
+        default=ALL,
+        choices=[*SCENES, ALL],
+        help=f"scene(s) to run at every point; {ALL}: all of them (default: %(default)s)",
     )
     s.add_argument(
         "--design",
@@ -151,7 +155,7 @@ def build_sweep(args):
     if args.workers is not None and args.workers < 1:
         raise DemInputError(f"--workers {args.workers}: must be >= 1")
     points = design(axes, args.design, args.n, seed=args.design_seed)
-    scenes = ["repose", "bulk-density"] if args.scene == "both" else [args.scene]
+    scenes = list(SCENES) if args.scene == ALL else [args.scene]
     fixed = {}
     for scene in scenes:
         fixed.update(_settings(SCENES[scene][1], args.set))

@@ -906,8 +906,13 @@ class Identifiability:
         profiles: name -> ``(values, chi2)``: for each grid value of that
             parameter, the least misfit over the others.
         threshold: ``chi2`` quantile (1 dof) at the problem's confidence.
-        identified: per parameter, whether its profile rises more than
-            ``threshold`` above the minimum somewhere within the bounds.
+        intervals: per parameter, the profile interval ``(low, high)`` around the estimate
+            where the profile stays within ``threshold`` of the minimum (its ends
+            interpolated between the ``n_profile`` grid points).
+        closed: per parameter, ``(below, above)``: whether the profile rises above
+            ``threshold`` before the lower and before the upper bound.
+        identified: per parameter, whether its profile interval is closed on both sides
+            within the bounds (an estimate on a bound counts as closed on that side).
         verdict: plain-language conclusion.
     """
 
@@ -918,6 +923,8 @@ class Identifiability:
     directions: np.ndarray
     profiles: dict
     threshold: float
+    intervals: tuple[tuple[float, float], ...]
+    closed: tuple[tuple[bool, bool], ...]
     identified: tuple[bool, ...]
     verdict: str
 
@@ -970,19 +977,71 @@ def _combination(problem, direction) -> str:
     return " + ".join(f"{c:.2f}*{n}" for n, c in zip(problem.names, v) if abs(c) > 1e-3)
 
 
-def _verdict(problem, identified, cond, sv, vt, max_condition, threshold) -> str:
+def _profile_interval(grid, chi2, estimate, misfit, threshold, log):
+    """The interval around ``estimate`` where the profile stays within ``threshold`` of its
+    minimum, its ends interpolated between grid points (in log space when ``log``); and
+    whether it ends before each bound, ``(below, above)``. The estimate, with its misfit,
+    is a point of the profile."""
+    t = np.log(np.r_[grid, estimate]) if log else np.r_[grid, estimate]
+    chi2 = np.r_[chi2, misfit]
+    order = np.argsort(t, kind="stable")
+    t, delta = t[order], chi2[order] - min(chi2.min(), misfit)
+    at = int(np.flatnonzero(order == len(grid))[0])
+
+    def end(step):
+        i = at
+        while 0 <= i + step < len(t) and delta[i + step] <= threshold:
+            i += step
+        if not 0 <= i + step < len(t):
+            return t[i], i == at  # reached the bound (closed only if the estimate is on it)
+        j = i + step
+        frac = (threshold - delta[i]) / (delta[j] - delta[i])
+        return t[i] + frac * (t[j] - t[i]), True
+
+    (lo, below), (hi, above) = end(-1), end(+1)
+    lo, hi = (np.exp(lo), np.exp(hi)) if log else (lo, hi)
+    return (float(lo), float(hi)), (bool(below), bool(above))
+
+
+def _open_sides(problem, closed) -> str:
+    parts = []
+    for n, (below, above) in zip(problem.names, closed):
+        if not (below or above):
+            parts.append(f"{n} is not bounded within its bounds")
+        elif not below:
+            parts.append(f"{n} has only an upper limit (its interval reaches the lower bound)")
+        elif not above:
+            parts.append(f"{n} has only a lower limit (its interval reaches the upper bound)")
+    return "; ".join(parts)
+
+
+#: condition numbers above this get a note on the weakest combination in the verdict
+WEAK_CONDITION = 100.0
+
+
+def _verdict(problem, closed, cond, sv, vt, max_condition, threshold) -> str:
+    identified = [below and above for below, above in closed]
+    rises = [below or above for below, above in closed]
     d = problem.n_params
     if d == 1:
         if identified[0]:
             return "the parameter is identified"
+        if rises[0]:
+            return f"not identified within the bounds: {_open_sides(problem, closed)}"
         return (
             f"{problem.names[0]} is not identified within its bounds: the misfit stays "
             f"within {threshold:.2f} of its minimum over the whole range"
         )
     deficient = cond > max_condition
     if not deficient and all(identified):
-        return "both parameters identified" if d == 2 else f"all {d} parameters identified"
-    if deficient or not any(identified):
+        verdict = "both parameters identified" if d == 2 else f"all {d} parameters identified"
+        if cond > WEAK_CONDITION:
+            verdict += (
+                f", but unequally: {_combination(problem, vt[-1])} is determined "
+                f"{cond:.0f} times less precisely than {_combination(problem, vt[0])}"
+            )
+        return verdict
+    if deficient or not any(rises):
         combo = _combination(problem, vt[0])
         if d == 2:
             pair = ", ".join(problem.names)
@@ -995,11 +1054,7 @@ def _verdict(problem, identified, cond, sv, vt, max_condition, threshold) -> str
             f"only combinations of the parameters are identified (rank {rank} of {d}); "
             f"best determined: {combo} (condition number {cond:.3g})"
         )
-    missing = [n for n, ok in zip(problem.names, identified) if not ok]
-    return (
-        f"{', '.join(missing)} not identified within the bounds: the profile misfit stays "
-        f"within {threshold:.2f} of its minimum over the whole range"
-    )
+    return f"not all parameters identified within the bounds: {_open_sides(problem, closed)}"
 
 
 @_one_blas_thread
@@ -1027,14 +1082,29 @@ def identifiability(
     sv = np.r_[sv, np.zeros(problem.n_params - len(sv))]
     cond = float(sv[0] / sv[-1]) if sv[-1] > 0 else np.inf
     threshold = float(stats.chi2.ppf(problem.confidence, 1))
-    profiles, identified = {}, []
+    profiles, intervals, closed = {}, [], []
     for k, n in enumerate(problem.names):
         grid, chi2 = _profile(problem, k, theta, values, scales, n_profile)
         profiles[n] = (grid, chi2)
-        identified.append(bool(np.any(chi2 - min(chi2.min(), result.misfit) > threshold)))
-    verdict = _verdict(problem, identified, cond, sv, vt, max_condition, threshold)
+        interval, sides = _profile_interval(
+            grid, chi2, result.estimate[k], result.misfit, threshold, problem.log_params
+        )
+        intervals.append(interval)
+        closed.append(sides)
+    verdict = _verdict(problem, closed, cond, sv, vt, max_condition, threshold)
+    identified = tuple(below and above for below, above in closed)
     return Identifiability(
-        tuple(problem.names), jac, sv, cond, vt, profiles, threshold, tuple(identified), verdict
+        tuple(problem.names),
+        jac,
+        sv,
+        cond,
+        vt,
+        profiles,
+        threshold,
+        tuple(intervals),
+        tuple(closed),
+        identified,
+        verdict,
     )
 
 

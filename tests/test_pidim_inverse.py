@@ -2,6 +2,7 @@
 coverage and identifiability."""
 
 import itertools
+import re
 import warnings
 
 import numpy as np
@@ -249,6 +250,52 @@ def test_only_a_curve_is_identified_when_only_the_product_matters():
     on_curve = np.isclose(region.x[None, :] * region.y[:, None], np.prod(truth), rtol=0.01)
     assert region.mask[on_curve].all()  # the whole valley is in the region
     assert not region.mask[0, 0] and not region.mask[-1, -1]
+
+
+def _near_curve_problem(truth, pm, b=(1.1, 0.9)):
+    """alpha ~ p1 p2 and rho ~ p1^b1 p2^b2: nearly the same combination when b ~ (1, 1)."""
+    models = [_exact_law(1, 1, 0.8), _exact_law(*b, 1500.0)]
+    targets = {
+        "alpha": 0.8 * truth[0] * truth[1],
+        "rho": 1500.0 * truth[0] ** b[0] * truth[1] ** b[1],
+    }
+    return _two_parameter_problem(models, targets, pm=pm)
+
+
+def test_a_profile_that_reaches_a_bound_is_not_called_identified():
+    truth = (1.8, 0.6)  # p1's upper bound is 2: within the measurement's reach
+    problem = _near_curve_problem(truth, pm=0.02)
+    result = solve_inverse(problem)
+    ident = identifiability(problem, result, n_profile=21)
+    assert ident.closed == ((True, False), (True, True))
+    assert ident.identified == (False, True)
+    assert ident.intervals[0][1] == pytest.approx(2.0)
+    assert ident.verdict == (
+        "not all parameters identified within the bounds: p1 has only a lower limit "
+        "(its interval reaches the upper bound)"
+    )
+    for (lo, hi), t in zip(ident.intervals, truth):
+        assert lo < t < hi
+    # tighter measurements close it
+    tight = _near_curve_problem(truth, pm=0.01)
+    assert identifiability(tight, solve_inverse(tight)).verdict == "both parameters identified"
+
+
+def test_an_ill_conditioned_pair_is_identified_but_said_to_be_unequal():
+    truth = (1.2, 0.9)
+    problem = _near_curve_problem(truth, pm=1e-4, b=(1.01, 0.99))
+    result = solve_inverse(problem)
+    ident = identifiability(problem, result, n_profile=21)
+    # rows (1, 1) and (1.01, 0.99): s1 s2 = |det| = 0.02, s1^2 + s2^2 = 4.0002, so s1/s2 = 200
+    assert ident.condition_number == pytest.approx(200.0, rel=1e-3)
+    assert ident.identified == (True, True)
+    assert re.fullmatch(
+        r"both parameters identified, but unequally: p1\^-?0\.99 \* p2\^-?1\.00 is "
+        r"determined 200 times less precisely than p1\^1\.00 \* p2\^0\.99",
+        ident.verdict,
+    )
+    for (lo, hi), t in zip(ident.intervals, truth):
+        assert lo < t < hi
 
 
 def test_both_parameters_identified_when_both_matter():

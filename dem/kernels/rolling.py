@@ -27,6 +27,7 @@ from numba import njit
 
 from .ids import P_ESTAR, P_MUR, P_ROLL_DAMP
 from .registry import SubModel, declare_slot, register
+from .springs import rotate_into_plane, slider
 
 
 @njit(cache=True, inline="always")
@@ -152,20 +153,7 @@ def epsd(nx, ny, nz, wx, wy, wz, hist, k, o, prm, a, rstar, irot, load, dt):
     rwx = wx - dn * nx
     rwy = wy - dn * ny
     rwz = wz - dn * nz
-    hx = hist[k, o]
-    hy = hist[k, o + 1]
-    hz = hist[k, o + 2]
-    old2 = hx * hx + hy * hy + hz * hz
-    if old2 > 0.0:
-        d = hx * nx + hy * ny + hz * nz
-        hx -= d * nx
-        hy -= d * ny
-        hz -= d * nz
-        new2 = hx * hx + hy * hy + hz * hz
-        s = math.sqrt(old2 / new2) if new2 > 0.0 else 0.0
-        hx *= s
-        hy *= s
-        hz *= s
+    hx, hy, hz = rotate_into_plane(hist, k, o, nx, ny, nz)
     hx += rwx * dt
     hy += rwy * dt
     hz += rwz * dt
@@ -174,13 +162,8 @@ def epsd(nx, ny, nz, wx, wy, wz, hist, k, o, prm, a, rstar, irot, load, dt):
     mx = -kr * hx
     my = -kr * hy
     mz = -kr * hz
-    mmax = mur * rstar * load
-    m2 = mx * mx + my * my + mz * mz
-    if m2 > mmax * mmax:
-        sc = mmax / math.sqrt(m2)
-        mx *= sc
-        my *= sc
-        mz *= sc
+    mx, my, mz, slides = slider(mx, my, mz, mur * rstar * load)
+    if slides:
         if kr > 0.0:
             hx = -mx / kr
             hy = -my / kr

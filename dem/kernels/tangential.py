@@ -11,12 +11,11 @@ Contract
     the torques ``-R_i c`` on i and ``-R_j c`` on j.
 """
 
-import math
-
 from numba import njit
 
 from .ids import P_GSTAR, P_MUS
 from .registry import SubModel, declare_slot, register
+from .springs import rotate_into_plane, slider
 
 declare_slot(
     "tangential",
@@ -44,26 +43,6 @@ NONE = register(
 
 
 @njit(cache=True, inline="always")
-def rotate_into_plane(h, k, o, nx, ny, nz):
-    """The history vector h[k, o:o+3] projected onto the plane normal to n, its length kept."""
-    hx = h[k, o]
-    hy = h[k, o + 1]
-    hz = h[k, o + 2]
-    old2 = hx * hx + hy * hy + hz * hz
-    if old2 == 0.0:
-        return 0.0, 0.0, 0.0
-    dn = hx * nx + hy * ny + hz * nz
-    hx -= dn * nx
-    hy -= dn * ny
-    hz -= dn * nz
-    new2 = hx * hx + hy * hy + hz * hz
-    if new2 == 0.0:
-        return 0.0, 0.0, 0.0
-    s = math.sqrt(old2 / new2)
-    return hx * s, hy * s, hz * s
-
-
-@njit(cache=True, inline="always")
 def mindlin(fx, fy, fz, nx, ny, nz, vx, vy, vz, vn, hist, k, o, prm, a, mstar, eta_t, load, dt):
     """Mindlin no-slip spring S_t = 8 G* a (eq. 13-15) on the tangential displacement
     (history o:o+3, rotated into the tangent plane each step), damping -eta_t v_t (eq. 17)
@@ -80,13 +59,8 @@ def mindlin(fx, fy, fz, nx, ny, nz, vx, vy, vz, vn, hist, k, o, prm, a, mstar, e
     ftx = -st * sx - eta_t * tvx
     fty = -st * sy - eta_t * tvy
     ftz = -st * sz - eta_t * tvz
-    ft2 = ftx * ftx + fty * fty + ftz * ftz
-    fmax = prm[P_MUS] * load
-    if ft2 > fmax * fmax:
-        sc = fmax / math.sqrt(ft2)
-        ftx *= sc
-        fty *= sc
-        ftz *= sc
+    ftx, fty, ftz, slides = slider(ftx, fty, ftz, prm[P_MUS] * load)
+    if slides:
         if st > 0.0:
             sx = -(ftx + eta_t * tvx) / st
             sy = -(fty + eta_t * tvy) / st
