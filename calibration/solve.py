@@ -107,8 +107,12 @@ class Calibration:
             f"{_pm(self.rho_s_pred, self.rho_s_pred_pm, 4):>18}"
             f"{_yes(self.rho_s_pred, t.rho_s, t.rho_s_pm):>9}",
             "",
-            f"  identifiability: {self.identifiability} (condition number "
-            f"{self.condition_number:.3g})",
+            f"  identifiability: {self.identifiability}"
+            + (
+                ""
+                if "condition number" in self.identifiability
+                else f" (condition number {self.condition_number:.3g})"
+            ),
         ]
         f = self.fixed_mu_r
         if f:

@@ -26,7 +26,7 @@ DATASETS = {
     "alsi10mg-quick": "--material AlSi10Mg --scene both --design lhs --n 30 "
     "--mu-r 0.02:0.3 --w-jkr 5e-5:3e-3:log --fidelity quick --replicate 3",
     "al2o3-quick": "--material Al2O3 --scene both --design lhs --n 30 "
-    "--mu-r 0.014:0.3 --w-jkr 1e-4:3e-3:log --fidelity quick --replicate 3",
+    "--mu-r 0.014:0.3 --w-jkr 1e-4:1e-2:log --fidelity quick --replicate 3",
     "peek-quick": "--material PEEK --scene both --design lhs --n 30 "
     "--mu-r 0.05:0.52 --w-jkr 5e-5:4e-3:log --fidelity quick --replicate 3",
     # the higher fidelity: half the paper's size, k = 1 (size ratio ~ 28), overlapping the

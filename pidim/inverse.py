@@ -733,15 +733,24 @@ def _message(problem, params, e: _Eval, scales) -> str:
     for j in np.flatnonzero(~reached):
         model, name = problem.models[j], problem.target_names[j]
         covered = getattr(model, "output_range_", None)
+        target = np.exp(e.ln_target[0, j])
+        nearest = f"nearest reachable prediction {np.exp(e.ln_pred[0, j]):.6g}"
+        if covered is not None and covered[0] <= target <= covered[1] and len(reached) > 1:
+            parts.append(
+                f"target {name} = {target:.6g} lies inside the training outputs "
+                f"[{covered[0]:.6g}, {covered[1]:.6g}] but is not met together with the "
+                f"other targets within the bounds and the training data: {nearest} (the "
+                f"targets conflict in these data, or the surrogate is too coarse there)"
+            )
+            continue
         cover = (
             f"; the training outputs cover [{covered[0]:.6g}, {covered[1]:.6g}]"
             if covered is not None
             else ""
         )
         parts.append(
-            f"target {name} = {np.exp(e.ln_target[0, j]):.6g} is not reachable within "
-            f"the bounds and the training data: nearest reachable prediction "
-            f"{np.exp(e.ln_pred[0, j]):.6g}{cover}"
+            f"target {name} = {target:.6g} is not reachable within "
+            f"the bounds and the training data: {nearest}{cover}"
         )
     if parts:
         edge = [

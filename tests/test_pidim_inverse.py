@@ -222,6 +222,17 @@ def test_a_target_outside_the_training_data_is_unreachable(gp_pair):
     assert np.all(far.estimate <= 2.0 * (1 + 1e-5)) and np.all(far.estimate >= 0.5 * (1 - 1e-5))
 
 
+def test_targets_each_covered_but_conflicting_are_said_to_conflict():
+    # both outputs depend on p1 p2 alone: alpha asks for p1 p2 = 1, rho for p1 p2 = 1.5
+    models = [_exact_law(1, 1, 0.8), _exact_law(1, 1, 1500.0)]
+    problem = _two_parameter_problem(models, {"alpha": 0.8, "rho": 1500.0 * 1.5})
+    result = solve_inverse(problem)
+    assert result.status == "unreachable"
+    assert "lies inside the training outputs" in result.message
+    assert "is not met together with the other targets" in result.message
+    assert "is not reachable" not in result.message
+
+
 # --- identifiability ----------------------------------------------------------------------
 
 
