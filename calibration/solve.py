@@ -116,11 +116,20 @@ class Calibration:
         ]
         f = self.fixed_mu_r
         if f:
+            lines.append(f"  at the chosen mu_r = {f['mu_r']:.4g}, w_jkr [J/m^2]:")
+            for key, what in (
+                ("gp", "both targets (GPs)"),
+                ("rho_s", "rho_s alone (GP)"),
+                ("alpha_s", "alpha_s alone (GP)"),
+            ):
+                if f"w_{key}" in f:
+                    lines.append(
+                        f"    from {what:<22}{f[f'w_{key}']:>11.4g}  "
+                        f"{_iv(f[f'w_{key}_interval']):<24}{f[f'{key}_status']}"
+                    )
             lines.append(
-                f"  at the chosen mu_r = {f['mu_r']:.4g}: w_jkr = {f['w_gp']:.4g} "
-                f"[{_iv(f['w_gp_interval'])}] (GPs, {f['gp_status']}), "
-                f"{f['w_power_law']:.4g} (paper's law fitted here, closed form, "
-                f"{f['power_law_status']})"
+                f"    from {'the paper law, fitted':<22}{f['w_power_law']:>11.4g}  "
+                f"{'(closed form)':<24}{f['power_law_status']}"
             )
         if self.collapses:
             lines += ["", f"  {'collapse':<32}{'law':<52}{'R2(log)':>8}{'CV RMSE ln rho_s':>18}"]
@@ -211,12 +220,29 @@ def _yes(v, target, pm):
     return "yes" if abs(v - target) <= pm else "no"
 
 
-def _problem(sur, target, box, fixed_mu_r=None):
-    """The inverse problem on the two GPs; one unknown (w) when mu_r is fixed."""
+def _problem(sur, target, box, fixed_mu_r=None, only=None):
+    """The inverse problem on the two GPs; one unknown (w) when mu_r is fixed, and one
+    target (``only``: ``"alpha_s"`` or ``"rho_s"``) when asked."""
     measured = {
         "alpha_s": Measurement(target.alpha_s_deg, target.alpha_s_pm, target.confidence),
         "rho_s": Measurement(target.rho_s, target.rho_s_pm, target.confidence),
     }
+    if only is not None:
+        model = sur.alpha if only == "alpha_s" else sur.rho
+        value = (
+            (lambda v: math.tan(math.radians(v["alpha_s"])))
+            if only == "alpha_s"
+            else (lambda v: v["rho_s"])
+        )
+        return InverseProblem(
+            [model],
+            lambda p, v: ([np.array([fixed_mu_r, p[0]])], [value(v)]),
+            {only: measured[only]},
+            [box[1]],
+            names=("w_jkr",),
+            target_names=("tan_alpha_s" if only == "alpha_s" else "rho_s",),
+            confidence=target.confidence,
+        )
 
     def targets(values):
         return [math.tan(math.radians(values["alpha_s"])), values["rho_s"]]
@@ -254,6 +280,17 @@ def _predicted(sur, mu_r, w, confidence):
     a = math.degrees(math.atan(t[0]))
     lo, hi = (math.degrees(math.atan(t[0] * math.exp(s * z * st[0]))) for s in (-1, 1))
     return a, 0.5 * (hi - lo), float(r[0]), float(r[0] * math.sinh(z * sr[0]))
+
+
+def _w_at(result, key):
+    """w_jkr, its interval, status and message of a one-unknown result, keyed by ``key``."""
+    iv = result.interval[0] if result.interval is not None else (np.nan, np.nan)
+    return {
+        f"w_{key}": float(result.estimate[0]),
+        f"w_{key}_interval": tuple(map(float, iv)),
+        f"{key}_status": result.status,
+        f"{key}_message": result.message,
+    }
 
 
 def _paper_route(cd, coll, target, mu_r):
@@ -319,16 +356,12 @@ def calibrate(
         p1 = _problem(sur, target, box, fixed_mu_r=mu_r)
         r1 = solve_inverse(p1, n_draws=n_draws, random_state=random_state)
         w_pl, pl_status = _paper_route(cd, coll, target, mu_r)
-        iv = r1.interval[0] if r1.interval is not None else (np.nan, np.nan)
-        fixed = dict(
-            mu_r=mu_r,
-            w_gp=float(r1.estimate[0]),
-            w_gp_interval=tuple(map(float, iv)),
-            gp_status=r1.status,
-            gp_message=r1.message,
-            w_power_law=w_pl,
-            power_law_status=pl_status,
-        )
+        fixed = dict(mu_r=mu_r, **_w_at(r1, "gp"), w_power_law=w_pl, power_law_status=pl_status)
+        for only in ("rho_s", "alpha_s"):
+            alone = _problem(sur, target, box, fixed_mu_r=mu_r, only=only)
+            fixed.update(
+                _w_at(solve_inverse(alone, n_draws=n_draws, random_state=random_state), only)
+            )
     counts = cd.rows[cd.rows["fidelity"].isin([cd.fidelity, cd.cheap])]
     cal = Calibration(
         material=cd.material,

@@ -124,9 +124,15 @@ def test_the_joint_inverse_finds_the_true_parameters(calibrated):
     assert abs(cal.rho_s_pred - t.rho_s) < t.rho_s_pm
 
 
-def test_both_parameters_are_identified_here(calibrated):
-    # in this model the two outputs depend on (mu_r, w) in different proportions
-    assert calibrated.identifiability == "both parameters identified"
+def test_identifiability_says_where_mu_r_is_not_bounded(calibrated):
+    # Along the rho_s target (d rho = 0: d log10 w = -2.5 d mu_r) alpha_s changes by
+    # 30 * 0.05 / (mu_r + 0.05)^2 - 20 per unit mu_r: about +47 at mu_r = 0.1, but 0 at
+    # mu_r = 0.224 and below 0 above it. With alpha_s +- 1 deg, mu_r has a lower limit
+    # and no upper one inside the data, and w_jkr is pinned by rho_s.
+    assert calibrated.identifiability == (
+        "not all parameters identified within the bounds: mu_r has only a lower limit "
+        "(its interval reaches the upper bound)"
+    )
     assert 1.0 <= calibrated.condition_number < 1e3
 
 
@@ -136,6 +142,13 @@ def test_fixed_mu_r_routes_find_w(calibrated):
     assert f["w_gp"] == pytest.approx(TRUE[1], rel=0.15)
     assert f["w_gp_interval"][0] <= TRUE[1] <= f["w_gp_interval"][1]
     assert np.isfinite(f["w_power_law"]) and f["w_power_law"] > 0
+    for alone in ("rho_s", "alpha_s"):  # each target alone also gives the true w
+        assert f[f"{alone}_status"] == "ok", f[f"{alone}_message"]
+        assert f[f"w_{alone}"] == pytest.approx(TRUE[1], rel=0.15)
+        lo, hi = f[f"w_{alone}_interval"]
+        assert lo <= TRUE[1] <= hi
+    table = calibrated.table()
+    assert "from rho_s alone (GP)" in table and "from alpha_s alone (GP)" in table
 
 
 def test_collapses_of_both_conventions_are_reported(calibrated):
