@@ -10,7 +10,9 @@ sub-models it uses.
 ====================  =========================================================
 slot                  models
 ====================  =========================================================
-normal                ``hertz`` (eq. 7), ``jkr`` (eq. 18, hysteresis down to delta_c)
+normal                ``hertz`` (eq. 7), ``jkr`` (eq. 18, hysteresis down to delta_c),
+                      ``jkr-fmin`` (the same force, breaking at the force minimum
+                      -F_c, as LAMMPS; ``docs/lammps.md``)
 damping               ``none``, ``tsuji`` (eq. 10, 17 with S_n = 2E*a, S_t = 8G*a)
 tangential            ``none``, ``mindlin`` (eq. 13-16, history rotated each step)
 friction_load         the load L of the sliding and rolling limits: ``net`` (|F_n|,

@@ -30,9 +30,10 @@ Different (the coefficients are in :func:`dem_lammps.coefficients.lammps_contact
   2.25 k_n mu_r^2 after Ai et al. 2011 with k_n taken at the reference contact, damping 0.3 of
   critical, slider at mu_r L, torque arm R*): it reaches static equilibrium where CDT
   chatters.
-- **JKR break**: the engine holds a contact in tension down to delta_c = -3 a_c^2 / r*
-  (a_c = (pi gamma r*^2 / (4 E*))^(1/3)); LAMMPS releases it at the separation
-  (3 pi^2 gamma^2 R* / (16 E*^2))^(1/3) = 3^(1/3) a_c^2 / r* (about 2.1 times shorter).
+- **JKR break**: the engine's default ``jkr`` holds a contact in tension down to
+  delta_c = -3 a_c^2 / r* (a_c = (pi gamma r*^2 / (4 E*))^(1/3)); LAMMPS releases it at the
+  separation (3 pi^2 gamma^2 R* / (16 E*^2))^(1/3) = 3^(1/3) a_c^2 / r* (about 2.1 times
+  shorter), the force minimum: the engine's ``normal="jkr-fmin"`` does the same.
 - **integration and neighbours**: leapfrog and the engine's Verlet list against LAMMPS's
   velocity Verlet (``fix nve/sphere``) and its ``neighbor`` skin; not bitwise comparable.
 - **contact count**: the engine counts its active contacts (JKR contacts in tension included);
@@ -58,7 +59,10 @@ differences.
   (:func:`bed_params`, :func:`make_test_bed`);
 - :mod:`~dem_lammps.contacts`: the geometric contact count (:func:`count_contacts`);
 - :mod:`~dem_lammps.errors`: its errors, in the hierarchy of :mod:`dem.errors`;
-- :mod:`~dem_lammps.cli`: ``python -m dem_lammps bench``.
+- :mod:`~dem_lammps.twobody`: two-body set-ups run in both engines, serial LAMMPS through
+  its Python module (:func:`~dem_lammps.twobody.run`, :func:`~dem_lammps.twobody.case`,
+  :func:`~dem_lammps.twobody.lammps_model`), the verification of ``docs/lammps.md``;
+- :mod:`~dem_lammps.cli`: ``python -m dem_lammps bench`` and ``python -m dem_lammps twobody``.
 
 The names below are importable from ``dem_lammps`` itself; they are loaded on first use, so
 that ``import dem_lammps`` (and each MPI rank) does not import the engine or LAMMPS.

@@ -1,5 +1,8 @@
 """``python -m dem_lammps bench [--n N] [--steps S] [--ranks 1 2] [--seed K]``: the LAMMPS
-half of the speed benchmark on its own (``benchmarks/bed.py`` runs both engines)."""
+half of the speed benchmark on its own (``benchmarks/bed.py`` runs both engines).
+
+``python -m dem_lammps twobody``: the two-body comparison of both engines
+(:func:`dem_lammps.twobody.comparison_rows`) as a markdown table, then one JSON line."""
 
 from __future__ import annotations
 
@@ -61,13 +64,37 @@ def bench(argv: list[str]) -> int:
     return 0
 
 
+def twobody(argv: list[str]) -> int:
+    """Print the two-body comparison table (``docs/lammps.md``) and its rows as JSON."""
+    from .twobody import comparison_rows  # noqa: PLC0415
+
+    rows = comparison_rows()
+
+    def fmt(x):
+        return "" if x is None else f"{x:.5g}"
+
+    print("| case | quantity | unit | ours | LAMMPS | ours/LAMMPS - 1 | theory |")
+    print("|---|---|---|---|---|---|---|")
+    for r in rows:
+        rel = "" if r["rel_diff"] is None else f"{100 * r['rel_diff']:+.3f} %"
+        print(
+            f"| {r['case']} | {r['quantity']} | {r['unit']} | {fmt(r['ours'])} | "
+            f"{fmt(r['lammps'])} | {rel} | {fmt(r['theory'])} |"
+        )
+    print(json.dumps(rows), flush=True)
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``python -m dem_lammps``."""
     argv = sys.argv[1:] if argv is None else list(argv)
     if argv and argv[0] == "bench":
         return bench(argv[1:])
+    if argv and argv[0] == "twobody":
+        return twobody(argv[1:])
     print(
         "usage: python -m dem_lammps bench [--n N --steps S --ranks 1 2 --seed K]\n"
+        "       python -m dem_lammps twobody\n"
         "(the MPI worker is python -m dem_lammps.worker CONFIG.json)",
         file=sys.stderr,
     )

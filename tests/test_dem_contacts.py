@@ -216,6 +216,51 @@ def test_jkr_hysteresis_forms_on_touch_breaks_at_delta_c():
     assert abs(seen[last] - dc) < 2 * vz * dt
 
 
+def _jkr_sticking_speed(break_at, rstar, mstar, estar, gamma):
+    """Undamped sticking speed [m/s] from the energy balance of JKR theory, independent of
+    the engine: a contact forms at delta = 0 (a_0 = 16^(1/3) a_c) and is elastic along the
+    stable branch, so an impact at v loses only the work W = -int F d(delta) from the break
+    point up to delta = 0, and the rebound speed is sqrt(v^2 - 2 W / m*). The integral runs
+    over the contact radius (delta(a) = a^2/r* - 2 sqrt(pi gamma a / E*), F(a) = 4 E* a^3 /
+    (3 r*) - 4 sqrt(pi gamma E* a^3)) by scipy's quad; the break is at a_c (dd/da = 0,
+    delta_c = -3 a_c^2/r*) or at the force minimum 9^(1/3) a_c (dF/da = 0, tension F_c)."""
+    from scipy.integrate import quad
+
+    ac = (np.pi * gamma * rstar**2 / (4 * estar)) ** (1 / 3)
+
+    def integrand(a):
+        force = 4 * estar * a**3 / (3 * rstar) - 4 * np.sqrt(np.pi * gamma * estar * a**3)
+        ddelta = 2 * a / rstar - np.sqrt(np.pi * gamma / (estar * a))
+        return -force * ddelta
+
+    a_break = {"delta_c": 1.0, "force_minimum": 9 ** (1 / 3)}[break_at] * ac
+    work, _ = quad(integrand, a_break, 16 ** (1 / 3) * ac, epsabs=0, epsrel=1e-12)
+    return np.sqrt(2 * work / mstar)
+
+
+@pytest.mark.parametrize("normal, break_at", [("jkr", "delta_c"), ("jkr-fmin", "force_minimum")])
+def test_jkr_sticking_speed_matches_the_energy_balance(normal, break_at):
+    """Undamped normal sphere-wall impacts with each JKR break point: above the sticking
+    speed v_s of the energy balance the sphere leaves at sqrt(v^2 - v_s^2), below it it stays
+    (``docs/lammps.md``: the two break points give v_s in the ratio 0.70)."""
+    gamma = 1e-3
+    ms = materials(w_jkr=gamma)
+    vs = _jkr_sticking_speed(break_at, R, mass(), e_star(), gamma)
+    model = dem.ContactModel(normal=normal)
+    dt = dem.time_step(0.05, R, material())
+    v_in = 1.5 * vs
+    sim = sphere_on_floor(ms, z=R + 1e-10, v=(0, 0, -v_in), dt=dt, gravity=(0, 0, 0), model=model)
+    assert sim.model.normal == normal and sim.model.damping == "none"
+    sim.run(200_000, chunk=200_000)
+    assert sim.wall_contacts() == 0 and sim.p.v[0, 2] > 0
+    assert np.sqrt(v_in**2 - sim.p.v[0, 2] ** 2) == pytest.approx(vs, rel=5e-3)
+    sim = sphere_on_floor(
+        ms, z=R + 1e-10, v=(0, 0, -0.9 * vs), dt=dt, gravity=(0, 0, 0), model=model
+    )
+    sim.run(200_000, chunk=200_000)
+    assert sim.wall_contacts() == 1
+
+
 def test_jkr_contact_holds_a_sphere_against_gravity_upside_down():
     gamma = 1e-3
     ms = materials(c_res=0.3, w_jkr=gamma)

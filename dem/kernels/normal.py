@@ -11,6 +11,15 @@ Hooks
     ``holds(delta, was_active, rstar, prm) -> bool``: whether the contact is active (default:
     touching, ``delta > 0``).
 
+The JKR break point
+    Both JKR rows share the force law and differ only in where a contact in tension breaks
+    (their ``holds`` hook): ``jkr`` holds it down to delta_c = -3 a_c^2 / r*, where the
+    stable branch ends (JKR under displacement control, the tension there is 5/9 F_c);
+    ``jkr-fmin`` releases it at the force minimum, delta_f = -3^(1/3) a_c^2 / r* (tension
+    F_c = 3 pi gamma r*, JKR under load control), as LAMMPS's ``jkr`` does. With
+    a_c = (pi gamma r*^2 / (4 E*))^(1/3). The break point sets the energy an adhesive impact
+    loses and so the sticking speed (``docs/lammps.md``).
+
 Equation numbers are those of Girnth et al. 2024 (``docs/physics.md``, "Contact model").
 """
 
@@ -146,6 +155,25 @@ def jkr_holds(delta, was_active, rstar, prm):
     return False
 
 
+@njit(cache=True, inline="always")
+def jkr_force_minimum_overlap(rstar, estar, gamma):
+    """Overlap delta_f = -3^(1/3) a_c**2 / r* [m] (negative) of the JKR force minimum, where
+    the tension is the pull-off force F_c = 3 pi gamma r* (at a = 9^(1/3) a_c)."""
+    ac = (math.pi * gamma * rstar * rstar / (4.0 * estar)) ** (1.0 / 3.0)
+    return -(3.0 ** (1.0 / 3.0)) * ac * ac / rstar
+
+
+@njit(cache=True, inline="always")
+def jkr_fmin_holds(delta, was_active, rstar, prm):
+    """Forms on touch (delta >= 0); once formed, holds in tension down to the force minimum
+    delta_f (LAMMPS's break point)."""
+    if delta >= 0.0:
+        return True
+    if was_active:
+        return delta > jkr_force_minimum_overlap(rstar, prm[P_ESTAR], prm[P_GAMMA])
+    return False
+
+
 def jkr_reach(r_max, pairs):
     """|delta_c| [m] at the largest r* and surface energy and the smallest E* of ``pairs``
     (rows of the pair table): the widest gap at which a JKR contact still holds."""
@@ -169,5 +197,32 @@ JKR = register(
         energy_guard=False,
         test="tests/test_dem_contacts.py::test_jkr_pull_off_under_load_control",
         doc="JKR (eq. 18), hysteresis down to delta_c, pull-off 3 pi gamma r*",
+    )
+)
+
+
+def jkr_fmin_reach(r_max, pairs):
+    """|delta_f| [m] at the largest r* and surface energy and the smallest E* of ``pairs``."""
+    return -jkr_force_minimum_overlap(
+        r_max, float(pairs[:, P_ESTAR].min()), float(pairs[:, P_GAMMA].max())
+    )
+
+
+JKR_FMIN = register(
+    SubModel(
+        "normal",
+        "jkr-fmin",
+        jkr,
+        history=1,
+        params=("P_ESTAR", "P_GAMMA"),
+        hooks=dict(holds=jkr_fmin_holds),
+        inactive=lambda i: i.w_jkr == 0.0,
+        fallback="hertz",
+        adhesive=True,
+        reach=jkr_fmin_reach,
+        energy_guard=False,
+        test="tests/test_dem_contacts.py::test_jkr_sticking_speed_matches_the_energy_balance"
+        "[jkr-fmin]",
+        doc="JKR (eq. 18) breaking at the force minimum delta_f (pull-off F_c), as LAMMPS",
     )
 )
