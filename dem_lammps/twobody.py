@@ -573,8 +573,9 @@ def case(name: str) -> TwoBody:
     - ``normal-elastic``: a pair at 0.2 m/s relative, Hertz, undamped;
     - ``normal``: the same with Tsuji damping (c_res 0.54) against ``coeff_restitution``;
     - ``normal-viscoelastic``: the same with viscoelastic damping (eta_n0 mapped from 0.54);
-    - ``oblique``: a pair at 0.2 m/s normal and 0.2 m/s tangential relative, Tsuji + Mindlin
-      (mu_s 0.2): stick then slip;
+    - ``oblique``: a pair at 0.2 m/s normal and 0.2 m/s tangential relative, Mindlin
+      (mu_s 0.2), undamped: stick then slip; ``oblique-damped``: the same with Tsuji damping
+      (c_res 0.54; LAMMPS's Coulomb limit is then mu |F_ne + F_damp|, ours mu |F_ne|);
     - ``adhesive``: a pair at 0.1 m/s relative, JKR (gamma 1e-3 J/m^2) with viscoelastic
       damping, breaking at the force minimum (``jkr-fmin``, LAMMPS's break point);
       ``adhesive-delta_c``: the same with our default break (``jkr``);
@@ -593,9 +594,10 @@ def case(name: str) -> TwoBody:
         return replace(elastic, damping="tsuji", c_res=C_RES)
     if name == "normal-viscoelastic":
         return replace(elastic, damping="viscoelastic", eta_n0=mapped_eta_n0(base, C_RES))
-    if name == "oblique":
+    if name in ("oblique", "oblique-damped"):
         tb = with_dt(replace(base, v=(0.1, 0.1, 0.0)), 0.2)
-        return replace(tb, damping="tsuji", c_res=C_RES, tangential="mindlin", mu_s=MU_S)
+        tb = replace(tb, tangential="mindlin", mu_s=MU_S)
+        return replace(tb, damping="tsuji", c_res=C_RES) if name == "oblique-damped" else tb
     if name in ("adhesive", "adhesive-delta_c"):
         tb = replace(base, v=(0.05, 0.0, 0.0), w_jkr=GAMMA, damping="viscoelastic")
         tb = replace(tb, eta_n0=mapped_eta_n0(tb, C_RES))
@@ -627,6 +629,7 @@ CASES = (
     "normal",
     "normal-viscoelastic",
     "oblique",
+    "oblique-damped",
     "adhesive",
     "adhesive-delta_c",
     "sticking",
@@ -724,7 +727,7 @@ def comparison_rows() -> list[dict]:
                 theory=None,
             )
         )
-        if name == "oblique":
+        if name.startswith("oblique"):
             add(name, "tangential v_y after", "m/s", float(a["v_end"][1]), float(b["v_end"][1]))
             add(name, "spin w_z after", "rad/s", float(a["w_end"][2]), float(b["w_end"][2]))
     return rows

@@ -238,7 +238,9 @@ def _jkr_sticking_speed(break_at, rstar, mstar, estar, gamma):
     return np.sqrt(2 * work / mstar)
 
 
-@pytest.mark.parametrize("normal, break_at", [("jkr", "delta_c"), ("jkr-fmin", "force_minimum")])
+@pytest.mark.parametrize(
+    "normal, break_at", [("jkr", "delta_c"), ("jkr-fmin", "force_minimum")], ids=["jkr", "jkr-fmin"]
+)
 def test_jkr_sticking_speed_matches_the_energy_balance(normal, break_at):
     """Undamped normal sphere-wall impacts with each JKR break point: above the sticking
     speed v_s of the energy balance the sphere leaves at sqrt(v^2 - v_s^2), below it it stays
@@ -247,17 +249,17 @@ def test_jkr_sticking_speed_matches_the_energy_balance(normal, break_at):
     ms = materials(w_jkr=gamma)
     vs = _jkr_sticking_speed(break_at, R, mass(), e_star(), gamma)
     model = dem.ContactModel(normal=normal)
-    dt = dem.time_step(0.05, R, material())
+    dt = dem.time_step(0.01, R, material())  # v_s within 1e-3 here (9e-3 at 0.05 T_r)
     v_in = 1.5 * vs
     sim = sphere_on_floor(ms, z=R + 1e-10, v=(0, 0, -v_in), dt=dt, gravity=(0, 0, 0), model=model)
     assert sim.model.normal == normal and sim.model.damping == "none"
-    sim.run(200_000, chunk=200_000)
+    sim.run(20_000, chunk=20_000)
     assert sim.wall_contacts() == 0 and sim.p.v[0, 2] > 0
     assert np.sqrt(v_in**2 - sim.p.v[0, 2] ** 2) == pytest.approx(vs, rel=5e-3)
     sim = sphere_on_floor(
         ms, z=R + 1e-10, v=(0, 0, -0.9 * vs), dt=dt, gravity=(0, 0, 0), model=model
     )
-    sim.run(200_000, chunk=200_000)
+    sim.run(20_000, chunk=20_000)
     assert sim.wall_contacts() == 1
 
 
