@@ -176,7 +176,7 @@ def test_damped_oblique_impact_differs_in_the_coulomb_load(runs):
     """With Hertz, LAMMPS loads the Coulomb limit with |F_ne + F_damp| (its Fn,crit is the
     total normal force), ours with |F_ne|: the total passes through zero during restitution,
     where LAMMPS's tangential spring slips. The normal impact still agrees within 1 %; the
-    tangential rebound does not (measured: v_y 4.6 % and the spin 12 % apart)."""
+    tangential rebound does not (measured: v_y 4.4 % and the spin 12 % apart)."""
     tb, ours, lmp = runs("oblique-damped")
     a, b = compare(ours, tb), compare(lmp, tb)
     assert a["peak_force"] == pytest.approx(b["peak_force"], rel=0.01)
