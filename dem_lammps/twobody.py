@@ -1,14 +1,18 @@
 """Two-body verification: the same two-body set-up in the engine and in LAMMPS.
 
 A :class:`TwoBody` describes one set-up (two equal spheres, or one sphere on the floor plane
-z = 0), the material, the coefficients and the engine's sub-models; :func:`run_ours` runs it in
-:class:`dem.Simulation` and :func:`run_lammps` in LAMMPS (serial, through the ``lammps``
-Python module, no MPI launcher), each returning a :class:`History` of body 1 sampled at every
-``every`` steps. :func:`lammps_model` is the mapping of the engine's sub-models onto
-``pair_style granular`` / ``fix wall/gran granular``; it refuses those without a LAMMPS
-counterpart (CDT and the relative rolling model). :func:`compare` gives the figures of merit of
-two histories; :data:`CASES` and :func:`case` are the set-ups of ``tests/test_lammps_twobody.py``
-and of the table in ``docs/lammps.md``.
+z = 0), the material, the coefficients and the engine's sub-models. :class:`Ours` runs it in
+:class:`dem.Simulation`, :class:`Lammps` in LAMMPS (serial, through the ``lammps`` Python
+module, no MPI launcher), with one interface (``advance``, ``x``, ``v``, ``w``,
+``set_gravity``); :func:`run` records a :class:`History` of body 1 in either. The
+measurements built on them: :func:`compare` (peak force, contact time, final velocity and
+spin), :func:`sticking_speed`, :func:`pull_off_force`, :func:`deceleration`.
+:func:`lammps_model` maps the engine's sub-models onto ``pair_style granular`` /
+``fix wall/gran granular`` and refuses those without a LAMMPS counterpart (CDT and the
+relative rolling model, restitution damping with JKR); our ``jkr`` and ``jkr-fmin`` both map
+to LAMMPS's ``jkr``, whose break point is ``jkr-fmin``'s. :data:`CASES` and :func:`case` are
+the set-ups of ``tests/test_lammps_twobody.py``; :func:`comparison_rows` runs them all for the
+table of ``docs/lammps.md`` (``python -m dem_lammps twobody``).
 
 Both engines see the same set-up: positions, radii, masses, E, nu, time step, gravity. The
 contact force on body 1 is estimated identically in both, as ``m (v_{k+1} - v_k) / dt - m g``
@@ -172,6 +176,8 @@ class Ours:
             model=model,
             gravity=tb.gravity,
             specialise=False,
+            # the set-ups choose their own steps (T_c/1000 and finer) and overlaps; JKR's
+            # adhesion is outside the energy guard
             energy_guard=None,
             force_dt=True,
             max_overlap=0.5,
@@ -525,7 +531,9 @@ def pull_off_force(
     the sphere is clear of the wall (by 2 (3 a_c^2/r*)); returns m g at that point, NaN if it
     still holds at ``stop`` F_c. The same protocol in both engines."""
     if tb.kind != "wall":
-        raise ValueError("pull_off_force needs a wall set-up (kind='wall')")
+        from .errors import LammpsInputError  # noqa: PLC0415
+
+        raise LammpsInputError("pull_off_force needs a wall set-up (kind='wall')")
     fc = 3 * math.pi * tb.w_jkr * tb.rstar
     runner = ENGINES[engine](tb)
     try:

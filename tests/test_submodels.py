@@ -130,7 +130,10 @@ def test_every_model_round_trips_through_its_record():
     "kwargs, message",
     [
         (dict(cohesion="glue"), r"cohesion model 'glue' is unknown; allowed: \['jkr', "),
-        (dict(normal="dmt"), r"normal model 'dmt' is unknown; allowed: \['hertz', 'jkr'\]"),
+        (
+            dict(normal="dmt"),
+            r"normal model 'dmt' is unknown; allowed: \['hertz', 'jkr', 'jkr-fmin'\]",
+        ),
         (dict(friction_load="half"), r"friction_load model 'half' is unknown"),
         (dict(cohesion="none", normal="jkr"), r"cohesion='none' sets normal='hertz'; got normal"),
         (
