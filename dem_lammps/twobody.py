@@ -268,7 +268,7 @@ def lammps_model(tb: TwoBody) -> str:
 
 
 def resting_contact_radius(tb: TwoBody) -> float:
-    """Contact radius a0 [m] of the resting contact: Hertz under the weight m |g| against the
+    """Contact radius a0 [m] of the resting contact: Hertz under the weight m g against the
     wall, or the JKR zero-load radius (9 pi gamma r*^2 / E*)^(1/3) for adhesion without
     weight; the Hertz radius at an overlap of 1e-3 r* when neither applies."""
     g = float(np.linalg.norm(tb.gravity))
@@ -443,7 +443,7 @@ def run_lammps(tb: TwoBody) -> History:
 
 # ------------------------------------------------------------------------------- comparison
 def compare(h: History, tb: TwoBody, axis: int | None = None) -> dict:
-    """Figures of merit of one history: ``peak_force`` [N] (largest |F| along ``axis``, the
+    """Figures of merit of one history: ``peak_force`` [N] (largest abs(F) along ``axis``, the
     normal, default x for a pair and z on the wall), ``contact_time`` [s] (sampled steps with
     a contact force above 1e-9 of the peak, times the step: ``every`` must be 1),
     ``v_end`` and ``w_end`` (the last velocity [m/s] and spin [rad/s])."""
@@ -583,7 +583,7 @@ def case(name: str) -> TwoBody:
     - ``normal-viscoelastic``: the same with viscoelastic damping (eta_n0 mapped from 0.54);
     - ``oblique``: a pair at 0.2 m/s normal and 0.2 m/s tangential relative, Mindlin
       (mu_s 0.2), undamped: stick then slip; ``oblique-damped``: the same with Tsuji damping
-      (c_res 0.54; LAMMPS's Coulomb limit is then mu |F_ne + F_damp|, ours mu |F_ne|);
+      (c_res 0.54; LAMMPS's Coulomb limit is then mu abs(F_ne + F_damp), ours mu abs(F_ne));
     - ``adhesive``: a pair at 0.1 m/s relative, JKR (gamma 1e-3 J/m^2) with viscoelastic
       damping, breaking at the force minimum (``jkr-fmin``, LAMMPS's break point);
       ``adhesive-delta_c``: the same with our default break (``jkr``);
