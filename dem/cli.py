@@ -13,7 +13,7 @@ import sys
 from . import __version__
 from .errors import DemInputError
 from .materials import Material
-from .models import REGISTRY, SLOTS
+from .models import REGISTRY, SLOTS, keywords
 from .timestep import rayleigh_time, time_step
 
 
@@ -185,12 +185,16 @@ def _flag_help(f, quick: dict) -> str:
     text = f"{field_help(f)} (default: {default}"
     if f.name in quick:
         text += f"; --quick: {_shown(quick[f.name])}"
-    return (text + ")").replace("%", "%%")
+    text += ")"
+    slot = f.metadata.get("slot")
+    if slot in SLOTS:
+        # the registry's line on each choice
+        text += ". " + "; ".join(f"{k}: {REGISTRY[(slot, k)].doc}" for k in keywords(slot))
+    return text.replace("%", "%%")
 
 
 def _add_scene_parser(scenes, name, scene_cls, config_cls, quick):
     """``dem run <name>``: one flag per config field, from the fields' metadata."""
-    from .models import keywords
     from .scenes.config import field_kind, settings_of
     from .scenes.powder import DEFAULT_POWDER
 

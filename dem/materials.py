@@ -104,6 +104,18 @@ class Interaction:
         return -2.0 * math.sqrt(5.0 / 6.0) * beta
 
 
+def eta_n0_like_tsuji(c_res: float, e_star: float, m_star: float, a: float) -> float:
+    """The ``viscoelastic`` prefactor eta_n0 [1/(m s)] whose dashpot eta_n0 a m* equals
+    the Tsuji dashpot of restitution ``c_res``, 2 sqrt(5/6) beta sqrt(2 E* a m*), at the
+    contact radius ``a`` [m] (E* [Pa], m* [kg]): eta_n0 = 2 sqrt(5/6) beta sqrt(2 E* /
+    (a m*)). The viscoelastic dashpot grows as a, Tsuji's as sqrt(a): larger contacts are
+    damped more, smaller ones less (``dem_lammps.coefficients`` uses the same match). 0 at
+    ``c_res = 1``."""
+    check_range(a, "contact radius a [m]", 0.0, low_open=True)
+    check_range(m_star, "m* [kg]", 0.0, low_open=True)
+    return Interaction(c_res=c_res).damping_factor * math.sqrt(2.0 * e_star / (a * m_star))
+
+
 def effective_modulus(a, b):
     """E* [Pa]: 1/E* = (1 - nu_a^2)/E_a + (1 - nu_b^2)/E_b (the standard Hertz form)."""
     return 1.0 / (

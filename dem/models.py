@@ -23,11 +23,13 @@ rolling               ``none``, ``cdt`` (eq. 20), ``relative`` (eq. 21), ``epsd`
                       (elastic-plastic spring-dashpot, Ai et al. 2011 type C)
 ====================  =========================================================
 
-The ``cohesion`` keyword of earlier versions names a normal model and a friction load
-together (:data:`COHESION`): ``ContactModel(cohesion="jkr-thornton")`` is
-``ContactModel(normal="jkr", friction_load="thornton")``. :meth:`ContactModel.to_dict`
-writes that form for every combination it can express, so that the input records (and run
-keys) of existing configurations are those of format ``dem-inputs-1``.
+The ``cohesion`` keyword (of earlier versions, and of the scenes' settings) names an
+adhesive normal model and a friction load together (:data:`COHESION`, made from the
+registry): ``ContactModel(cohesion="jkr-thornton")`` is ``ContactModel(normal="jkr",
+friction_load="thornton")``, ``cohesion="jkr-fmin-thornton"`` the same with LAMMPS's break
+point. :meth:`ContactModel.to_dict` writes that form for every combination it can express,
+so that the input records (and run keys) of existing configurations are those of format
+``dem-inputs-1``.
 """
 
 from __future__ import annotations
@@ -45,14 +47,27 @@ REGISTRY: dict[tuple[str, str], SubModel] = {
     (slot, row.keyword): row for slot in SLOTS for row in registry.ROWS[slot]
 }
 
-#: the ``cohesion`` keywords of ``dem-inputs-1``: keyword -> (normal, friction_load); None:
-#: any load (without adhesion every load is |F_n|)
-COHESION: dict[str, tuple[str, str | None]] = {
-    "none": ("hertz", None),
-    "jkr": ("jkr", "net"),
-    "jkr-thornton": ("jkr", "thornton"),
-    "jkr-overlap": ("jkr", "overlap"),
-}
+
+def _cohesion_keywords() -> dict[str, tuple[str, str | None]]:
+    """The ``cohesion`` keywords, made from the registry: ``"none"`` (Hertz, any load), and
+    for each adhesive normal model ``N`` and friction load ``L`` the keyword ``N`` (load
+    ``net``) or ``N-L``. For ``jkr`` these are the keywords of ``dem-inputs-1`` (``jkr``,
+    ``jkr-thornton``, ``jkr-overlap``)."""
+    out: dict[str, tuple[str, str | None]] = {"none": ("hertz", None)}
+    loads = [k for s, k in REGISTRY if s == "friction_load"]
+    for (slot, normal), row in REGISTRY.items():
+        if slot == "normal" and row.adhesive:
+            for load in loads:
+                out[normal if load == "net" else f"{normal}-{load}"] = (normal, load)
+    return out
+
+
+#: the ``cohesion`` keywords (a normal model and a friction load together): keyword ->
+#: (normal, friction_load); None: any load (without adhesion every load is |F_n|). Made from
+#: the registry; those of ``dem-inputs-1`` are ``none``, ``jkr``, ``jkr-thornton`` and
+#: ``jkr-overlap``, and e.g. ``jkr-fmin-thornton`` is LAMMPS's JKR (break at the force
+#: minimum, load |F_n + 2F_c|).
+COHESION: dict[str, tuple[str, str | None]] = _cohesion_keywords()
 
 
 def keywords(slot: str) -> list[str]:

@@ -9,10 +9,11 @@ not enter the input record (:mod:`dem.scenes.inputs`), which holds the fields' v
 
 from __future__ import annotations
 
-from dataclasses import Field, dataclass, field, fields
+import math
+from dataclasses import Field, dataclass, field, fields, replace
 
 from ..errors import DemInputError
-from ..materials import MaterialSet
+from ..materials import MaterialSet, effective_modulus, eta_n0_like_tsuji
 from ..models import ContactModel
 from ..psd import LogNormalPSD
 from ..timestep import time_step
@@ -61,6 +62,19 @@ def field_help(f: Field) -> str:
     return f"{text} [{unit}]" if unit else text
 
 
+#: the sub-model settings of format ``dem-inputs-1``, each an entry of the input record; a
+#: later one (``damping``) is recorded in the record's ``contact_model`` only, which names
+#: every slot's model, so that the records and keys of runs made before it are unchanged
+RECORDED_MODEL_SETTINGS = ("cohesion", "rolling")
+
+
+def in_record(f: Field) -> bool:
+    """Whether the setting ``f`` is an entry of its own in the input and result records
+    (a sub-model setting after ``dem-inputs-1`` is not: see
+    :data:`RECORDED_MODEL_SETTINGS`)."""
+    return f.metadata.get("slot") is None or f.name in RECORDED_MODEL_SETTINGS
+
+
 def settings_of(config_cls: type) -> list[Field]:
     """The fields of a config that are scene settings (all but the powder), in order."""
     return [f for f in fields(config_cls) if f.name != "powder"]
@@ -98,13 +112,20 @@ class SceneConfig:
     seed : int
         Seed of every random choice (PSD draws, insertion).
     cohesion : str
-        The cohesion model of :class:`dem.ContactModel`, which sets the load of the sliding
-        and rolling limits of a JKR contact: ``"jkr-thornton"`` (``|F_n + 2 F_c|``, as LAMMPS;
-        the default), ``"jkr"`` (the net JKR force, eq. 16 as printed: no heap forms) or
-        ``"jkr-overlap"`` (the Hertz force of the overlap). See ``docs/dem_engine.md``.
+        The cohesion keyword of :class:`dem.ContactModel` (:data:`dem.models.COHESION`): the
+        adhesive normal model and the load of the sliding and rolling limits of its
+        contacts. ``"jkr-thornton"`` (``|F_n + 2 F_c|``, as LAMMPS; the default), ``"jkr"``
+        (the net JKR force, eq. 16 as printed: no heap forms), ``"jkr-overlap"`` (the Hertz
+        force of the overlap); ``"jkr-fmin..."`` the same loads with a contact that breaks at
+        the force minimum, as LAMMPS's; ``"none"``: Hertz. See ``docs/dem_engine.md``.
     rolling : str
         The rolling-friction model of :class:`dem.ContactModel` (``"cdt"``: the paper's
         model 1).
+    damping : str
+        The damping model of :class:`dem.ContactModel` (``"tsuji"``: the paper's eq. 10, 17).
+        With ``"viscoelastic"`` each pair's eta_n0 is matched to its restitution at one
+        reference contact (:meth:`materials`). Recorded in the input record's
+        ``contact_model`` only (:data:`RECORDED_MODEL_SETTINGS`).
     growth_window, growth_tol : float
         Feeding stops once the scene's measured mass (the heap; the cup below its rim) grew
         by less than ``growth_tol`` (relative) over the last ``growth_window`` [s] of
@@ -130,13 +151,18 @@ class SceneConfig:
     seed: int = setting(0, "seed of every random choice")
     cohesion: str = setting(
         "jkr-thornton",
-        "JKR model, which sets the load of the sliding/rolling limits of an "
-        "adhesive contact: |F_n + 2F_c| (jkr-thornton, as LAMMPS), the net force (jkr, eq. 16 "
-        "as printed) or the Hertz force of the overlap (jkr-overlap)",
+        "adhesion: the normal model N and the load of the sliding/rolling limits of its "
+        "contacts: N-thornton |F_n + 2F_c| (as LAMMPS), N alone the net force (eq. 16 as "
+        "printed), N-overlap the Hertz force of the overlap; N = jkr holds a contact down to "
+        "delta_c, jkr-fmin breaks it at the force minimum (as LAMMPS); none: Hertz",
         slot="cohesion",
     )
-    rolling: str = setting(
-        "cdt", "rolling-friction model (cdt: the paper's model 1)", slot="rolling"
+    rolling: str = setting("cdt", "rolling-friction model", slot="rolling")
+    damping: str = setting(
+        "tsuji",
+        "damping model; with viscoelastic, each pair's eta_n0 is matched to its restitution "
+        "at two median spheres at the JKR zero-load contact",
+        slot="damping",
     )
     growth_window: float = setting(
         0.02,
@@ -180,11 +206,39 @@ class SceneConfig:
         """The scene's materials and pair interactions at this E scale."""
         # coarse graining keeps the cohesion-to-weight ratio: w_jkr x k^2 (docs/physics.md,
         # "Time step and scaling")
-        return self.powder.materials(self.mu_r, self.w_jkr * self.coarse_graining**2, self.e_scale)
+        ms = self.powder.materials(self.mu_r, self.w_jkr * self.coarse_graining**2, self.e_scale)
+        if self.damping == "viscoelastic":
+            ms = self._viscoelastic(ms)
+        return ms
+
+    def _viscoelastic(self, ms: MaterialSet) -> MaterialSet:
+        """``ms`` with each pair's eta_n0 (:func:`dem.materials.eta_n0_like_tsuji`) matched
+        to its restitution at one reference contact, that of :mod:`dem_lammps`: two powder
+        spheres of the median diameter at the JKR zero-load contact radius a_0 = (9 pi gamma
+        r*^2 / E*)^(1/3) (without adhesion, w_jkr = 0 or ``cohesion="none"``, the Hertz radius
+        at an overlap of 1e-3 r*). The
+        wall pair uses the same contact with its own restitution."""
+        solid = ms.materials[ms.index(self.powder.name)]
+        r = self.psd.median / 2
+        r_star = r / 2
+        m_star = 4.0 / 3.0 * math.pi * r**3 * solid.density / 2
+        e_star = effective_modulus(solid, solid)
+        adhesive = self.contact_model().row("normal").adhesive
+        out = {}
+        for pair, inter in ms.interactions.items():
+            gamma = inter.w_jkr if adhesive else 0.0
+            a0 = (
+                (9.0 * math.pi * gamma * r_star**2 / e_star) ** (1.0 / 3.0)
+                if gamma > 0
+                else math.sqrt(1e-3) * r_star
+            )
+            out[pair] = replace(inter, eta_n0=eta_n0_like_tsuji(inter.c_res, e_star, m_star, a0))
+        return MaterialSet(list(ms.materials), out)
 
     def contact_model(self) -> ContactModel:
-        """The paper's contact model with this scene's cohesion and rolling models."""
-        return ContactModel(cohesion=self.cohesion, rolling=self.rolling)
+        """The paper's contact model with this scene's cohesion, rolling and damping
+        models."""
+        return ContactModel(cohesion=self.cohesion, rolling=self.rolling, damping=self.damping)
 
     def time_step(self) -> float:
         """f T_r of the smallest particle [s]."""
@@ -198,6 +252,10 @@ class SceneConfig:
 
     def to_record(self) -> dict:
         """The settings as a flat dict, the powder by name (a result record's ``inputs``)."""
-        d = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "powder"}
+        d = {
+            f.name: getattr(self, f.name)
+            for f in fields(self)
+            if f.name != "powder" and in_record(f)
+        }
         d["powder"] = self.powder.name
         return d

@@ -52,9 +52,11 @@ def _canonical(value):
 def input_record(scene_name, config):
     """The full input record of a run of ``scene_name`` with ``config`` (a scene config):
     a flat dict of canonical values (every float as its ``repr``)."""
+    from .config import in_record
+
     rec = {"scene": scene_name, "powder": _canonical(config.powder)}
     for f in fields(config):
-        if f.name not in ("powder",) + OUTPUT_ONLY:
+        if f.name not in ("powder",) + OUTPUT_ONLY and in_record(f):
             rec[f.name] = _canonical(getattr(config, f.name))
     rec["contact_model"] = _canonical(config.contact_model().to_dict())
     return rec
