@@ -17,8 +17,10 @@ import numba
 import numpy as np
 
 from .errors import DemInputError, InstabilityError
+from .freezing import Freezing
 from .kernels import ids
 from .kernels.energy import potential_and_forces
+from .kernels.freeze import ACTIVE, F_EREMOVED, NFSTATE
 from .kernels.neighbours import remap_pairs
 from .kernels.step import advance, call_specialised
 from .materials import MaterialSet
@@ -106,6 +108,9 @@ class Simulation:
     parallel_threshold : int, optional
         Fewest particles for which a chunk runs on all numba threads (default: the class
         attribute, 1000); fewer run on one thread. Results are bitwise the same either way.
+    freeze : Freezing or None
+        Freeze particles at rest (:class:`dem.freezing.Freezing`, ``docs/dem_engine.md``,
+        "Freezing"); None, the default, integrates every particle every step.
 
     """
 
@@ -125,6 +130,7 @@ class Simulation:
         specialise: bool | None = None,
         check_start: bool = True,
         parallel_threshold: int | None = None,
+        freeze: Freezing | None = None,
     ):
         if not isinstance(materials, MaterialSet):
             raise DemInputError("materials must be a dem.MaterialSet")
@@ -189,12 +195,21 @@ class Simulation:
                     "integer >= 0 [particles]"
                 )
             self.parallel_threshold = int(parallel_threshold)
+        if freeze is not None and not isinstance(freeze, Freezing):
+            raise DemInputError(
+                f"freeze must be a dem.freezing.Freezing or None, got {freeze!r:.60}"
+            )
+        self.freeze = freeze
         particles.check(materials)
         self.p = particles
         self.time = 0.0
         self.steps = 0
         self.removed = 0
         self.rebuilds = 0
+        #: particle-steps integrated (frozen particles are not)
+        self.integrated = 0
+        #: kinetic energy [J] set to zero by freezing, in all
+        self.freeze_energy = 0.0
         #: numba threads the last chunk ran on
         self.threads_used = 0
         self._energy_min = None
@@ -207,6 +222,32 @@ class Simulation:
         self._new_pair_list()
         self._whist = np.zeros((self.p.n, len(self.walls), self.model.history_size))
         self._wactive = np.zeros((self.p.n, len(self.walls)), dtype=np.uint8)
+        self._frozen, self._calm, self._fstate = self._freeze_arrays(self.p.n)
+
+    @staticmethod
+    def _freeze_arrays(n):
+        """The per-particle state of freezing (:mod:`dem.kernels.freeze`) of n active
+        particles."""
+        return (
+            np.zeros((n, 3), dtype=np.uint8),
+            np.zeros(n, dtype=np.int64),
+            np.zeros((n, NFSTATE)),
+        )
+
+    def set_freezing(self, freeze: Freezing | None) -> None:
+        """Switch freezing on with new thresholds, or off (None). Every particle becomes
+        active; the frozen ones start again from rest."""
+        if freeze is not None and not isinstance(freeze, Freezing):
+            raise DemInputError(
+                f"freeze must be a dem.freezing.Freezing or None, got {freeze!r:.60}"
+            )
+        self.freeze = freeze
+        self._configure()
+        self._frozen, self._calm, self._fstate = self._freeze_arrays(self.p.n)
+
+    def frozen(self) -> np.ndarray:
+        """Mask of the particles frozen now (all False without freezing)."""
+        return self._frozen[:, 0] != ACTIVE
 
     # ----------------------------------------------------------------- set-up
     def _configure(self):
@@ -250,6 +291,10 @@ class Simulation:
                 "the particles can go, or use larger particles"
             )
         self.dims = per_axis.astype(np.int64)
+        # freezing's parameters; a moving particle within the skin wakes a frozen one
+        self._fprm = (self.freeze or Freezing()).table(
+            self.skin, float(np.linalg.norm(self.gravity))
+        )
 
     def _check_inside(self, x, first):
         """Every particle of positions ``x`` (indices from ``first`` on) must start inside
@@ -411,6 +456,10 @@ class Simulation:
                 nl["hist"],
                 nl["active"],
                 self._x_ref,
+                self._frozen,
+                self._calm,
+                self._fstate,
+                self._fprm,
                 self.gravity,
                 self.dt,
                 self.reach,
@@ -420,12 +469,16 @@ class Simulation:
                 self.dims,
                 self.max_overlap,
                 4 * use,
-                ids.encode(*self.model.ids, self.wall_mask),
+                ids.encode(*self.model.ids, self.wall_mask, freeze=self.freeze is not None),
                 self._need_rebuild,
             )
-        done, status, value, rebuilds, need = out[:5]
-        for key, arr in zip(("row", "pj", "pi", "rev_row", "rev", "hist", "active"), out[5:]):
+        done, status, value, rebuilds, need, integrated = out[:6]
+        for key, arr in zip(("row", "pj", "pi", "rev_row", "rev", "hist", "active"), out[6:]):
             nl[key] = arr
+        self.integrated += int(integrated)
+        if self.freeze is not None:
+            self.freeze_energy += float(self._fstate[:, F_EREMOVED].sum())
+            self._fstate[:, F_EREMOVED] = 0.0
         self._need_rebuild = need
         self.rebuilds += rebuilds
         self.steps += done
@@ -495,6 +548,9 @@ class Simulation:
         self.p = self.p.take(keep)
         self._whist = np.ascontiguousarray(self._whist[keep])
         self._wactive = np.ascontiguousarray(self._wactive[keep])
+        self._frozen = np.ascontiguousarray(self._frozen[keep])
+        self._calm = np.ascontiguousarray(self._calm[keep])
+        self._fstate = np.ascontiguousarray(self._fstate[keep])
         nl.update(row=row, pj=pj, hist=hist, active=act)
         self._x_ref = self._x_ref[keep].copy()
         self._need_rebuild = True  # pi and the reverse index are rebuilt with the list
@@ -517,6 +573,12 @@ class Simulation:
         nw, h = len(self.walls), self.model.history_size
         self._whist = np.concatenate([self._whist, np.zeros((particles.n, nw, h))])
         self._wactive = np.concatenate([self._wactive, np.zeros((particles.n, nw), dtype=np.uint8)])
+        self._frozen, self._calm, self._fstate = (
+            np.concatenate([a, b])
+            for a, b in zip(
+                (self._frozen, self._calm, self._fstate), self._freeze_arrays(particles.n)
+            )
+        )
         nl = self._nl
         nl["row"] = np.concatenate([nl["row"], np.full(particles.n, nl["row"][-1])])
         self._x_ref = np.concatenate([self._x_ref, particles.x])
@@ -545,7 +607,9 @@ class Simulation:
 
         Velocities are synchronised to the positions' time level (v_n = v_{n-1/2} + dt/2
         F(x_n)/m) with the conservative Hertz forces only, which is exact for an undamped,
-        frictionless, cohesionless system and a close estimate otherwise.
+        frictionless, cohesionless system and a close estimate otherwise. Frozen particles
+        are at rest (no synchronisation). ``frozen_out`` is the kinetic energy freezing has
+        set to zero since the start (not part of ``total``).
         """
         p = self.p
         with self._threads():
@@ -561,6 +625,7 @@ class Simulation:
                 self.dims,
             )
         f = f + p.m[:, None] * self.gravity
+        f[self.frozen()] = 0.0
         vs = p.v + 0.5 * self.dt * f / p.m[:, None]
         kin = 0.5 * float(np.sum(p.m * np.sum(vs**2, axis=1)))
         rot = 0.5 * float(np.sum(p.inertia * np.sum(p.w**2, axis=1)))
@@ -571,6 +636,7 @@ class Simulation:
             gravitational=grav,
             elastic=float(pot),
             total=kin + rot + grav + float(pot),
+            frozen_out=self.freeze_energy,
         )
 
     #: steps between two evaluations of the energy guard
@@ -629,6 +695,9 @@ class Simulation:
             steps=self.steps,
             removed=self.removed,
             rebuilds=self.rebuilds,
+            integrated=self.integrated,
+            freeze=None if self.freeze is None else self.freeze.to_dict(),
+            freeze_energy=self.freeze_energy,
             need_rebuild=bool(self._need_rebuild),
             extra=extra,
         )
@@ -638,6 +707,9 @@ class Simulation:
             whist=self._whist,
             wactive=self._wactive,
             x_ref=self._x_ref,
+            frozen=self._frozen,
+            calm=self._calm,
+            fstate=self._fstate,
             config=np.array(json.dumps(config)),
         )
         path = os.fspath(path)
@@ -675,6 +747,7 @@ class Simulation:
             config["energy_guard"],
             config["force_dt"],
             check_start=False,
+            freeze=Freezing(**config["freeze"]) if config.get("freeze") else None,
         )
         sim._nl = {k: z[f"nl_{k}"] for k in ("row", "pj", "pi", "rev_row", "rev", "hist", "active")}
         sim._nl["hist"] = sim._history_of(z["nl_hist"], path)
@@ -684,6 +757,10 @@ class Simulation:
         sim._need_rebuild = config["need_rebuild"]
         for k in ("time", "steps", "removed", "rebuilds"):
             setattr(sim, k, config[k])
+        sim.integrated = config.get("integrated", 0)
+        sim.freeze_energy = config.get("freeze_energy", 0.0)
+        if "frozen" in z:  # files written before freezing existed hold none
+            sim._frozen, sim._calm, sim._fstate = z["frozen"], z["calm"], z["fstate"]
         sim.extra = config.get("extra")
         return sim
 

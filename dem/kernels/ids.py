@@ -60,11 +60,14 @@ SLOT_BITS = 6  # up to 64 sub-models per slot
 SLOT_MASK = (1 << SLOT_BITS) - 1
 SHIFT_WALLS = NSLOTS * SLOT_BITS
 WALL_BITS = 4
+SHIFT_FREEZE = SHIFT_WALLS + WALL_BITS  # one bit: freezing on (dem.kernels.freeze)
 
 
-def encode(*ids_and_walls):
+def encode(*ids_and_walls, freeze=False):
     """The specialisation code of the sub-model ids of the slots (in the order of
-    :data:`dem.kernels.registry.SLOTS`) and the wall-kind mask, given last."""
+    :data:`dem.kernels.registry.SLOTS`) and the wall-kind mask, given last; ``freeze``
+    sets the freezing bit (off: the code, and the step compiled for it, are those of a
+    step without freezing)."""
     *slot_ids, wall_mask = ids_and_walls
     if len(slot_ids) != NSLOTS:
         raise DemInputError(f"encode: {len(slot_ids)} slot ids given, {NSLOTS} slots")
@@ -75,7 +78,7 @@ def encode(*ids_and_walls):
         code |= v << (k * SLOT_BITS)
     if not 0 <= wall_mask < 1 << WALL_BITS:
         raise DemInputError(f"encode: wall mask {wall_mask} is outside 0..{(1 << WALL_BITS) - 1}")
-    return code | wall_mask << SHIFT_WALLS
+    return code | wall_mask << SHIFT_WALLS | int(bool(freeze)) << SHIFT_FREEZE
 
 
 # status codes returned by the step loop ---------------------------------------------------

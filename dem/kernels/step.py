@@ -28,6 +28,17 @@ from .contact import (
     rolling_inertia,
     spin_cap,
 )
+from .freeze import (
+    ACTIVE,
+    F_GAP,
+    FROZEN,
+    TOUCHED,
+    calm_now,
+    check_frozen,
+    freezing,
+    mark_neighbours,
+    wake_and_freeze,
+)
 from .ids import (
     NONFINITE,
     OK,
@@ -52,18 +63,53 @@ def wall_kinds(code):
 
 @njit(cache=True, parallel=PARALLEL)
 def pair_forces(
-    x, v, w, r, m, inertia, mat, params, pi, pj, hist, active, pf, pti, ptj, pm, dt, nchunks, code
+    x,
+    v,
+    w,
+    r,
+    m,
+    inertia,
+    mat,
+    params,
+    pi,
+    pj,
+    hist,
+    active,
+    pf,
+    pti,
+    ptj,
+    pm,
+    frozen,
+    full,
+    dt,
+    nchunks,
+    code,
 ):
     """Contact forces of every listed pair; returns the largest overlap / smaller radius.
-    ``code`` is the literal specialisation code (:func:`dem.kernels.ids.encode`)."""
+    ``code`` is the literal specialisation code (:func:`dem.kernels.ids.encode`).
+
+    With freezing (:mod:`.freeze`), a pair of two frozen particles keeps its forces and
+    history unless ``full`` (the first step of a call and after a rebuild, when the force
+    arrays are new); a pair with one frozen member flags that member as touched."""
     npair = pj.shape[0]
     worst = np.zeros(nchunks)
     for c in prange(nchunks):
         cap = capped(code)
+        freeze = freezing(code)
         omax = 0.0
         for k in range(c * npair // nchunks, (c + 1) * npair // nchunks):
             i = pi[k]
             j = pj[k]
+            if freeze:
+                fi = frozen[i, 0] == FROZEN
+                fj = frozen[j, 0] == FROZEN
+                if fi and fj:
+                    if not full:
+                        continue
+                elif fi or fj:
+                    # the force on the frozen member may change: it checks it this step
+                    # (every thread writes the same 1)
+                    frozen[i if fi else j, TOUCHED] = 1
             dx = x[i, 0] - x[j, 0]
             dy = x[i, 1] - x[j, 1]
             dz = x[i, 2] - x[j, 2]
@@ -157,6 +203,8 @@ def integrate(
     whist,
     wactive,
     row,
+    pj,
+    pi,
     rev_row,
     rev,
     active,
@@ -164,6 +212,10 @@ def integrate(
     pti,
     ptj,
     pm,
+    frozen,
+    calm,
+    fstate,
+    fprm,
     gravity,
     dt,
     x_ref,
@@ -172,20 +224,29 @@ def integrate(
 ):
     """Sum forces per particle, add gravity and walls, advance one leapfrog step.
 
+    With freezing (:mod:`.freeze`) a frozen particle is skipped, or only checked when a
+    pair flagged it as touched (:func:`.freeze.check_frozen`); an integrated particle
+    updates its calm count, and one that moves flags its frozen partners within the skin.
+
     Returns (largest squared displacement since ``x_ref`` [m^2], largest wall overlap /
-    radius, whether any value became non-finite).
+    radius, whether any value became non-finite, particles integrated).
     """
     n = x.shape[0]
     nwall = walls.shape[0]
     disp = np.zeros(nchunks)
     worst = np.zeros(nchunks)
     bad = np.zeros(nchunks, dtype=np.uint8)
+    moved = np.zeros(nchunks, dtype=np.int64)
     for c in prange(nchunks):
         cap = capped(code)
         wall_mask = wall_kinds(code)
+        freeze = freezing(code)
         dmax = 0.0
         omax = 0.0
+        nmoved = 0
         for p in range(c * n // nchunks, (c + 1) * n // nchunks):
+            if freeze and frozen[p, 0] == FROZEN and not frozen[p, TOUCHED]:
+                continue  # nothing acting on it changed
             fx = m[p] * gravity[0]
             fy = m[p] * gravity[1]
             fz = m[p] * gravity[2]
@@ -272,6 +333,10 @@ def integrate(
                     o = delta / r[p]
                     if o > omax:
                         omax = o
+            if freeze and frozen[p, 0] != ACTIVE:
+                if check_frozen(p, fx, fy, fz, m, frozen, calm, fstate, fprm, dt):
+                    continue
+            nmoved += 1
             # --- leapfrog update
             h = dt / m[p]
             v[p, 0] += h * fx
@@ -301,9 +366,16 @@ def integrate(
                 bad[c] = 1
             if d2 > dmax:
                 dmax = d2
+            if freeze:
+                if calm_now(v, w, r, m, p, fx, fy, fz, fprm):
+                    calm[p] += 1
+                else:
+                    calm[p] = 0
+                    mark_neighbours(p, x, r, row, pj, rev_row, rev, pi, frozen, fprm[F_GAP])
         disp[c] = dmax
         worst[c] = omax
-    return disp.max(), worst.max(), bad.max() > 0
+        moved[c] = nmoved
+    return disp.max(), worst.max(), bad.max() > 0, moved.sum()
 
 
 @njit(cache=True)
@@ -344,6 +416,10 @@ def advance(
     hist,
     active,
     x_ref,
+    frozen,
+    calm,
+    fstate,
+    fprm,
     gravity,
     dt,
     reach,
@@ -359,10 +435,16 @@ def advance(
     """Advance up to ``n_steps`` steps. Rebuilds the pair list when a particle has moved more
     than sqrt(trigger2) since the last build. Stops early on a stability violation.
 
-    Returns (steps done, status, worst value, rebuild count, and the pair-list arrays).
+    ``frozen``, ``calm``, ``fstate`` and ``fprm`` are the state and parameters of freezing
+    (:mod:`.freeze`), used when ``code`` has its bit set.
+
+    Returns (steps done, status, worst value, rebuild count, whether a rebuild is due,
+    particle-steps integrated, and the pair-list arrays).
     """
     npair = pj.shape[0]
     cap = capped(code)
+    freeze = freezing(code)
+    integrated = 0
     pf = np.zeros((npair, 3))
     pti = np.zeros((npair, 3))
     ptj = np.zeros((npair, 3))
@@ -373,6 +455,7 @@ def advance(
     value = 0.0
     done = 0
     for s in range(n_steps):
+        full = s == 0 or need
         if need:
             row, pj, pi, rev_row, rev, hist, active = rebuild(
                 x, r, reach, lo, cell, dims, row, pj, hist, active
@@ -403,11 +486,13 @@ def advance(
             pti,
             ptj,
             pm,
+            frozen,
+            full,
             dt,
             nchunks,
             code,
         )
-        disp2, wover, bad = integrate(
+        disp2, wover, bad, moved = integrate(
             x,
             v,
             w,
@@ -420,6 +505,8 @@ def advance(
             whist,
             wactive,
             row,
+            pj,
+            pi,
             rev_row,
             rev,
             active,
@@ -427,12 +514,36 @@ def advance(
             pti,
             ptj,
             pm,
+            frozen,
+            calm,
+            fstate,
+            fprm,
             gravity,
             dt,
             x_ref,
             nchunks,
             code,
         )
+        integrated += moved
+        if freeze:
+            wake_and_freeze(
+                x,
+                v,
+                w,
+                r,
+                m,
+                inertia,
+                row,
+                pj,
+                pi,
+                rev_row,
+                rev,
+                frozen,
+                calm,
+                fstate,
+                fprm,
+                nchunks,
+            )
         done = s + 1
         if bad:
             status = NONFINITE
@@ -443,7 +554,21 @@ def advance(
             value = worst
             break
         need = disp2 > trigger2
-    return done, status, value, rebuilds, need, row, pj, pi, rev_row, rev, hist, active
+    return (
+        done,
+        status,
+        value,
+        rebuilds,
+        need,
+        integrated,
+        row,
+        pj,
+        pi,
+        rev_row,
+        rev,
+        hist,
+        active,
+    )
 
 
 @njit(cache=True)
@@ -468,6 +593,10 @@ def advance_specialised(
     hist,
     active,
     x_ref,
+    frozen,
+    calm,
+    fstate,
+    fprm,
     gravity,
     dt,
     reach,
@@ -504,6 +633,10 @@ def advance_specialised(
         hist,
         active,
         x_ref,
+        frozen,
+        calm,
+        fstate,
+        fprm,
         gravity,
         dt,
         reach,

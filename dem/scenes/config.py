@@ -12,6 +12,7 @@ from __future__ import annotations
 from dataclasses import Field, dataclass, field, fields
 
 from ..errors import DemInputError
+from ..freezing import Freezing
 from ..materials import MaterialSet
 from ..models import ContactModel
 from ..psd import LogNormalPSD
@@ -109,6 +110,15 @@ class SceneConfig:
         Feeding stops once the scene's measured mass (the heap; the cup below its rim) grew
         by less than ``growth_tol`` (relative) over the last ``growth_window`` [s] of
         simulated time.
+    freeze_speed : float or None
+        Freeze particles at rest (:class:`dem.freezing.Freezing`): the speed [m/s] below
+        which a particle is calm. None (the default): no freezing, and the settings of
+        freezing are left out of the input record.
+    freeze_steps : int
+        Calm steps before a particle freezes.
+    wake_force : float
+        A frozen particle wakes when its net force changes by more than this fraction of
+        its weight [-].
     """
 
     powder: PowderSpec = field(default_factory=default_powder)
@@ -147,6 +157,19 @@ class SceneConfig:
     growth_tol: float = setting(
         0.01, "relative growth over growth_window below which feeding stops", "-"
     )
+    freeze_speed: float | None = setting(
+        None,
+        "freeze particles calm (speed and rim speed below this) for freeze_steps",
+        "m/s",
+        kind=float,
+        none="no freezing",
+    )
+    freeze_steps: int = setting(Freezing.steps, "calm steps before a particle freezes", "steps")
+    wake_force: float = setting(
+        Freezing.wake_force,
+        "a frozen particle wakes when its net force changes by more than this x its weight",
+        "-",
+    )
 
     #: a scene's own settings that must be > 0 (checked by :meth:`validate`)
     _positive = ()
@@ -167,7 +190,14 @@ class SceneConfig:
         check_range(self.max_time, "max_time [s]", 0.0, low_open=True)
         if int(self.chunk) < 1:
             raise DemInputError(f"chunk = {self.chunk!r} must be >= 1 [steps]")
+        self.freezing()
         return self
+
+    def freezing(self) -> Freezing | None:
+        """The freezing thresholds of the scene (None: no freezing)."""
+        if self.freeze_speed is None:
+            return None
+        return Freezing(self.freeze_speed, int(self.freeze_steps), self.wake_force)
 
     @property
     def psd(self) -> LogNormalPSD:

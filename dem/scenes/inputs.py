@@ -26,6 +26,10 @@ INPUTS_FORMAT = "dem-inputs-1"
 #: config fields that change what is written but not the result
 OUTPUT_ONLY = ("checkpoint_every", "vtk_every")
 
+#: the settings of freezing, recorded only when it is on (``freeze_speed`` not None), so
+#: that a run without freezing keeps the key it had before freezing existed
+FREEZE_SETTINGS = ("freeze_speed", "freeze_steps", "wake_force")
+
 #: length of the hexadecimal key
 KEY_LENGTH = 12
 
@@ -53,8 +57,11 @@ def input_record(scene_name, config):
     """The full input record of a run of ``scene_name`` with ``config`` (a scene config):
     a flat dict of canonical values (every float as its ``repr``)."""
     rec = {"scene": scene_name, "powder": _canonical(config.powder)}
+    skip = ("powder",) + OUTPUT_ONLY
+    if getattr(config, "freeze_speed", None) is None:
+        skip += FREEZE_SETTINGS
     for f in fields(config):
-        if f.name not in ("powder",) + OUTPUT_ONLY:
+        if f.name not in skip:
             rec[f.name] = _canonical(getattr(config, f.name))
     rec["contact_model"] = _canonical(config.contact_model().to_dict())
     return rec

@@ -97,6 +97,8 @@ def run_scene(
     with StopSignals() as signals:
         try:
             while state["phase"] != DONE:
+                t_chunk, before = time.perf_counter(), (sim.integrated, sim.rebuilds)
+                phase_now, n_now = state["phase"], sim.p.n
                 state["particle_steps"] = state.get("particle_steps", 0) + sim.p.n * cfg.chunk
                 with compile_notice(sim, progress):
                     sim.run(cfg.chunk, chunk=cfg.chunk)
@@ -108,6 +110,7 @@ def run_scene(
                     state["vtk_next"] = sim.time + cfg.vtk_every
                 if bar is not None:
                     bar.update(sim, state)
+                _add_cost(state, phase_now, sim, n_now, cfg.chunk, before, t_chunk)
                 running = state["phase"] != DONE
                 if sim.time > cfg.max_time and running:
                     checkpoint(wall0)  # to inspect or resume
@@ -146,6 +149,34 @@ def run_scene(
     return record
 
 
+def _add_cost(state, phase, sim, n, steps, before, t0):
+    """Add one chunk to ``state["phase_cost"][phase]`` (wall time [s] of the chunk and its
+    phase step, steps, particle-steps, particle-steps integrated, rebuilds) and a sample
+    [simulated time s, particles, frozen particles] to ``state["active_samples"]``."""
+    cost = state.setdefault("phase_cost", {}).setdefault(
+        phase, dict(wall_s=0.0, steps=0, particle_steps=0, integrated_steps=0, rebuilds=0)
+    )
+    cost["wall_s"] += time.perf_counter() - t0
+    cost["steps"] += steps
+    cost["particle_steps"] += n * steps
+    cost["integrated_steps"] += sim.integrated - before[0]
+    cost["rebuilds"] += sim.rebuilds - before[1]
+    state.setdefault("active_samples", []).append([sim.time, int(sim.p.n), int(sim.frozen().sum())])
+
+
+def phase_cost(state: dict) -> dict:
+    """Per phase: wall time [s], steps, particle-steps, particle-steps integrated, their
+    ratio (the active fraction), and neighbour-list rebuilds."""
+    out = {}
+    for name, c in state.get("phase_cost", {}).items():
+        c = dict(c)
+        c["active_fraction"] = (
+            c["integrated_steps"] / c["particle_steps"] if c["particle_steps"] else 1.0
+        )
+        out[name] = c
+    return out
+
+
 def result_record(scene: Scene, sim: Simulation, state: dict, result: dict) -> dict:
     """The record of a finished run: its key, status, inputs, the measurement and what the
     run cost."""
@@ -161,6 +192,11 @@ def result_record(scene: Scene, sim: Simulation, state: dict, result: dict) -> d
         particles_removed=int(sim.removed),
         steps=int(sim.steps),
         particle_steps=int(state.get("particle_steps", 0)),
+        integrated_particle_steps=int(sim.integrated),
+        rebuilds=int(sim.rebuilds),
+        freeze=None if sim.freeze is None else sim.freeze.to_dict(),
+        phase_cost=phase_cost(state),
+        active_samples=state.get("active_samples", []),
         simulated_time_s=float(sim.time),
         time_step_s=float(sim.dt),
         wall_time_s=float(state["wall_s"]),

@@ -82,6 +82,7 @@ class Scene:
             self.walls,
             model=c.contact_model(),
             skin=0.2 * c.psd.d_min / 2,
+            freeze=c.freezing(),
         )
 
     # --- shared phase steps

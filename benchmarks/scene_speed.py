@@ -1,0 +1,115 @@
+"""Scene speed: the same cup and the same heap (fixed seeds), with freezing on and off.
+
+Prints wall time, particle-steps (and those integrated), the per-phase cost and the
+measured rho_s and alpha_s of each run; with ``--spread-seeds`` also the seed-to-seed spread
+of the unfrozen runs. The last line is JSON with ``speedup_cup``, ``speedup_heap``,
+``delta_rho_s_rel`` and ``delta_alpha_s_deg`` (frozen minus unfrozen). Runs resume from,
+or read, their folders under ``--out``. Example (the issue's sizes)::
+
+    NUMBA_NUM_THREADS=2 python benchmarks/scene_speed.py --cup half --heap quick
+"""
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+
+from dem.scenes import DEFAULT_POWDER, QUICK, SCENES, powder_spec
+
+#: the sizes a scene can run at: the --quick smoke size, or the paper's at half size
+SIZES = {"quick": None, "half": dict(scale=0.5), "full": dict(scale=1.0)}
+
+
+def settings(scene, size):
+    return dict(QUICK[scene]) if size == "quick" else dict(SIZES[size])
+
+
+def run(scene, size, freeze, seed, args):
+    scene_cls, config_cls = SCENES[scene]
+    opts = settings(scene, size)
+    if freeze:
+        opts.update(freeze_speed=args.freeze_speed, freeze_steps=args.freeze_steps)
+    cfg = config_cls(
+        powder=powder_spec(args.material), mu_r=args.mu_r, w_jkr=args.w_jkr, seed=seed, **opts
+    )
+    tag = f"{scene}-{size}-seed{seed}-{'freeze' if freeze else 'plain'}"
+    return scene_cls(cfg).run(Path(args.out) / tag, progress=not args.no_progress)
+
+
+def value(rec):
+    res = rec["result"]
+    return res.get("angle_of_repose_deg", res.get("bulk_density_g_cm3"))
+
+
+def show(name, rec):
+    print(
+        f"{name:<28} {rec['particles_inserted']:>9} {rec['particle_steps']:>12.4g} "
+        f"{rec['integrated_particle_steps']:>12.4g} {rec['wall_time_s']:>9.1f} "
+        f"{value(rec):>9.4f}  {rec['status']}"
+    )
+    for phase, c in rec["phase_cost"].items():
+        print(
+            f"    {phase:<10} wall {c['wall_s']:8.1f} s, {c['steps']:>8} steps, "
+            f"{c['particle_steps']:.3g} particle-steps, active {c['active_fraction']:.3f}, "
+            f"{c['rebuilds']} rebuilds"
+        )
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--cup", choices=sorted(SIZES), default="half")
+    ap.add_argument("--heap", choices=sorted(SIZES), default="quick")
+    ap.add_argument("--material", default=DEFAULT_POWDER)
+    ap.add_argument("--mu-r", type=float, default=0.15)
+    ap.add_argument("--w-jkr", type=float, default=2.5e-4)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--spread-seeds", type=int, default=0, help="extra unfrozen seeds")
+    ap.add_argument("--freeze-speed", type=float, default=1e-3)
+    ap.add_argument("--freeze-steps", type=int, default=1000)
+    ap.add_argument("--out", default=str(Path.home() / "pidim-runs" / "scene-speed"))
+    ap.add_argument("--no-progress", action="store_true")
+    args = ap.parse_args(argv)
+    print(
+        f"{args.material}, mu_r {args.mu_r:g}, w_jkr {args.w_jkr:g} J/m^2, seed {args.seed}, "
+        f"freeze speed {args.freeze_speed:g} m/s, {args.freeze_steps} steps"
+    )
+    print(
+        f"{'run':<28} {'inserted':>9} {'p-steps':>12} {'integrated':>12} {'wall [s]':>9} "
+        f"{'value':>9}"
+    )
+    out = {}
+    for scene, size, key in (("bulk-density", args.cup, "cup"), ("repose", args.heap, "heap")):
+        recs = {}
+        for freeze in (True, False):
+            recs[freeze] = run(scene, size, freeze, args.seed, args)
+            show(f"{key} {size} {'freeze' if freeze else 'plain'}", recs[freeze])
+        spread = [value(recs[False])]
+        for s in range(1, args.spread_seeds + 1):
+            rec = run(scene, size, False, args.seed + s, args)
+            show(f"{key} {size} plain seed {args.seed + s}", rec)
+            spread.append(value(rec))
+        out[key] = dict(
+            speedup=recs[False]["wall_time_s"] / recs[True]["wall_time_s"],
+            plain=value(recs[False]),
+            frozen=value(recs[True]),
+            spread=float(np.ptp(spread)) if len(spread) > 1 else None,
+            size=size,
+        )
+    summary = dict(
+        speedup_cup=out["cup"]["speedup"],
+        speedup_heap=out["heap"]["speedup"],
+        delta_rho_s_rel=(out["cup"]["frozen"] - out["cup"]["plain"]) / out["cup"]["plain"],
+        delta_alpha_s_deg=out["heap"]["frozen"] - out["heap"]["plain"],
+        rho_s_seed_spread_rel=(
+            None if out["cup"]["spread"] is None else out["cup"]["spread"] / out["cup"]["plain"]
+        ),
+        alpha_s_seed_spread_deg=out["heap"]["spread"],
+        cup_size=args.cup,
+        heap_size=args.heap,
+    )
+    print(json.dumps(summary))
+
+
+if __name__ == "__main__":
+    main()

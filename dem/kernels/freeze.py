@@ -1,0 +1,181 @@
+"""Freezing: particles at rest are not integrated (see ``docs/dem_engine.md``, "Freezing").
+
+Per particle the step keeps ``frozen[p, :]`` (uint8): its state (:data:`ACTIVE`,
+:data:`JUST` frozen this step, :data:`FROZEN`), a *touched* flag (a pair with a moving
+partner changed a force on it this step) and a *wake* flag (a moving particle came within
+the skin); ``calm[p]``, the steps its translational and rim speeds have stayed below the
+freeze speed; and ``fstate[p, :]`` (float): the net force at freezing ``F0`` [N] (columns
+0..2), the impulse absorbed since [N s] (3..5) and the kinetic energy removed by freezing
+[J] (6). The parameters ``fprm`` are :data:`F_SPEED` [m/s], :data:`F_WAKE` (fraction of
+the weight), :data:`F_GAP` [m], :data:`F_STEPS` [steps] and :data:`F_GRAVITY` (|g|
+[m/s^2]).
+
+The step calls :func:`wake_and_freeze` after the integration; the pair loop and the
+integrator of :mod:`.step` skip what is frozen. Every write another thread could read in
+the same parallel region is either of one value (the flags) or not read there, so results
+stay bitwise identical for any number of threads.
+"""
+
+import math
+
+from numba import njit, prange
+
+from .ids import PARALLEL, SHIFT_FREEZE
+
+#: particle states (column 0 of ``frozen``)
+ACTIVE = 0
+JUST = 1  # frozen this step: v = w = 0, its pairs still computed once, F0 taken next
+FROZEN = 2
+#: columns of ``frozen``
+TOUCHED = 1
+WAKE = 2
+#: columns of ``fstate``
+F_IMPULSE = 3
+F_EREMOVED = 6
+NFSTATE = 7
+#: entries of ``fprm``
+F_SPEED = 0
+F_WAKE = 1
+F_GAP = 2
+F_STEPS = 3
+F_GRAVITY = 4
+
+
+@njit(cache=True)
+def freezing(code):
+    """Whether the specialisation code has freezing on."""
+    return (code >> SHIFT_FREEZE) & 1
+
+
+@njit(cache=True, inline="always")
+def gap(x, r, i, j):
+    """Surface gap of particles i and j [m] (negative: overlap)."""
+    dx = x[i, 0] - x[j, 0]
+    dy = x[i, 1] - x[j, 1]
+    dz = x[i, 2] - x[j, 2]
+    return math.sqrt(dx * dx + dy * dy + dz * dz) - r[i] - r[j]
+
+
+@njit(cache=True, inline="always")
+def calm_now(v, w, r, m, p, fx, fy, fz, fprm):
+    """p is at rest, not merely slow: its speed and rim speed |w| r are below ``F_SPEED``
+    [m/s] and its net force (fx, fy, fz) [N] is at most ``F_WAKE`` of its weight (so a
+    particle at the top of its flight, or vibrating in a contact, is not calm)."""
+    speed = fprm[F_SPEED]
+    lim = fprm[F_WAKE] * m[p] * fprm[F_GRAVITY]
+    s2 = v[p, 0] * v[p, 0] + v[p, 1] * v[p, 1] + v[p, 2] * v[p, 2]
+    w2 = w[p, 0] * w[p, 0] + w[p, 1] * w[p, 1] + w[p, 2] * w[p, 2]
+    f2 = fx * fx + fy * fy + fz * fz
+    return s2 < speed * speed and w2 * r[p] * r[p] < speed * speed and f2 <= lim * lim
+
+
+@njit(cache=True, inline="always")
+def mark_neighbours(p, x, r, row, pj, rev_row, rev, pi, frozen, skin):
+    """A moving particle p raises the wake flag of every frozen partner within ``skin``."""
+    for k in range(row[p], row[p + 1]):
+        j = pj[k]
+        if frozen[j, 0] != ACTIVE and gap(x, r, p, j) < skin:
+            frozen[j, WAKE] = 1
+    for q in range(rev_row[p], rev_row[p + 1]):
+        i = pi[rev[q]]
+        if frozen[i, 0] != ACTIVE and gap(x, r, i, p) < skin:
+            frozen[i, WAKE] = 1
+
+
+@njit(cache=True, inline="always")
+def check_frozen(p, fx, fy, fz, m, frozen, calm, fstate, fprm, dt):
+    """A frozen (or just frozen) particle after its forces were summed: True when it stays
+    frozen (the integrator skips it), False when it wakes (and is integrated now).
+
+    Just frozen: its net force (at v = w = 0) is kept as ``F0``. Frozen: it wakes when its
+    net force differs from ``F0`` by more than ``F_WAKE`` of its weight, or when the
+    impulse absorbed since freezing, the integral of that difference, would have given it
+    more than the freeze speed."""
+    lim = fprm[F_WAKE] * m[p] * fprm[F_GRAVITY]
+    frozen[p, TOUCHED] = 0
+    if frozen[p, 0] == JUST:
+        fstate[p, 0] = fx
+        fstate[p, 1] = fy
+        fstate[p, 2] = fz
+        frozen[p, 0] = FROZEN
+        return True
+    dfx = fx - fstate[p, 0]
+    dfy = fy - fstate[p, 1]
+    dfz = fz - fstate[p, 2]
+    jx = fstate[p, F_IMPULSE] + dfx * dt
+    jy = fstate[p, F_IMPULSE + 1] + dfy * dt
+    jz = fstate[p, F_IMPULSE + 2] + dfz * dt
+    jlim = m[p] * fprm[F_SPEED]
+    if dfx * dfx + dfy * dfy + dfz * dfz > lim * lim or jx * jx + jy * jy + jz * jz > jlim * jlim:
+        frozen[p, 0] = ACTIVE
+        calm[p] = 0
+        for d in range(3):
+            fstate[p, F_IMPULSE + d] = 0.0
+        return False
+    fstate[p, F_IMPULSE] = jx
+    fstate[p, F_IMPULSE + 1] = jy
+    fstate[p, F_IMPULSE + 2] = jz
+    return True
+
+
+@njit(cache=True, parallel=PARALLEL)
+def wake_and_freeze(
+    x,
+    v,
+    w,
+    r,
+    m,
+    inertia,
+    row,
+    pj,
+    pi,
+    rev_row,
+    rev,
+    frozen,
+    calm,
+    fstate,
+    fprm,
+    nchunks,
+):
+    """After the integration: apply the wake flags, then freeze every active particle that
+    has been calm (:func:`calm_now`) for ``F_STEPS`` steps and has no partner within
+    ``F_GAP`` that is not calm (calm count 0). Freezing sets v = w = 0 and adds the kinetic
+    energy removed to ``fstate[p, F_EREMOVED]``.
+
+    Two parallel loops: the first writes only its particle's ``calm``, the second reads
+    ``calm`` and writes only its particle's state and velocities."""
+    n = x.shape[0]
+    for c in prange(nchunks):
+        for p in range(c * n // nchunks, (c + 1) * n // nchunks):
+            if frozen[p, WAKE]:
+                frozen[p, WAKE] = 0
+                if frozen[p, 0] != ACTIVE:
+                    frozen[p, 0] = ACTIVE
+                    calm[p] = 0
+                    for d in range(3):
+                        fstate[p, F_IMPULSE + d] = 0.0
+    steps = fprm[F_STEPS]
+    skin = fprm[F_GAP]
+    for c in prange(nchunks):
+        for p in range(c * n // nchunks, (c + 1) * n // nchunks):
+            if frozen[p, 0] != ACTIVE or calm[p] < steps:
+                continue
+            ok = True
+            for k in range(row[p], row[p + 1]):
+                if calm[pj[k]] == 0 and gap(x, r, p, pj[k]) < skin:
+                    ok = False
+                    break
+            if ok:
+                for q in range(rev_row[p], rev_row[p + 1]):
+                    i = pi[rev[q]]
+                    if calm[i] == 0 and gap(x, r, i, p) < skin:
+                        ok = False
+                        break
+            if ok:
+                e = 0.0
+                for d in range(3):
+                    e += 0.5 * m[p] * v[p, d] * v[p, d] + 0.5 * inertia[p] * w[p, d] * w[p, d]
+                    v[p, d] = 0.0
+                    w[p, d] = 0.0
+                fstate[p, F_EREMOVED] += e
+                frozen[p, 0] = JUST

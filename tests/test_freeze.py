@@ -1,0 +1,205 @@
+"""Freezing (docs/dem_engine.md, "Freezing"): a frozen particle never moves, a frozen bed
+hit by a particle gives what an unfrozen one gives, energy across freeze and wake, and
+checkpoints with frozen particles.
+
+The bed: 150 spheres of about 50 um (tests.dem_cases' soft material, restitution 0.5,
+mu_s 0.5) poured into a 0.5 mm square box and settled without freezing, once per session.
+"""
+
+import numba
+import numpy as np
+import pytest
+
+import dem
+from dem.freezing import Freezing
+from tests.dem_cases import R, material
+
+L = 0.5e-3  # [m] box width
+FREEZE = Freezing(speed=2e-3, steps=200)
+
+
+def bed_materials(c_res=0.5, mu_s=0.5):
+    return dem.MaterialSet([material()], {("m", "m"): dem.Interaction(mu_s=mu_s, c_res=c_res)})
+
+
+def open_box(mat="m"):
+    return [
+        dem.Plane((0, 0, 0), (0, 0, 1), mat),
+        dem.Plane((0, 0, 0), (1, 0, 0), mat),
+        dem.Plane((L, 0, 0), (-1, 0, 0), mat),
+        dem.Plane((0, 0, 0), (0, 1, 0), mat),
+        dem.Plane((0, L, 0), (0, -1, 0), mat),
+    ]
+
+
+def new_bed(n=150, seed=0, **kw):
+    rng = np.random.default_rng(seed)
+    ms = bed_materials()
+    x, r = dem.insert_random(
+        (0, 0, 0), (L, L, 1.5e-3), np.full(n, 2 * R) * rng.uniform(0.9, 1.0, n), rng
+    )
+    p = dem.Particles.spheres(x, r, 0, ms)
+    dt = dem.time_step(0.4, float(r.min()), material())
+    return dem.Simulation(p, ms, dt, ((-1e-4,) * 3, (L + 1e-4, L + 1e-4, 3e-3)), open_box(), **kw)
+
+
+@pytest.fixture(scope="module")
+def settled_bed(tmp_path_factory):
+    """The checkpoint of the settled bed (every particle slower than 1 mm/s)."""
+    sim = new_bed()
+    for _ in range(40):
+        sim.run(2000)
+        if np.abs(sim.p.v).max() < 1e-3:
+            break
+    assert np.abs(sim.p.v).max() < 1e-3, "the bed did not settle"
+    path = tmp_path_factory.mktemp("bed") / "bed.npz"
+    sim.save(path)
+    return path
+
+
+def loaded(path, freeze=FREEZE):
+    sim = dem.Simulation.load(path)
+    sim.set_freezing(freeze)
+    return sim
+
+
+def impactor(sim, seed, speed=0.5):
+    """A sphere of radius R shot down onto the bed's middle from above its top, at a
+    seeded place within 2R of the centre."""
+    rng = np.random.default_rng(seed)
+    top = float((sim.p.x[:, 2] + sim.p.r).max())
+    xy = 0.5 * L + rng.uniform(-2 * R, 2 * R, 2)
+    sim.add(
+        dem.Particles.spheres(
+            [[xy[0], xy[1], top + 1.5 * R]], [R], 0, sim.materials, v=[[0, 0, -speed]]
+        )
+    )
+
+
+def test_freezing_thresholds_are_checked():
+    with pytest.raises(dem.DemInputError, match=r"freeze speed \[m/s\] = -1"):
+        Freezing(speed=-1)
+    with pytest.raises(dem.DemInputError, match=r"freeze steps = 0 must be an integer"):
+        Freezing(steps=0)
+    with pytest.raises(dem.DemInputError, match=r"wake_force"):
+        Freezing(wake_force=float("nan"))
+    with pytest.raises(dem.DemInputError, match="freeze must be a dem.freezing.Freezing"):
+        new_bed(n=2, freeze=1e-3)
+
+
+def test_a_frozen_particle_never_moves(settled_bed):
+    """Step by step, through freezing and an impact that wakes part of the bed: a particle
+    frozen before and after a step keeps its position bitwise and is at rest."""
+    sim = loaded(settled_bed)
+    sim.run(400, chunk=100)
+    frozen0 = sim.frozen().sum()
+    assert frozen0 > 0.8 * sim.p.n
+    impactor(sim, 0)
+    woke = 0
+    for _ in range(600):
+        before, x0 = sim.frozen(), sim.p.x.copy()
+        sim.run(1, chunk=1)
+        after = sim.frozen()
+        still = before & after
+        assert np.array_equal(sim.p.x[still], x0[still])
+        assert not sim.p.v[after].any() and not sim.p.w[after].any()
+        woke += int((before & ~after).sum())
+    assert woke > 0
+
+
+def observables(sim):
+    """The impactor's final height and the bed's mean height [m]."""
+    return np.array([sim.p.x[-1, 2], sim.p.x[:-1, 2].mean()])
+
+
+@pytest.mark.slow
+def test_impact_on_a_frozen_bed_matches_an_unfrozen_one(settled_bed):
+    """Three seeded impacts on the bed, frozen and not: the mean outcome of the frozen runs
+    (impactor height, mean bed height) lies within the seed-to-seed spread of the unfrozen
+    ones, and the frozen runs integrate less than half of the particle-steps."""
+    out = {True: [], False: []}
+    work = {True: 0, False: 0}
+    for freeze in (True, False):
+        for seed in range(3):
+            sim = loaded(settled_bed, FREEZE if freeze else None)
+            sim.run(400, chunk=100)
+            impactor(sim, seed)
+            n0 = sim.integrated
+            sim.run(12000, chunk=1000)
+            work[freeze] += sim.integrated - n0
+            out[freeze].append(observables(sim))
+    frz, unf = np.array(out[True]), np.array(out[False])
+    spread = unf.max(axis=0) - unf.min(axis=0)
+    assert np.all(np.abs(frz.mean(axis=0) - unf.mean(axis=0)) <= spread)
+    assert work[True] < 0.5 * work[False]
+
+
+def test_energy_is_conserved_across_freeze_and_wake():
+    """No gravity, elastic and frictionless: a 4 x 4 x 4 lattice at rest (gaps of 0.02 R)
+    freezes whole; a sphere shot into it wakes the particles it reaches. The total energy
+    after the impacts equals the energy before within 1e-4, as without freezing."""
+    ms = bed_materials(c_res=1.0, mu_s=0.0)
+    g = np.arange(4) * 2.02 * R
+    lattice = np.array([[a, b, c] for a in g for b in g for c in g])
+    x = np.vstack([lattice, [[-3 * R, 1.01 * R, 1.01 * R]]])
+    v = np.zeros_like(x)
+    v[-1, 0] = 0.3
+    errors, frozen_seen = {}, {}
+    for freeze in (FREEZE, None):
+        p = dem.Particles.spheres(x, np.full(len(x), R), 0, ms, v=v)
+        dt = dem.time_step(0.05, R, material())
+        sim = dem.Simulation(
+            p, ms, dt, ((-2e-3,) * 3, (2e-3,) * 3), gravity=(0, 0, 0), freeze=freeze
+        )
+        e0 = sim.energy()["total"]
+        frozen = 0
+        for _ in range(30):
+            sim.run(1000, chunk=1000)
+            frozen = max(frozen, int(sim.frozen().sum()))
+        e1 = sim.energy()
+        errors[freeze is not None] = abs(e1["total"] + e1["frozen_out"] - e0) / e0
+        frozen_seen[freeze is not None] = frozen
+        if freeze is not None:
+            assert sim.integrated < 0.9 * sim.steps * sim.p.n  # the lattice was frozen
+            assert int((~sim.frozen()).sum()) > 4  # the impacts woke several
+    assert frozen_seen[True] >= 60 and frozen_seen[False] == 0
+    assert errors[True] < 1e-4 and errors[False] < 1e-4
+
+
+def test_checkpoint_with_frozen_particles_resumes_exactly(settled_bed, tmp_path):
+    a = loaded(settled_bed)
+    impactor(a, 1)
+    b = loaded(settled_bed)
+    impactor(b, 1)
+    a.run(3000, chunk=500)
+    b.run(1500, chunk=500)
+    assert b.frozen().sum() > 0
+    b.save(tmp_path / "b.npz")
+    c = dem.Simulation.load(tmp_path / "b.npz")
+    assert np.array_equal(c.frozen(), b.frozen()) and c.freeze == b.freeze
+    c.run(1500, chunk=500)
+    for f in ("x", "v", "w"):
+        assert getattr(a.p, f).tobytes() == getattr(c.p, f).tobytes()
+    assert np.array_equal(a.frozen(), c.frozen())
+    assert a.integrated == c.integrated and a.freeze_energy == c.freeze_energy
+
+
+@pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="needs NUMBA_NUM_THREADS >= 2")
+def test_freezing_is_bitwise_identical_across_thread_counts(settled_bed):
+    """With the parallel threshold at 0 the 2-thread run really runs on 2 threads."""
+    out = []
+    try:
+        for t in (1, 2):
+            numba.set_num_threads(t)
+            sim = loaded(settled_bed)
+            sim.parallel_threshold = 0
+            sim.run(400, chunk=100)
+            impactor(sim, 2)
+            sim.run(2000, chunk=500)
+            assert sim.threads_used == t and sim.frozen().any()
+            out.append((sim.p.x.copy(), sim.p.v.copy(), sim.frozen(), sim.integrated))
+    finally:
+        numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    (xa, va, fa, na), (xb, vb, fb, nb) = out
+    assert xa.tobytes() == xb.tobytes() and va.tobytes() == vb.tobytes()
+    assert np.array_equal(fa, fb) and na == nb
