@@ -273,6 +273,8 @@ def test_specialised_pair_loop_compiles_out_jkr():
             z3,
             z3,
             z3,
+            np.zeros((2, 3), dtype=np.uint8),
+            False,
             1e-9,
             1,
             numba.literally(code),

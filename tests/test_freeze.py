@@ -167,17 +167,19 @@ def test_energy_is_conserved_across_freeze_and_wake():
 
 
 def test_checkpoint_with_frozen_particles_resumes_exactly(settled_bed, tmp_path):
+    """A checkpoint taken while most of the bed is frozen, resumed through an impact that
+    wakes it, equals the uninterrupted run bitwise (chunk boundaries alike)."""
     a = loaded(settled_bed)
-    impactor(a, 1)
     b = loaded(settled_bed)
-    impactor(b, 1)
-    a.run(3000, chunk=500)
-    b.run(1500, chunk=500)
-    assert b.frozen().sum() > 0
+    a.run(400, chunk=100)
+    b.run(400, chunk=100)
+    assert b.frozen().sum() > 0.5 * b.p.n
     b.save(tmp_path / "b.npz")
     c = dem.Simulation.load(tmp_path / "b.npz")
     assert np.array_equal(c.frozen(), b.frozen()) and c.freeze == b.freeze
-    c.run(1500, chunk=500)
+    for sim in (a, c):
+        impactor(sim, 1)
+        sim.run(1500, chunk=500)
     for f in ("x", "v", "w"):
         assert getattr(a.p, f).tobytes() == getattr(c.p, f).tobytes()
     assert np.array_equal(a.frozen(), c.frozen())
@@ -194,9 +196,9 @@ def test_freezing_is_bitwise_identical_across_thread_counts(settled_bed):
             sim = loaded(settled_bed)
             sim.parallel_threshold = 0
             sim.run(400, chunk=100)
+            assert sim.threads_used == t and sim.frozen().sum() > 0.5 * sim.p.n
             impactor(sim, 2)
             sim.run(2000, chunk=500)
-            assert sim.threads_used == t and sim.frozen().any()
             out.append((sim.p.x.copy(), sim.p.v.copy(), sim.frozen(), sim.integrated))
     finally:
         numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
