@@ -205,3 +205,19 @@ def test_freezing_is_bitwise_identical_across_thread_counts(settled_bed):
     (xa, va, fa, na), (xb, vb, fb, nb) = out
     assert xa.tobytes() == xb.tobytes() and va.tobytes() == vb.tobytes()
     assert np.array_equal(fa, fb) and na == nb
+
+
+def test_freeze_settings_key_a_run_only_when_freezing_is_on():
+    """Off, the settings of freezing stay out of the input record (a run keeps the key it
+    had before freezing existed); on, each of them is part of it."""
+    from dem.scenes import SCENES
+
+    scene, config = SCENES["bulk-density"]
+    off = scene(config()).key()
+    assert scene(config(freeze_steps=5, wake_force=2.0)).key() == off
+    on = scene(config(freeze_speed=1e-3)).key()
+    assert on != off
+    assert scene(config(freeze_speed=1e-3, wake_force=2.0)).key() != on
+    assert scene(config(freeze_speed=1e-3, freeze_steps=5)).key() != on
+    with pytest.raises(dem.DemInputError, match=r"freeze speed \[m/s\] = -1.0"):
+        config(freeze_speed=-1.0).validate()
