@@ -11,11 +11,13 @@ or read, their folders under ``--out``. Example (the issue's sizes)::
 
 import argparse
 import json
+import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from dem.scenes import DEFAULT_POWDER, QUICK, SCENES, powder_spec
+from dem.scenes.signals import Interrupted
 
 #: the sizes a scene can run at: the --quick smoke size, or the paper's at half size
 SIZES = {"quick": None, "half": dict(scale=0.5), "full": dict(scale=1.0)}
@@ -25,7 +27,10 @@ def settings(scene, size):
     return dict(QUICK[scene]) if size == "quick" else dict(SIZES[size])
 
 
-def run(scene, size, freeze, seed, args):
+def run(scene, size, freeze, seed, args, out=None, chunks=None):
+    """The record of one run (its folder under ``--out``), or, with ``chunks``, only that
+    many chunks of it in ``out`` (a warm-up: the kernels compile or load there, not inside
+    a timed run)."""
     scene_cls, config_cls = SCENES[scene]
     opts = settings(scene, size)
     if freeze:
@@ -34,7 +39,24 @@ def run(scene, size, freeze, seed, args):
         powder=powder_spec(args.material), mu_r=args.mu_r, w_jkr=args.w_jkr, seed=seed, **opts
     )
     tag = f"{scene}-{size}-seed{seed}-{'freeze' if freeze else 'plain'}"
+    if chunks is not None:
+        try:
+            scene_cls(cfg).run(
+                Path(out) / tag, resume=False, progress=False, stop_after_chunks=chunks
+            )
+        except Interrupted:
+            pass
+        return None
     return scene_cls(cfg).run(Path(args.out) / tag, progress=not args.no_progress)
+
+
+def warm_up(scene, size, args):
+    """Compile (or load) the steps of a scene, with and without freezing, in this process,
+    so that the timed runs' wall times hold no compilation. The first chunks of a feeding
+    scene may have no particles yet: it runs until the step has run on some."""
+    with tempfile.TemporaryDirectory() as tmp:
+        for freeze in (False, True):
+            run(scene, size, freeze, args.seed, args, out=tmp, chunks=3)
 
 
 def value(rec):
@@ -69,6 +91,9 @@ def main(argv=None):
     ap.add_argument("--freeze-steps", type=int, default=1000)
     ap.add_argument("--out", default=str(Path.home() / "pidim-runs" / "scene-speed"))
     ap.add_argument("--no-progress", action="store_true")
+    ap.add_argument(
+        "--only", choices=("cup", "heap"), help="run one scene (the JSON then lacks the other)"
+    )
     args = ap.parse_args(argv)
     print(
         f"{args.material}, mu_r {args.mu_r:g}, w_jkr {args.w_jkr:g} J/m^2, seed {args.seed}, "
@@ -80,6 +105,9 @@ def main(argv=None):
     )
     out = {}
     for scene, size, key in (("bulk-density", args.cup, "cup"), ("repose", args.heap, "heap")):
+        if args.only not in (None, key):
+            continue
+        warm_up(scene, size, args)
         recs = {}
         for freeze in (True, False):
             recs[freeze] = run(scene, size, freeze, args.seed, args)
@@ -96,15 +124,14 @@ def main(argv=None):
             spread=float(np.ptp(spread)) if len(spread) > 1 else None,
             size=size,
         )
+    cup, heap = out.get("cup"), out.get("heap")
     summary = dict(
-        speedup_cup=out["cup"]["speedup"],
-        speedup_heap=out["heap"]["speedup"],
-        delta_rho_s_rel=(out["cup"]["frozen"] - out["cup"]["plain"]) / out["cup"]["plain"],
-        delta_alpha_s_deg=out["heap"]["frozen"] - out["heap"]["plain"],
-        rho_s_seed_spread_rel=(
-            None if out["cup"]["spread"] is None else out["cup"]["spread"] / out["cup"]["plain"]
-        ),
-        alpha_s_seed_spread_deg=out["heap"]["spread"],
+        speedup_cup=cup and cup["speedup"],
+        speedup_heap=heap and heap["speedup"],
+        delta_rho_s_rel=cup and (cup["frozen"] - cup["plain"]) / cup["plain"],
+        delta_alpha_s_deg=heap and heap["frozen"] - heap["plain"],
+        rho_s_seed_spread_rel=cup and cup["spread"] and cup["spread"] / cup["plain"],
+        alpha_s_seed_spread_deg=heap and heap["spread"],
         cup_size=args.cup,
         heap_size=args.heap,
     )
