@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from dem.freezing import Freezing
 from dem.scenes import DEFAULT_POWDER, QUICK, SCENES, powder_spec
 from dem.scenes.signals import Interrupted
 
@@ -34,7 +35,11 @@ def run(scene, size, freeze, seed, args, out=None, chunks=None):
     scene_cls, config_cls = SCENES[scene]
     opts = settings(scene, size)
     if freeze:
-        opts.update(freeze_speed=args.freeze_speed, freeze_steps=args.freeze_steps)
+        opts.update(
+            freeze_speed=args.freeze_speed,
+            freeze_steps=args.freeze_steps,
+            wake_force=args.wake_force,
+        )
     cfg = config_cls(
         powder=powder_spec(args.material), mu_r=args.mu_r, w_jkr=args.w_jkr, seed=seed, **opts
     )
@@ -87,8 +92,9 @@ def main(argv=None):
     ap.add_argument("--w-jkr", type=float, default=2.5e-4)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--spread-seeds", type=int, default=0, help="extra unfrozen seeds")
-    ap.add_argument("--freeze-speed", type=float, default=1e-3)
-    ap.add_argument("--freeze-steps", type=int, default=1000)
+    ap.add_argument("--freeze-speed", type=float, default=Freezing.speed)
+    ap.add_argument("--freeze-steps", type=int, default=Freezing.steps)
+    ap.add_argument("--wake-force", type=float, default=Freezing.wake_force)
     ap.add_argument("--out", default=str(Path.home() / "pidim-runs" / "scene-speed"))
     ap.add_argument("--no-progress", action="store_true")
     ap.add_argument(
@@ -97,7 +103,8 @@ def main(argv=None):
     args = ap.parse_args(argv)
     print(
         f"{args.material}, mu_r {args.mu_r:g}, w_jkr {args.w_jkr:g} J/m^2, seed {args.seed}, "
-        f"freeze speed {args.freeze_speed:g} m/s, {args.freeze_steps} steps"
+        f"freeze speed {args.freeze_speed:g} m/s, {args.freeze_steps} steps, wake force "
+        f"{args.wake_force:g} x weight"
     )
     print(
         f"{'run':<28} {'inserted':>9} {'p-steps':>12} {'integrated':>12} {'wall [s]':>9} "

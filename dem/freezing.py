@@ -25,14 +25,14 @@ class Freezing:
         A particle freezes after ``steps`` calm steps [steps] (default 1000) when no
         particle within the skin of it is not calm.
     wake_force : float
-        Fraction of its weight [-] (default 1): a frozen particle wakes when its net
+        Fraction of its weight [-] (default 3): a frozen particle wakes when its net
         force differs from its net force at freezing by more (with zero gravity: by
         anything).
     """
 
     speed: float = 1e-3
     steps: int = 1000
-    wake_force: float = 1.0
+    wake_force: float = 3.0
 
     def __post_init__(self):
         check_range(self.speed, "freeze speed [m/s]", 0.0, low_open=True)
