@@ -15,6 +15,8 @@ import math
 import numpy as np
 import numpy.typing as npt
 
+from dem.materials import Interaction, eta_n0_like_tsuji
+
 
 def lammps_contact_coeffs(params: dict, radii: npt.ArrayLike) -> dict:
     """LAMMPS ``pair_style granular`` coefficients for the benchmark physics.
@@ -83,9 +85,8 @@ def lammps_contact_coeffs(params: dict, radii: npt.ArrayLike) -> dict:
         if gamma > 0
         else (R_star * 1e-3 * R_star) ** 0.5
     )
-    lnc = math.log(c)
-    beta = -lnc / math.sqrt(lnc * lnc + math.pi**2)
-    eta_n0 = 2.0 * math.sqrt(5.0 / 6.0) * beta * math.sqrt(2.0 * E_star / (m_star * a_ref))
+    beta = Interaction(c_res=c).damping_factor / (2.0 * math.sqrt(5.0 / 6.0))
+    eta_n0 = eta_n0_like_tsuji(c, E_star, m_star, a_ref)
     k_n = 2.0 * E_star * a_ref
     k_roll = 2.25 * k_n * mu_r**2
     k_r = k_roll * R_star**2

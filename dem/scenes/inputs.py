@@ -26,6 +26,10 @@ INPUTS_FORMAT = "dem-inputs-1"
 #: config fields that change what is written but not the result
 OUTPUT_ONLY = ("checkpoint_every", "vtk_every")
 
+#: the settings of freezing, recorded only when it is on (``freeze_speed`` not None), so
+#: that a run without freezing keeps the key it had before freezing existed
+FREEZE_SETTINGS = ("freeze_speed", "freeze_steps", "wake_force")
+
 #: length of the hexadecimal key
 KEY_LENGTH = 12
 
@@ -55,8 +59,11 @@ def input_record(scene_name, config):
     from .config import in_record
 
     rec = {"scene": scene_name, "powder": _canonical(config.powder)}
+    skip = ("powder",) + OUTPUT_ONLY
+    if getattr(config, "freeze_speed", None) is None:
+        skip += FREEZE_SETTINGS
     for f in fields(config):
-        if f.name not in ("powder",) + OUTPUT_ONLY and in_record(f):
+        if f.name not in skip and in_record(f):
             rec[f.name] = _canonical(getattr(config, f.name))
     rec["contact_model"] = _canonical(config.contact_model().to_dict())
     return rec
