@@ -331,6 +331,9 @@ def build_parser():
 
     add_sweep_parser(sub)
     add_dataset_parser(sub)
+    from .studies.cli import add_study_parser
+
+    add_study_parser(sub)
     return p
 
 

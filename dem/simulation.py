@@ -24,7 +24,7 @@ from .kernels.step import advance, call_specialised
 from .materials import MaterialSet
 from .models import ContactModel
 from .particles import FIELDS, Particles
-from .timestep import hertz_contact_time, rayleigh_time
+from .timestep import hertz_contact_time, hertz_peak_overlap, rayleigh_time
 from .units import check_range, to_si
 from .walls import Cone, Cylinder, Disc, Plane, wall_from_dict, wall_table, wall_to_dict
 
@@ -387,6 +387,7 @@ class Simulation:
             return n
         nl = self._nl
         p = self.p
+        speed0 = self._top_speed()  # before the chunk: an instability inflates it after
         step = call_specialised if self.specialise else advance
         with self._threads() as use:
             self.threads_used = use
@@ -443,7 +444,18 @@ class Simulation:
             # fewer than ~10 steps per Hertz contact at the fastest relative speed means the
             # time step, not the stiffness, is at fault
             steps_per_contact = self._steps_per_contact()
-            if steps_per_contact < 10.0:
+            speed, peak = self._impact_overlap(min(speed0, self._top_speed()))
+            if peak > self.max_overlap:
+                # the stiffness, not the step: even an exact integration would overlap this much
+                knob, advice = (
+                    "youngs_modulus",
+                    (
+                        f"a Hertz impact at the top speed {speed:.3g} m/s overlaps {peak:.2g} "
+                        "of the radius at this stiffness, whatever dt: raise E "
+                        "(youngs_modulus) or lower the impact speeds"
+                    ),
+                )
+            elif steps_per_contact < 10.0:
                 knob, advice = (
                     "dt",
                     (
@@ -467,6 +479,22 @@ class Simulation:
                 knob,
             )
         return done
+
+    def _top_speed(self):
+        return float(np.sqrt((self.p.v**2).sum(axis=1)).max()) if self.p.n else 0.0
+
+    def _impact_overlap(self, speed):
+        """``speed`` and the peak overlap / radius of an undamped Hertz impact at ``speed``
+        [m/s] of two of the smallest particles (size-independent for Hertz): an overlap
+        beyond ``max_overlap`` that no time step would avoid. The guard passes the lower
+        of the top speeds before and after the chunk, so that the speeds an unstable
+        integration made up are not read as impact speeds."""
+        if not np.isfinite(speed) or speed <= 0.0:
+            return speed, 0.0
+        k = int(np.argmin(self.p.r))
+        estar = float(np.nanmin(self.params[..., ids.P_ESTAR]))
+        r = float(self.p.r[k])
+        return speed, hertz_peak_overlap(r / 2, self.p.m[k] / 2, estar, speed) / r
 
     def _steps_per_contact(self):
         """Time steps per Hertz impact of the smallest particles at twice the top speed."""

@@ -1,0 +1,64 @@
+"""``dem study``: the command line of :mod:`dem.studies`.
+
+``dem study stability`` runs the stability matrix and writes its CSV;
+``dem study fidelity`` runs (or resumes) the fidelity ladders of one scene and writes the
+study's CSV, its Pareto plot and recommendation table.
+"""
+
+from __future__ import annotations
+
+import time
+
+STABILITY_CSV = "datasets/studies/stability.csv"
+
+
+def add_study_parser(sub):
+    """The ``dem study`` group with its ``stability`` and ``fidelity`` commands."""
+    s = sub.add_parser("study", help="engine studies: stability matrix, error against run time")
+    group = s.add_subparsers(dest="study", required=True, metavar="study")
+    _stability_parser(group)
+    from .fidelity_cli import add_fidelity_parser
+
+    add_fidelity_parser(group)
+    return s
+
+
+def _stability_parser(group):
+    from .stability import CASES
+
+    p = group.add_parser(
+        "stability",
+        help="run the stability matrix of stiff and extreme cases",
+        description="Run every case of the stability matrix (issue 10) on small dedicated "
+        "set-ups (a poured bed of 200 AlSi10Mg particles unless the case says otherwise) "
+        "and write one CSV row per case: outcome (ok, stopped by a guard, refused at input, "
+        "or suspect: completed but a sanity check failed), the guard's cause and knob, the "
+        "energy account [J], the largest overlap / smaller radius and the wall time.",
+        epilog="cases: " + ", ".join(c.name for c in CASES),
+    )
+    p.add_argument(
+        "--case", action="append", default=None, metavar="NAME", help="run only this case"
+    )
+    p.add_argument("--fast", action="store_true", help="only the fast cases (the test set)")
+    p.add_argument("--out", default=STABILITY_CSV, help="CSV to write (default: %(default)s)")
+    p.add_argument(
+        "--specialise",
+        action="store_true",
+        help="compile one step per contact model (faster steps, ~15 s of compilation each)",
+    )
+    p.set_defaults(func=_stability)
+    return p
+
+
+def _stability(args):
+    from .stability import CASES, run_matrix, write_rows
+
+    names = args.case or ([c.name for c in CASES if c.fast] if args.fast else None)
+    t0 = time.perf_counter()
+    rows = run_matrix(names, specialise=args.specialise)
+    write_rows(rows, args.out)
+    bad = [r["case"] for r in rows if r["outcome"] == "suspect"]
+    print(f"{len(rows)} cases in {time.perf_counter() - t0:.0f} s -> {args.out}")
+    if bad:
+        print("suspect (completed with a failed sanity check): " + ", ".join(bad))
+    return 0

@@ -1,0 +1,117 @@
+"""``dem study fidelity``: run (or resume) the fidelity ladders of one scene, then report.
+
+Example (the time-step and E-scale ladders of the quick cup, three seeds)::
+
+    dem study fidelity --material AlSi10Mg --scene bulk-density --mu-r 0.15 --w-jkr 2.5e-4 \\
+        --knob dt_fraction --knob e_scale --seeds 3
+
+Run the same command again to resume: rows already in the CSV are skipped.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+from ..errors import DemInputError
+
+
+def add_fidelity_parser(group):
+    from .fidelity import LADDERS, NOT_AVAILABLE
+
+    p = group.add_parser(
+        "fidelity",
+        help="error against run time over fidelity ladders",
+        description="Run one scene over a ladder of each fidelity knob, the other knobs "
+        "held at the reference (the --base sweep fidelity), over several seeds; one CSV row "
+        "per run (resumable: a rerun skips what is done), then the rung table, the error "
+        "against each ladder's most faithful rung that ran, the Pareto plot and the "
+        "recommendation table.",
+        epilog="ladders: "
+        + "; ".join(f"{k} {','.join(f'{v:g}' for v in r)}" for k, r in LADDERS.items())
+        + " (feed_rate: multiples of the reference). Not available: "
+        + "; ".join(f"{k} ({v})" for k, v in NOT_AVAILABLE.items()),
+    )
+    p.add_argument("--material", default="AlSi10Mg", help="powder (default: %(default)s)")
+    p.add_argument("--scene", required=True, choices=["repose", "bulk-density"])
+    p.add_argument("--mu-r", type=float, default=None, help="rolling friction (default: scene's)")
+    p.add_argument("--w-jkr", type=float, default=None, help="surface energy [J/m^2]")
+    p.add_argument(
+        "--knob",
+        action="append",
+        default=None,
+        help="a knob to ladder (repeat; default: dt_fraction and e_scale)",
+    )
+    p.add_argument(
+        "--ladder", action="append", default=None, metavar="KNOB=V1,V2", help="own rungs"
+    )
+    p.add_argument("--seeds", type=int, default=3, help="seeds 0..N-1 (default: %(default)s)")
+    p.add_argument("--base", default="quick", choices=["quick", "half", "full"])
+    p.add_argument(
+        "--set", action="append", default=None, metavar="NAME=VALUE", help="a fixed setting"
+    )
+    p.add_argument("--out", default=None, help="CSV (default: datasets/studies/fidelity-...)")
+    p.add_argument("--report-only", action="store_true", help="report what the CSV holds")
+    p.add_argument("--dry-run", action="store_true", help="list the rungs and stop")
+    p.add_argument("--no-progress", action="store_true")
+    p.set_defaults(func=_fidelity)
+    return p
+
+
+def _extra(args) -> dict:
+    from ..cli import _settings
+    from ..scenes import SCENES
+
+    extra = _settings(SCENES[args.scene][1], args.set)
+    for name in ("mu_r", "w_jkr"):
+        if getattr(args, name) is not None:
+            extra[name] = getattr(args, name)
+    return extra
+
+
+def _fidelity(args):
+    from .fidelity import make_sweep, parse_ladder, plan, reference_settings, study_path
+
+    if args.seeds < 1:
+        raise DemInputError(f"--seeds {args.seeds}: give at least 1")
+    ladders = dict(parse_ladder(t) for t in args.ladder or ())
+    knobs = args.knob or list(ladders) or ["dt_fraction", "e_scale"]
+    extra = _extra(args)
+    rungs = plan(args.material, args.scene, knobs, range(args.seeds), args.base, extra, ladders)
+    out = Path(args.out) if args.out else study_path(args.material, args.scene)
+    sweep = make_sweep(rungs, out)
+    if args.dry_run:
+        for r in rungs:
+            print(f"{r.knob:<16} {r.value:<8g} seed {r.seed}")
+        print(f"{len(sweep.runs)} distinct runs, {len(sweep.pending())} pending -> {out}")
+        return 0
+    if not args.report_only:
+        t0 = time.perf_counter()
+        s = sweep.run(serial=True, progress=not args.no_progress)
+        print(f"study: {s} in {time.perf_counter() - t0:.0f} s -> {out}")
+    ref = reference_settings(args.scene, args.base, extra)
+    return report(out, args.scene, ref, knobs)
+
+
+def report(out: Path, scene: str, ref: dict, knobs) -> int:
+    """Print the rung table and the recommendation; write the plot beside the CSV."""
+    from ..dataset import read_dataset
+    from .report import add_errors, markdown, plot, recommend, rung_table
+
+    if not out.exists():
+        print(f"{out}: no rows yet")
+        return 0
+    table = add_errors(rung_table(read_dataset(out, check=False), scene, ref, knobs), scene)
+    print(markdown(table, scene))
+    for r in recommend(table):
+        if r["knob"] is None:
+            print(f"within {r['tolerance']:g}: no rung")
+        else:
+            print(
+                f"within {r['tolerance']:g}: {r['knob']} = {r['value']:g} "
+                f"(error {r['error']:+.2f} ± {r['error_se']:.2g}, {r['wall_s']:.0f} s)"
+            )
+    png = out.with_suffix(".png")
+    plot(table, scene, png)
+    print(f"plot: {png}")
+    return 0

@@ -1,0 +1,195 @@
+"""The fidelity study's report: per-rung statistics over seeds, the error of each rung
+against the most faithful rung of its ladder that ran, the Pareto front of error against
+wall time, the recommendation table and the plot.
+
+Errors are in degrees for the angle of repose and in per cent for the bulk density; each
+carries the standard error of the difference of the two means (from the seed spread), so no
+one reads noise as a trend.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .fidelity import BEST, LADDERS, RELATIVE
+
+#: the scene's measured output, its unit, and whether its error is relative (per cent)
+OUTPUT = {"repose": ("alpha_s_deg", "deg", False), "bulk-density": ("rho_s", "%", True)}
+
+#: the tolerances of the recommendation table: (1 deg or 1 %), (2 deg or 2 %)
+TOLERANCES = (1.0, 2.0)
+
+
+def _knob_values(frame, ref: dict) -> dict:
+    """knob -> the row's value of it (feed_rate as a multiple of the reference's rate)."""
+    out = {}
+    for knob in LADDERS:
+        if knob not in frame.columns:
+            continue
+        values = frame[knob].astype(float)
+        out[knob] = values / ref[knob] if knob in RELATIVE else values
+    return out
+
+
+def _same(a, b) -> bool:
+    return bool(np.isclose(a, b, rtol=1e-9, atol=0.0))
+
+
+def rung_table(frame, scene: str, ref: dict, knobs=None):
+    """One row per (knob, rung) of the ladders: n ok seeds, mean and sd of the output, mean
+    wall time [s] and particle-steps, and the failed runs' reasons. A run belongs to the
+    ladder of knob K when every other knob is at the reference (the reference run belongs
+    to every ladder)."""
+    import pandas as pd
+
+    col = OUTPUT[scene][0]
+    values = _knob_values(frame, ref)
+    rows = []
+    for knob in knobs or [k for k in LADDERS if k in values]:
+        others = [k for k in values if k != knob]
+        at_ref = np.ones(len(frame), dtype=bool)
+        for k in others:
+            r = 1.0 if k in RELATIVE else ref[k]
+            at_ref &= np.isclose(values[k].to_numpy(), r, rtol=1e-9)
+        sub = frame[at_ref]
+        for value in sorted(set(values[knob][at_ref])):
+            rows.append(
+                _rung_row(sub[np.isclose(values[knob][at_ref], value)], knob, value, col, ref)
+            )
+    return pd.DataFrame(rows)
+
+
+def _rung_row(runs, knob, value, col, ref):
+    ok = runs[runs["status"] == "ok"]
+    y = ok[col].astype(float).to_numpy()
+    is_ref = _same(value, 1.0 if knob in RELATIVE else ref[knob])
+    failed = runs[runs["status"] != "ok"]
+    reasons = sorted(
+        set(f"{s}: {str(r)[:80]}" for s, r in zip(failed["status"], failed["status_reason"]))
+    )
+    return dict(
+        knob=knob,
+        value=float(value),
+        reference=is_ref,
+        n=len(y),
+        runs=len(runs),
+        mean=float(np.mean(y)) if len(y) else math.nan,
+        sd=float(np.std(y, ddof=1)) if len(y) > 1 else math.nan,
+        wall_s=float(ok["wall_s"].mean()) if len(ok) else math.nan,
+        particle_steps=float(ok["particle_steps"].mean()) if len(ok) else math.nan,
+        failed="; ".join(reasons),
+    )
+
+
+def add_errors(table, scene: str):
+    """Add ``best`` (the ladder's most faithful rung that ran), ``error`` (mean - best's
+    mean, in deg or % of best's mean), ``error_se`` (its standard error from the seed
+    spreads; NaN with fewer than two seeds on either side) and ``abs_error``."""
+    relative = OUTPUT[scene][2]
+    table = table.copy()
+    for col in ("best", "error", "error_se", "abs_error"):
+        table[col] = math.nan
+    for knob, sub in table.groupby("knob"):
+        ran = sub[sub["n"] > 0]
+        if ran.empty:
+            continue
+        best = ran.loc[(ran["value"] * BEST[knob]).idxmax()]
+        scale = 100.0 / best["mean"] if relative else 1.0
+        for i, r in sub.iterrows():
+            err = (r["mean"] - best["mean"]) * scale
+            se = math.sqrt(r["sd"] ** 2 / max(r["n"], 1) + best["sd"] ** 2 / best["n"]) * abs(scale)
+            table.loc[i, ["best", "error", "error_se", "abs_error"]] = (
+                best["value"],
+                err,
+                se,
+                abs(err),
+            )
+    return table
+
+
+def pareto(table):
+    """The rungs on the Pareto front of (mean wall time, |error|): no other rung is both
+    cheaper and closer. Returns a boolean array aligned with ``table``."""
+    t = table["wall_s"].to_numpy(float)
+    e = table["abs_error"].to_numpy(float)
+    front = np.zeros(len(table), dtype=bool)
+    for i in range(len(table)):
+        if not (np.isfinite(t[i]) and np.isfinite(e[i])):
+            continue
+        better = (t <= t[i]) & (e <= e[i]) & ((t < t[i]) | (e < e[i]))
+        front[i] = not np.any(better & np.isfinite(t) & np.isfinite(e))
+    return front
+
+
+def recommend(table, tolerances=TOLERANCES):
+    """The cheapest rung (lowest mean wall time) within each tolerance of its ladder's
+    best rung: a list of dicts (tolerance, knob, value, error, error_se, wall_s), None
+    fields where no rung qualifies. One knob differs from the reference per rung; the
+    table does not combine knobs."""
+    out = []
+    for tol in tolerances:
+        ok = table[table["abs_error"] <= tol].sort_values("wall_s")
+        if ok.empty:
+            out.append(dict(tolerance=tol, knob=None, value=None))
+            continue
+        r = ok.iloc[0]
+        out.append(
+            {
+                "tolerance": tol,
+                **{k: r[k] for k in ("knob", "value", "error", "error_se", "wall_s")},
+            }
+        )
+    return out
+
+
+def plot(table, scene: str, path) -> None:
+    """Error against mean wall time, one marker style per knob, the Pareto front joined."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    unit = OUTPUT[scene][1]
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for knob, sub in table[np.isfinite(table["abs_error"])].groupby("knob"):
+        ax.errorbar(
+            sub["wall_s"], sub["abs_error"], yerr=sub["error_se"], fmt="o", label=knob, capsize=2
+        )
+        for _, r in sub.iterrows():
+            ax.annotate(f"{r['value']:g}", (r["wall_s"], r["abs_error"]), fontsize=7)
+    front = table[pareto(table)].sort_values("wall_s")
+    ax.plot(front["wall_s"], front["abs_error"], "k--", lw=1, label="Pareto front")
+    ax.set_xscale("log")
+    ax.set_xlabel("wall time per run [s]")
+    ax.set_ylabel(f"|error| against the ladder's best rung [{unit}]")
+    ax.set_title(scene)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def markdown(table, scene: str) -> str:
+    """The rung table as Markdown (mean ± sd over n seeds, error ± se, wall time)."""
+    unit = OUTPUT[scene][1]
+    lines = [
+        f"| knob | rung | seeds ok/run | mean ± sd | error [{unit}] ± se | wall [s] "
+        "| particle-steps |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for _, r in table.iterrows():
+        ref = " (ref)" if r["reference"] else ""
+        lines.append(
+            f"| {r['knob']} | {r['value']:g}{ref} | {r['n']}/{r['runs']} "
+            f"| {_pm(r['mean'], r['sd'])} | {_pm(r['error'], r['error_se'], '+.2f')} "
+            f"| {r['wall_s']:.0f} | {r['particle_steps']:.3g} |"
+        )
+    return "\n".join(lines)
+
+
+def _pm(x, s, fmt=".4g") -> str:
+    if not np.isfinite(x):
+        return "—"
+    return f"{x:{fmt}}" + (f" ± {s:.2g}" if np.isfinite(s) else "")

@@ -1,0 +1,185 @@
+"""The engine studies of issue 10: the stability matrix's fast cases, its sanity checks, the
+fidelity ladders (plan, resumable run) and the report (errors, Pareto front, recommendation).
+The full matrix is slow-marked."""
+
+import math
+
+import pandas as pd
+import pytest
+
+from dem.cli import main
+from dem.studies import fidelity, report
+from dem.studies.stability import CASES, _judge, case, run_case
+
+
+@pytest.fixture(scope="module")
+def rows():
+    """The fast cases, run once for the module."""
+    return {c.name: run_case(c) for c in CASES if c.fast}
+
+
+def test_reference_bed_settles_with_a_sensible_energy_account(rows):
+    r = rows["reference"]
+    assert r["outcome"] == "ok", r["message"]
+    assert r["removed"] == 0 and 0.0 < r["max_overlap_ratio"] < 0.05
+    assert r["work_in_J"] > 0 and 0.95 * r["work_in_J"] < r["dissipated_J"] <= r["work_in_J"]
+    assert r["kinetic_end_J"] < 0.05 * r["work_in_J"]
+    assert 0.2 < r["solid_fraction"] < 0.74
+
+
+def test_conservative_bed_keeps_its_energy(rows):
+    """c_res = 1, no friction, no cohesion: the total energy drifts by < 1 % of the work in."""
+    r = rows["conservative"]
+    assert r["outcome"] == "ok", r["message"]
+    assert abs(r["dissipated_J"]) < 0.01 * r["work_in_J"]
+    assert r["energy_residual"] < 0.01
+
+
+def test_rayleigh_fraction_above_one_is_refused_naming_the_knob(rows):
+    r = rows["f=1.5"]
+    assert r["outcome"] == "refused" and "force_dt" in r["message"] and "dt" in r["message"]
+
+
+@pytest.mark.parametrize("name", ["f=1", "c_res=0.01", "w_jkr=0.1"])
+def test_extreme_but_valid_cases_complete(rows, name):
+    r = rows[name]
+    assert r["outcome"] == "ok", r["message"]
+    assert r["max_overlap_ratio"] < 0.05 and r["removed"] == 0
+
+
+def test_fast_impact_stops_on_the_overlap_guard_naming_the_stiffness(rows):
+    """A 20 m/s particle into the bed would overlap ~0.35 r at E_sim = 1e-3 E_real whatever
+    dt: the guard must blame E, not dt."""
+    r = rows["drop 20 m/s"]
+    assert r["outcome"] == "stopped" and r["guard"] == "overlap"
+    assert r["knob"] == "youngs_modulus" and "raise E" in r["message"]
+    assert r["max_overlap_ratio"] > 0.05
+
+
+def test_judge_flags_a_lost_particle_and_energy_growth():
+    c = case("w_jkr=0")
+    row = dict(
+        removed=2,
+        energy_residual=0.2,
+        work_in_J=1.0,
+        kinetic_end_J=0.0,
+        max_speed_end_m_s=0.0,
+        solid_fraction=0.5,
+        outcome="ok",
+        message="",
+    )
+    _judge(row, c)
+    assert row["outcome"] == "suspect"
+    assert "left the box" in row["message"] and "energy grew" in row["message"]
+    row.update(removed=0, energy_residual=0.0, solid_fraction=0.6, outcome="ok", message="")
+    _judge(row, c)
+    assert row["outcome"] == "ok"
+
+
+def test_unknown_case_is_refused():
+    with pytest.raises(ValueError, match="stability case 'nope' is unknown"):
+        case("nope")
+
+
+@pytest.mark.slow
+def test_full_matrix_has_no_silent_wrong_number():
+    bad = [(c.name, r["message"]) for c in CASES if (r := run_case(c))["outcome"] == "suspect"]
+    assert not bad
+
+
+# --------------------------------------------------------------------------- fidelity
+def test_plan_shares_the_reference_and_runs_seed_rounds():
+    rungs = fidelity.plan("AlSi10Mg", "bulk-density", ("dt_fraction", "e_scale"), (0, 1))
+    assert len(rungs) == 2 * (5 + 5)
+    sweep = fidelity.make_sweep(rungs, "unused.csv")
+    assert len(sweep.runs) == 2 * (5 + 5 - 1)  # the reference (f 0.4, s 1e-3) once a seed
+    assert [r.seed for r in rungs] == sorted(r.seed for r in rungs)
+    ref = fidelity.reference_settings("bulk-density")
+    costs = [fidelity.cost(r.spec.settings, ref) for r in rungs if r.seed == 0]
+    assert costs == sorted(costs)
+
+
+def test_plan_refuses_unknown_knobs_and_bad_ladders():
+    with pytest.raises(ValueError, match="resting_threshold.*does not skip resting"):
+        fidelity.plan("AlSi10Mg", "repose", ("resting_threshold",))
+    with pytest.raises(ValueError, match="every rung > 0"):
+        fidelity.parse_ladder("dt_fraction=0,0.2")
+    assert fidelity.parse_ladder("e-scale=1e-3,3e-3") == ("e_scale", (1e-3, 3e-3))
+
+
+def test_tiny_study_runs_resumes_and_reports(tmp_path, capsys):
+    out = tmp_path / "fid.csv"
+    argv = [
+        "study",
+        "fidelity",
+        "--scene",
+        "bulk-density",
+        "--set",
+        "scale=0.12",
+        "--set",
+        "max_time=0.02",
+        "--ladder",
+        "dt_fraction=0.4,0.7",
+        "--seeds",
+        "1",
+        "--out",
+        str(out),
+        "--no-progress",
+    ]
+    assert main(argv) == 0
+    first = pd.read_csv(out)
+    assert len(first) == 2 and set(first["dt_fraction"]) == {0.4, 0.7}
+    assert "settle_speed" in first.columns
+    assert main(argv) == 0  # resumes: nothing to run, same rows
+    assert "'skipped': 2" in capsys.readouterr().out
+    assert pd.read_csv(out)["key"].tolist() == first["key"].tolist()
+    assert (tmp_path / "fid.png").exists()
+
+
+def _synthetic(values, means, sds, walls):
+    rows = []
+    for v, m, s, w in zip(values, means, sds, walls):
+        for k in (-1, 1):
+            rows.append(
+                dict(
+                    dt_fraction=v,
+                    e_scale=1e-3,
+                    scale=0.3,
+                    coarse_graining=2.0,
+                    feed_rate=5e-4,
+                    settle_speed=0.01,
+                    rho_s=m + k * s / math.sqrt(2),
+                    status="ok",
+                    status_reason="",
+                    wall_s=w,
+                    particle_steps=1e6 / v,
+                )
+            )
+    return pd.DataFrame(rows)
+
+
+def test_report_errors_pareto_and_recommendation():
+    ref = fidelity.reference_settings("bulk-density")
+    frame = _synthetic([0.1, 0.4, 1.0], [1000.0, 1015.0, 1050.0], [4.0, 4.0, 4.0], [400, 100, 40])
+    t = report.add_errors(
+        report.rung_table(frame, "bulk-density", ref, ["dt_fraction"]), "bulk-density"
+    )
+    t = t.set_index("value")
+    assert t.loc[0.1, "error"] == 0.0 and t.loc[0.4, "error"] == pytest.approx(1.5)
+    assert t.loc[1.0, "error"] == pytest.approx(5.0) and t.loc[0.4, "n"] == 2
+    assert t.loc[0.4, "error_se"] == pytest.approx(math.sqrt(2 * 16 / 2) * 0.1)
+    assert report.pareto(t.reset_index()).tolist() == [True, True, True]
+    rec = report.recommend(t.reset_index())
+    assert rec[0]["value"] == 0.1 and rec[1]["value"] == 0.4  # 1 %: only the best; 2 %: 0.4
+    dominated = _synthetic([0.1, 0.4, 1.0], [1000.0, 1050.0, 1015.0], [1, 1, 1], [400, 100, 40])
+    t2 = report.add_errors(
+        report.rung_table(dominated, "bulk-density", ref, ["dt_fraction"]), "bulk-density"
+    )
+    assert report.pareto(t2).tolist() == [True, False, True]
+
+
+@pytest.mark.parametrize("study", ["stability", "fidelity"])
+def test_study_help(study, capsys):
+    with pytest.raises(SystemExit) as e:
+        main(["study", study, "--help"])
+    assert e.value.code == 0 and "usage: dem study " + study in capsys.readouterr().out
