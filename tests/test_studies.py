@@ -136,12 +136,14 @@ def test_tiny_study_runs_resumes_and_reports(tmp_path, capsys):
     assert (tmp_path / "fid.png").exists()
 
 
-def _synthetic(values, means, sds, walls):
+def _synthetic(values, means, sds, walls, mu_r=0.05):
     rows = []
     for v, m, s, w in zip(values, means, sds, walls):
         for k in (-1, 1):
             rows.append(
                 dict(
+                    mu_r=mu_r,
+                    w_jkr=1e-3,
                     dt_fraction=v,
                     e_scale=1e-3,
                     scale=0.3,
@@ -161,6 +163,8 @@ def _synthetic(values, means, sds, walls):
 def test_report_errors_pareto_and_recommendation():
     ref = fidelity.reference_settings("bulk-density")
     frame = _synthetic([0.1, 0.4, 1.0], [1000.0, 1015.0, 1050.0], [4.0, 4.0, 4.0], [400, 100, 40])
+    other = _synthetic([0.1, 0.4], [500.0, 600.0], [1.0, 1.0], [1, 1], mu_r=0.3)  # not counted
+    frame = pd.concat([frame, other], ignore_index=True)
     t = report.add_errors(
         report.rung_table(frame, "bulk-density", ref, ["dt_fraction"]), "bulk-density"
     )
@@ -183,3 +187,14 @@ def test_study_help(study, capsys):
     with pytest.raises(SystemExit) as e:
         main(["study", study, "--help"])
     assert e.value.code == 0 and "usage: dem study " + study in capsys.readouterr().out
+
+
+def test_size_trend_recovers_a_linear_law_in_inverse_scale():
+    """rho = 1400 - 30 / scale, exactly: the fit gives 1370 at full size."""
+    scales = [0.3, 0.4, 0.5, 0.7]
+    t = pd.DataFrame(
+        dict(knob="scale", value=scales, n=3, mean=[1400 - 30 / s for s in scales], sd=5.0)
+    )
+    est, se, n = report.size_trend(t)
+    assert est == pytest.approx(1370.0) and n == 4 and se > 0
+    assert report.size_trend(t.iloc[:2]) is None

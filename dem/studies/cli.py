@@ -46,13 +46,22 @@ def _stability_parser(group):
         action="store_true",
         help="compile one step per contact model (faster steps, ~15 s of compilation each)",
     )
+    p.add_argument(
+        "--report-only", action="store_true", help="print the CSV's table as Markdown and stop"
+    )
     p.set_defaults(func=_stability)
     return p
 
 
 def _stability(args):
-    from .stability import CASES, run_matrix, write_rows
+    from .stability import CASES, markdown, run_matrix, write_rows
 
+    if args.report_only:
+        import pandas as pd
+
+        rows = pd.read_csv(args.out, keep_default_na=False).to_dict("records")
+        print(markdown(rows))
+        return 0
     names = args.case or ([c.name for c in CASES if c.fast] if args.fast else None)
     t0 = time.perf_counter()
     rows = run_matrix(names, specialise=args.specialise)

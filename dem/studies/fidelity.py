@@ -61,13 +61,13 @@ class Rung:
 def reference_settings(scene: str, base: str = "quick", extra: dict | None = None) -> dict:
     """The settings every ladder holds its other knobs at: the sweep fidelity ``base``
     (``quick``, ``half``, ``full``) plus ``extra`` (e.g. mu_r, w_jkr, max_time), and the
-    config defaults for what neither sets."""
+    config defaults for what neither sets (every knob, mu_r and w_jkr are always there)."""
     from ..scenes import SCENES
 
     settings = fidelity_settings(base, scene)
     settings.update(extra or {})
     config_cls = SCENES[scene][1]
-    for knob in LADDERS:
+    for knob in (*LADDERS, "mu_r", "w_jkr"):
         if knob not in settings:
             settings[knob] = config_cls.__dataclass_fields__[knob].default
     return settings

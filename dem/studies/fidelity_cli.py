@@ -96,7 +96,7 @@ def _fidelity(args):
 def report(out: Path, scene: str, ref: dict, knobs) -> int:
     """Print the rung table and the recommendation; write the plot beside the CSV."""
     from ..dataset import read_dataset
-    from .report import add_errors, markdown, plot, recommend, rung_table
+    from .report import add_errors, markdown, plot, recommend, rung_table, size_trend
 
     if not out.exists():
         print(f"{out}: no rows yet")
@@ -111,6 +111,12 @@ def report(out: Path, scene: str, ref: dict, knobs) -> int:
                 f"within {r['tolerance']:g}: {r['knob']} = {r['value']:g} "
                 f"(error {r['error']:+.2f} ± {r['error_se']:.2g}, {r['wall_s']:.0f} s)"
             )
+    trend = size_trend(table)
+    if trend is not None:
+        print(
+            f"size trend (linear in 1/scale, {trend[2]} rungs): "
+            f"{trend[0]:.4g} ± {trend[1]:.2g} at scale 1"
+        )
     png = out.with_suffix(".png")
     plot(table, scene, png)
     print(f"plot: {png}")

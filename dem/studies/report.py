@@ -39,12 +39,17 @@ def _same(a, b) -> bool:
 
 def rung_table(frame, scene: str, ref: dict, knobs=None):
     """One row per (knob, rung) of the ladders: n ok seeds, mean and sd of the output, mean
-    wall time [s] and particle-steps, and the failed runs' reasons. A run belongs to the
-    ladder of knob K when every other knob is at the reference (the reference run belongs
-    to every ladder)."""
+    wall time [s] and particle-steps, and the failed runs' reasons. Only the runs at the
+    reference's (mu_r, w_jkr) count; a run belongs to the ladder of knob K when every other
+    knob is at the reference (the reference run belongs to every ladder)."""
     import pandas as pd
 
     col = OUTPUT[scene][0]
+    point = np.ones(len(frame), dtype=bool)
+    for name in ("mu_r", "w_jkr"):  # the study's (mu_r, w_jkr) point only
+        if name in ref and name in frame.columns:
+            point &= np.isclose(frame[name].to_numpy(float), ref[name], rtol=1e-9, atol=0.0)
+    frame = frame[point]
     values = _knob_values(frame, ref)
     rows = []
     for knob in knobs or [k for k in LADDERS if k in values]:
@@ -193,3 +198,20 @@ def _pm(x, s, fmt=".4g") -> str:
     if not np.isfinite(x):
         return "—"
     return f"{x:{fmt}}" + (f" ± {s:.2g}" if np.isfinite(s) else "")
+
+
+def size_trend(table, at: float = 1.0):
+    """Fit the scale ladder's means linearly against 1/scale (weighted by the seed spread
+    where every rung has one) and return (estimate at ``scale = at``, its standard error,
+    the number of rungs); None with fewer than three rungs that ran. The estimate of the
+    full-size value when the full-size run does not fit."""
+    sub = table[(table["knob"] == "scale") & (table["n"] > 0)]
+    if len(sub) < 3:
+        return None
+    x = 1.0 / sub["value"].to_numpy(float)
+    y = sub["mean"].to_numpy(float)
+    se = sub["sd"].to_numpy(float) / np.sqrt(sub["n"].to_numpy(float))
+    w = 1.0 / se if np.all(np.isfinite(se) & (se > 0)) else None
+    coef, cov = np.polyfit(x, y, 1, w=w, cov="unscaled" if w is not None else True)
+    g = np.array([1.0 / at, 1.0])
+    return float(g @ coef), float(np.sqrt(g @ cov @ g)), len(sub)

@@ -244,3 +244,40 @@ def summary_line(row: dict) -> str:
         f"{row['case']:<16} {row['outcome']:<8} {guard:<22} overlap {ov:8.3g}  "
         f"residual {res:8.3g}  {row['wall_s']:6.1f} s  {row['message'][:90]}"
     )
+
+
+def markdown(rows: list[dict]) -> str:
+    """The matrix as a Markdown table (energies in nJ, overlap / smaller radius)."""
+    head = (
+        "| case | outcome | guard / knob | max overlap | work in [nJ] | dissipated [nJ] "
+        "| kinetic end [nJ] | energy residual | solid fraction | wall [s] | message |"
+    )
+    lines = [head, "|" + "---|" * 11]
+    for r in rows:
+        guard = f"{r['guard']} / {r['knob']}" if r.get("guard") else "—"
+
+        def nj(key, r=r):
+            return _num(_float(r.get(key)) * 1e9, ".4g")
+
+        lines.append(
+            f"| {r['case']} | {r['outcome']} | {guard} | {_num(r.get('max_overlap_ratio'))} "
+            f"| {nj('work_in_J')} | {nj('dissipated_J')} | {nj('kinetic_end_J')} "
+            f"| {_num(r.get('energy_residual'), '.2g')} | {_num(r.get('solid_fraction'))} "
+            f"| {r['wall_s']:.1f} | {str(r.get('message') or '')[:160]} |"
+        )
+    return "\n".join(lines)
+
+
+def _num(x, fmt=".3g") -> str:
+    try:
+        x = float(x)
+    except (TypeError, ValueError):
+        return "—"
+    return f"{x:{fmt}}" if math.isfinite(x) else "—"
+
+
+def _float(x) -> float:
+    try:
+        return float(x)
+    except (TypeError, ValueError):
+        return float("nan")
