@@ -63,7 +63,7 @@ def test_judge_flags_a_lost_particle_and_energy_growth():
         energy_residual=0.2,
         work_in_J=1.0,
         kinetic_end_J=0.0,
-        max_speed_end_m_s=0.0,
+        speed95_end_m_s=0.0,
         solid_fraction=0.5,
         outcome="ok",
         message="",

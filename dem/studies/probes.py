@@ -64,21 +64,33 @@ class EnergyLog:
         )
 
 
+#: particles slower than this [m/s] count as resting in :func:`spin_noise`
+RESTING = 1e-3
+
+
 def spin_noise(sim, steps: int, samples: int = 20) -> dict:
-    """Run ``steps`` more steps of a resting bed and return the rms angular velocity
-    [rad/s], its rolling speed rms(|w| r) [m/s] and the rms translational speed [m/s] over
-    ``samples`` evenly spaced snapshots."""
-    w2, wr2, v2 = [], [], []
+    """Run ``steps`` more steps of a settled bed and return, over ``samples`` evenly spaced
+    snapshots and the particles resting in each (speed < :data:`RESTING`), the rms angular
+    velocity [rad/s], the rms rolling speed |w| r [m/s], the rms speed [m/s] and the mean
+    fraction of particles resting."""
+    w2, wr2, v2, share = [], [], [], []
     chunk = max(1, steps // samples)
     for _ in range(samples):
         sim.run(chunk, chunk=chunk)
         p = sim.particles
-        w = np.sum(p.w**2, axis=1)
+        v = np.sum(p.v**2, axis=1)
+        rest = v < RESTING**2
+        share.append(float(rest.mean()))
+        if not rest.any():
+            continue
+        w = np.sum(p.w[rest] ** 2, axis=1)
         w2.append(float(np.mean(w)))
-        wr2.append(float(np.mean(w * p.r**2)))
-        v2.append(float(np.mean(np.sum(p.v**2, axis=1))))
+        wr2.append(float(np.mean(w * p.r[rest] ** 2)))
+        v2.append(float(np.mean(v[rest])))
+    nan = float("nan")
     return dict(
-        spin_rms_rad_s=float(np.sqrt(np.mean(w2))),
-        rolling_speed_rms_m_s=float(np.sqrt(np.mean(wr2))),
-        speed_rms_m_s=float(np.sqrt(np.mean(v2))),
+        spin_rms_rad_s=float(np.sqrt(np.mean(w2))) if w2 else nan,
+        rolling_speed_rms_m_s=float(np.sqrt(np.mean(wr2))) if wr2 else nan,
+        speed_rms_m_s=float(np.sqrt(np.mean(v2))) if v2 else nan,
+        resting_share=float(np.mean(share)),
     )

@@ -158,13 +158,15 @@ def _drive(sim, c: Case) -> dict:
         out["max_overlap_ratio"] = _run_for(sim, c.sim_time, log, c.every)
     out.update(log.account())
     out["solid_fraction"] = _solid_fraction(sim)
-    out["max_speed_end_m_s"] = _max_speed(sim)
+    out["speed95_end_m_s"] = _speed95(sim)
     return out
 
 
-def _max_speed(sim) -> float:
+def _speed95(sim) -> float:
+    """The 95th percentile of the particle speeds [m/s] (a few rebounding particles of the
+    pour, still in flight, do not count)."""
     v = sim.particles.v
-    return float(np.sqrt((v**2).sum(axis=1)).max()) if len(v) else 0.0
+    return float(np.quantile(np.sqrt((v**2).sum(axis=1)), 0.95)) if len(v) else 0.0
 
 
 #: a completed case is suspect when its energy grew by more than this fraction of the work
@@ -174,8 +176,8 @@ def _max_speed(sim) -> float:
 GROWTH_TOL = 0.05
 SOLID_FRACTION = {False: (0.35, 0.74), True: (0.05, 0.74)}
 
-#: a case has settled when its kinetic energy is below 5 % of the work in and its fastest
-#: particle is slower than this [m/s]
+#: a case has settled when its kinetic energy is below 5 % of the work in and 95 % of its
+#: particles are slower than this [m/s]
 SETTLED = 0.01
 
 
@@ -186,7 +188,7 @@ def _judge(row: dict, c: Case) -> None:
         why.append(f"{row['removed']} particle(s) left the box")
     if c.spec.w_jkr == 0 and row["energy_residual"] > GROWTH_TOL:
         why.append(f"energy grew by {row['energy_residual']:.3g} of the work in")
-    settled = row["kinetic_end_J"] <= 0.05 * row["work_in_J"] and row["max_speed_end_m_s"] < SETTLED
+    settled = row["kinetic_end_J"] <= 0.05 * row["work_in_J"] and row["speed95_end_m_s"] < SETTLED
     lo, hi = SOLID_FRACTION[c.spec.w_jkr > 0]
     if settled and not lo <= row["solid_fraction"] <= hi:
         why.append(f"solid fraction {row['solid_fraction']:.3g} outside {lo}-{hi}")
@@ -194,7 +196,7 @@ def _judge(row: dict, c: Case) -> None:
         row.update(outcome="suspect", message="; ".join(why))
     elif not settled:
         row["message"] = (
-            f"not settled: max speed {row['max_speed_end_m_s']:.2g} m/s, kinetic "
+            f"not settled: 95 % speed {row['speed95_end_m_s']:.2g} m/s, kinetic "
             f"{row['kinetic_end_J'] / row['work_in_J']:.2g} of the work in"
         )
 
