@@ -133,7 +133,7 @@ def test_tiny_study_runs_resumes_and_reports(tmp_path, capsys):
     assert main(argv) == 0  # resumes: nothing to run, same rows
     assert "'skipped': 2" in capsys.readouterr().out
     assert pd.read_csv(out)["key"].tolist() == first["key"].tolist()
-    assert (tmp_path / "fid.png").exists()
+    assert list(tmp_path.glob("fid-mu_r*.png"))
 
 
 def _synthetic(values, means, sds, walls, mu_r=0.05):

@@ -47,6 +47,7 @@ class BedSpec:
     wall_mu_s: float | None = None
     seed: int = 0
     pour_speed: float = 0.3
+    lift: bool = True
 
 
 def diameters(spec: BedSpec, rng) -> np.ndarray:
@@ -96,7 +97,8 @@ def bed(spec: BedSpec, specialise: bool | None = None, force_dt: bool = False) -
     d = diameters(spec, rng)
     x = deposit(d / 2, spec.width, rng, gap=1e-3 * float(d.min()))
     margin = float(d.max())
-    x[:, 2] += margin
+    if spec.lift:
+        x[:, 2] += margin
     ms = materials(spec)
     v = np.zeros_like(x)
     v[:, 2] = -spec.pour_speed

@@ -8,6 +8,7 @@ study's CSV, its Pareto plot and recommendation table.
 from __future__ import annotations
 
 import time
+from pathlib import Path
 
 STABILITY_CSV = "datasets/studies/stability.csv"
 
@@ -53,18 +54,23 @@ def _stability_parser(group):
     return p
 
 
+def _read(path) -> list[dict]:
+    import pandas as pd
+
+    return pd.read_csv(path, keep_default_na=False).to_dict("records")
+
+
 def _stability(args):
-    from .stability import CASES, markdown, run_matrix, write_rows
+    from .stability import CASES, markdown, merge_rows, run_matrix, write_rows
 
     if args.report_only:
-        import pandas as pd
-
-        rows = pd.read_csv(args.out, keep_default_na=False).to_dict("records")
-        print(markdown(rows))
+        print(markdown(_read(args.out)))
         return 0
     names = args.case or ([c.name for c in CASES if c.fast] if args.fast else None)
     t0 = time.perf_counter()
     rows = run_matrix(names, specialise=args.specialise)
+    if args.case and Path(args.out).exists():  # replace those cases' rows, keep the others
+        rows = merge_rows(_read(args.out), rows)
     write_rows(rows, args.out)
     bad = [r["case"] for r in rows if r["outcome"] == "suspect"]
     print(f"{len(rows)} cases in {time.perf_counter() - t0:.0f} s -> {args.out}")

@@ -52,6 +52,12 @@ def add_fidelity_parser(group):
     )
     p.add_argument("--out", default=None, help="CSV (default: datasets/studies/fidelity-...)")
     p.add_argument("--report-only", action="store_true", help="report what the CSV holds")
+    p.add_argument(
+        "--cost",
+        default="wall_s",
+        choices=["wall_s", "particle_steps"],
+        help="the cost the Pareto front and the recommendation rank by (default: %(default)s)",
+    )
     p.add_argument("--dry-run", action="store_true", help="list the rungs and stop")
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=_fidelity)
@@ -90,10 +96,15 @@ def _fidelity(args):
         s = sweep.run(serial=True, progress=not args.no_progress)
         print(f"study: {s} in {time.perf_counter() - t0:.0f} s -> {out}")
     ref = reference_settings(args.scene, args.base, extra)
-    return report(out, args.scene, ref, knobs)
+    return report(out, args.scene, ref, knobs, args.cost)
 
 
-def report(out: Path, scene: str, ref: dict, knobs) -> int:
+def png_path(out: Path, ref: dict) -> Path:
+    """The plot of one (mu_r, w_jkr) point of a study, beside its CSV."""
+    return out.with_name(f"{out.stem}-mu_r{ref['mu_r']:g}-w{ref['w_jkr']:g}.png")
+
+
+def report(out: Path, scene: str, ref: dict, knobs, cost: str = "wall_s") -> int:
     """Print the rung table and the recommendation; write the plot beside the CSV."""
     from ..dataset import read_dataset
     from .report import add_errors, markdown, plot, recommend, rung_table, size_trend
@@ -103,7 +114,8 @@ def report(out: Path, scene: str, ref: dict, knobs) -> int:
         return 0
     table = add_errors(rung_table(read_dataset(out, check=False), scene, ref, knobs), scene)
     print(markdown(table, scene))
-    for r in recommend(table):
+    print(f"{scene}: mu_r = {ref['mu_r']:g}, w_jkr = {ref['w_jkr']:g} J/m^2, cost {cost}")
+    for r in recommend(table, cost=cost):
         if r["knob"] is None:
             print(f"within {r['tolerance']:g}: no rung")
         else:
@@ -117,7 +129,14 @@ def report(out: Path, scene: str, ref: dict, knobs) -> int:
             f"size trend (linear in 1/scale, {trend[2]} rungs): "
             f"{trend[0]:.4g} ± {trend[1]:.2g} at scale 1"
         )
-    png = out.with_suffix(".png")
-    plot(table, scene, png)
+    png = png_path(out, ref)
+    title = f"{scene}, mu_r {ref['mu_r']:g}, w_jkr {ref['w_jkr']:g} J/m^2 (ref: {_ref_text(ref)})"
+    plot(table, scene, png, cost, title)
     print(f"plot: {png}")
     return 0
+
+
+def _ref_text(ref: dict) -> str:
+    return ", ".join(
+        f"{k} {ref[k]:g}" for k in ("scale", "coarse_graining", "e_scale", "dt_fraction")
+    )

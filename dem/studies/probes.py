@@ -71,9 +71,10 @@ RESTING = 1e-3
 def spin_noise(sim, steps: int, samples: int = 20) -> dict:
     """Run ``steps`` more steps of a settled bed and return, over ``samples`` evenly spaced
     snapshots and the particles resting in each (speed < :data:`RESTING`), the rms angular
-    velocity [rad/s], the rms rolling speed |w| r [m/s], the rms speed [m/s] and the mean
-    fraction of particles resting."""
-    w2, wr2, v2, share = [], [], [], []
+    velocity [rad/s], its median, the rms rolling speed |w| r [m/s], the rms speed [m/s],
+    the mean fraction of particles resting and the fraction of the resting ones that spin
+    (|w| r above :data:`RESTING`: turning in place, e.g. about a contact normal)."""
+    w2, wr2, v2, share, med, spin = [], [], [], [], [], []
     chunk = max(1, steps // samples)
     for _ in range(samples):
         sim.run(chunk, chunk=chunk)
@@ -84,6 +85,8 @@ def spin_noise(sim, steps: int, samples: int = 20) -> dict:
         if not rest.any():
             continue
         w = np.sum(p.w[rest] ** 2, axis=1)
+        med.append(float(np.sqrt(np.median(w))))
+        spin.append(float(np.mean(w * p.r[rest] ** 2 > RESTING**2)))
         w2.append(float(np.mean(w)))
         wr2.append(float(np.mean(w * p.r[rest] ** 2)))
         v2.append(float(np.mean(v[rest])))
@@ -93,4 +96,6 @@ def spin_noise(sim, steps: int, samples: int = 20) -> dict:
         rolling_speed_rms_m_s=float(np.sqrt(np.mean(wr2))) if wr2 else nan,
         speed_rms_m_s=float(np.sqrt(np.mean(v2))) if v2 else nan,
         resting_share=float(np.mean(share)),
+        spin_median_rad_s=float(np.mean(med)) if med else nan,
+        spinning_share=float(np.mean(spin)) if spin else nan,
     )

@@ -114,10 +114,15 @@ def add_errors(table, scene: str):
     return table
 
 
-def pareto(table):
-    """The rungs on the Pareto front of (mean wall time, |error|): no other rung is both
+#: the cost columns a report may rank by: mean wall time [s] (what a user waits; noisy on
+#: a shared machine) or mean particle-steps (the work, independent of the load)
+COSTS = ("wall_s", "particle_steps")
+
+
+def pareto(table, cost: str = "wall_s"):
+    """The rungs on the Pareto front of (mean cost, |error|): no other rung is both
     cheaper and closer. Returns a boolean array aligned with ``table``."""
-    t = table["wall_s"].to_numpy(float)
+    t = table[cost].to_numpy(float)
     e = table["abs_error"].to_numpy(float)
     front = np.zeros(len(table), dtype=bool)
     for i in range(len(table)):
@@ -128,29 +133,25 @@ def pareto(table):
     return front
 
 
-def recommend(table, tolerances=TOLERANCES):
-    """The cheapest rung (lowest mean wall time) within each tolerance of its ladder's
-    best rung: a list of dicts (tolerance, knob, value, error, error_se, wall_s), None
-    fields where no rung qualifies. One knob differs from the reference per rung; the
-    table does not combine knobs."""
+def recommend(table, tolerances=TOLERANCES, cost: str = "wall_s"):
+    """The cheapest rung (lowest mean ``cost``) within each tolerance of its ladder's
+    best rung: a list of dicts (tolerance, knob, value, error, error_se, wall_s,
+    particle_steps), None fields where no rung qualifies. One knob differs from the
+    reference per rung; the table does not combine knobs."""
     out = []
     for tol in tolerances:
-        ok = table[table["abs_error"] <= tol].sort_values("wall_s")
+        ok = table[table["abs_error"] <= tol].sort_values(cost)
         if ok.empty:
             out.append(dict(tolerance=tol, knob=None, value=None))
             continue
         r = ok.iloc[0]
-        out.append(
-            {
-                "tolerance": tol,
-                **{k: r[k] for k in ("knob", "value", "error", "error_se", "wall_s")},
-            }
-        )
+        keys = ("knob", "value", "error", "error_se", "wall_s", "particle_steps")
+        out.append({"tolerance": tol, **{k: r[k] for k in keys}})
     return out
 
 
-def plot(table, scene: str, path) -> None:
-    """Error against mean wall time, one marker style per knob, the Pareto front joined."""
+def plot(table, scene: str, path, cost: str = "wall_s", title: str | None = None) -> None:
+    """|Error| against mean ``cost``, one marker style per knob, the Pareto front joined."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -160,16 +161,16 @@ def plot(table, scene: str, path) -> None:
     fig, ax = plt.subplots(figsize=(6, 4))
     for knob, sub in table[np.isfinite(table["abs_error"])].groupby("knob"):
         ax.errorbar(
-            sub["wall_s"], sub["abs_error"], yerr=sub["error_se"], fmt="o", label=knob, capsize=2
+            sub[cost], sub["abs_error"], yerr=sub["error_se"], fmt="o", label=knob, capsize=2
         )
         for _, r in sub.iterrows():
-            ax.annotate(f"{r['value']:g}", (r["wall_s"], r["abs_error"]), fontsize=7)
-    front = table[pareto(table)].sort_values("wall_s")
-    ax.plot(front["wall_s"], front["abs_error"], "k--", lw=1, label="Pareto front")
+            ax.annotate(f"{r['value']:g}", (r[cost], r["abs_error"]), fontsize=7)
+    front = table[pareto(table, cost)].sort_values(cost)
+    ax.plot(front[cost], front["abs_error"], "k--", lw=1, label="Pareto front")
     ax.set_xscale("log")
-    ax.set_xlabel("wall time per run [s]")
+    ax.set_xlabel("wall time per run [s]" if cost == "wall_s" else "particle-steps per run")
     ax.set_ylabel(f"|error| against the ladder's best rung [{unit}]")
-    ax.set_title(scene)
+    ax.set_title(title or scene, fontsize=9)
     ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=120)

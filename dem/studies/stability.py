@@ -68,8 +68,10 @@ def _cases() -> list[Case]:
     c.append(Case("d=5 um", "size", tiny, sim_time=1.5e-3))
     for v in (0.5, 3.0, 20.0):
         c.append(Case(f"drop {v:g} m/s", "impact", b, "drop", 5e-4, v, fast=v == 20.0, every=1))
-    col = replace(b, n=1500, width=0.1e-3, wall_mu_s=0.0)
-    c.append(Case("tall column", "load", col, sim_time=6e-3))
+    # 1500 particles 3 wide: ~10 mm of powder on the floor (a quick heap is ~1 mm high),
+    # deposited on the floor at rest, frictionless side walls (the floor carries it all)
+    col = replace(b, n=1500, width=0.1e-3, wall_mu_s=0.0, pour_speed=0.0, lift=False)
+    c.append(Case("tall column", "load", col, sim_time=12e-3))
     for model in ("cdt", "epsd"):
         c.append(Case(f"chatter {model}", "chatter", replace(b, rolling=model), "chatter", 1e-3))
     return c
@@ -157,6 +159,7 @@ def _drive(sim, c: Case) -> dict:
     else:
         out["max_overlap_ratio"] = _run_for(sim, c.sim_time, log, c.every)
     out.update(log.account())
+    out["end_overlap_ratio"] = max_overlap_ratio(sim)
     out["solid_fraction"] = _solid_fraction(sim)
     out["speed95_end_m_s"] = _speed95(sim)
     return out
@@ -188,7 +191,9 @@ def _judge(row: dict, c: Case) -> None:
         why.append(f"{row['removed']} particle(s) left the box")
     if c.spec.w_jkr == 0 and row["energy_residual"] > GROWTH_TOL:
         why.append(f"energy grew by {row['energy_residual']:.3g} of the work in")
-    settled = row["kinetic_end_J"] <= 0.05 * row["work_in_J"] and row["speed95_end_m_s"] < SETTLED
+    settled = row["speed95_end_m_s"] < SETTLED and (
+        c.kind == "chatter" or row["kinetic_end_J"] <= 0.05 * row["work_in_J"]
+    )
     lo, hi = SOLID_FRACTION[c.spec.w_jkr > 0]
     if settled and not lo <= row["solid_fraction"] <= hi:
         why.append(f"solid fraction {row['solid_fraction']:.3g} outside {lo}-{hi}")
@@ -199,6 +204,15 @@ def _judge(row: dict, c: Case) -> None:
             f"not settled: 95 % speed {row['speed95_end_m_s']:.2g} m/s, kinetic "
             f"{row['kinetic_end_J'] / row['work_in_J']:.2g} of the work in"
         )
+
+
+def merge_rows(old: list[dict], new: list[dict]) -> list[dict]:
+    """``old`` rows with those of the cases in ``new`` replaced (or added), in the order of
+    :data:`CASES`."""
+    by = {r["case"]: r for r in old}
+    by.update({r["case"]: r for r in new})
+    order = {c.name: i for i, c in enumerate(CASES)}
+    return sorted(by.values(), key=lambda r: order.get(r["case"], len(order)))
 
 
 def write_rows(rows: list[dict], path) -> None:
