@@ -56,6 +56,12 @@ def test_fast_impact_stops_on_the_overlap_guard_naming_the_stiffness(rows):
     assert r["max_overlap_ratio"] > 0.05
 
 
+def test_unstable_step_stops_naming_the_time_step(rows):
+    """f = 3 (forced) is unstable: a guard must stop it and name dt, not E."""
+    r = rows["f=3 forced, w=0"]
+    assert r["outcome"] == "stopped" and r["knob"] == "dt", r["message"]
+
+
 def test_judge_flags_a_lost_particle_and_energy_growth():
     c = case("w_jkr=0")
     row = dict(

@@ -49,11 +49,13 @@ class Case:
 def _cases() -> list[Case]:
     b = BedSpec()
     c = [Case("reference", "reference", b, fast=True)]
-    c.append(Case("E_sim=E_real", "stiffness", replace(b, e_scale=1.0), sim_time=1e-3))
+    c.append(Case("E_sim=E_real", "stiffness", replace(b, e_scale=1.0)))
     for f in (0.9, 1.0):
         c.append(Case(f"f={f:g}", "time step", replace(b, dt_fraction=f), fast=f == 1.0))
     c.append(Case("f=1.5", "time step", replace(b, dt_fraction=1.5), fast=True))
     c.append(Case("f=1.5 forced", "time step", replace(b, dt_fraction=1.5), force_dt=True))
+    f3 = replace(b, dt_fraction=3.0, w_jkr=0.0)  # w = 0: the energy guard is on
+    c.append(Case("f=3 forced, w=0", "time step", f3, force_dt=True, fast=True))
     for cr in (0.01, 0.05, 0.99, 1.0):
         c.append(Case(f"c_res={cr:g}", "restitution", replace(b, c_res=cr), fast=cr == 0.01))
     for w in (0.0, 1e-5, 2e-2, 1e-1):
@@ -71,7 +73,7 @@ def _cases() -> list[Case]:
     # 1500 particles 3 wide: ~10 mm of powder on the floor (a quick heap is ~1 mm high),
     # deposited on the floor at rest, frictionless side walls (the floor carries it all)
     col = replace(b, n=1500, width=0.1e-3, wall_mu_s=0.0, pour_speed=0.0, lift=False)
-    c.append(Case("tall column", "load", col, sim_time=12e-3))
+    c.append(Case("tall column", "load", col, sim_time=30e-3))
     for model in ("cdt", "epsd"):
         c.append(Case(f"chatter {model}", "chatter", replace(b, rolling=model), "chatter", 1e-3))
     return c
