@@ -178,6 +178,7 @@ def test_report_errors_pareto_and_recommendation():
     assert t.loc[0.1, "error"] == 0.0 and t.loc[0.4, "error"] == pytest.approx(1.5)
     assert t.loc[1.0, "error"] == pytest.approx(5.0) and t.loc[0.4, "n"] == 2
     assert t.loc[0.4, "error_se"] == pytest.approx(math.sqrt(2 * 16 / 2) * 0.1)
+    assert t.loc[0.1, "error_se"] == pytest.approx(4 / math.sqrt(2) * 0.1)  # best: its own se
     assert report.pareto(t.reset_index()).tolist() == [True, True, True]
     rec = report.recommend(t.reset_index())
     assert rec[0]["value"] == 0.1 and rec[1]["value"] == 0.4  # 1 %: only the best; 2 %: 0.4

@@ -91,7 +91,8 @@ def _rung_row(runs, knob, value, col, ref):
 def add_errors(table, scene: str):
     """Add ``best`` (the ladder's most faithful rung that ran), ``error`` (mean - best's
     mean, in deg or % of best's mean), ``error_se`` (its standard error from the seed
-    spreads; NaN with fewer than two seeds on either side) and ``abs_error``."""
+    spreads; NaN with fewer than two seeds on either side; for the best rung itself, the
+    standard error of its mean) and ``abs_error``."""
     relative = OUTPUT[scene][2]
     table = table.copy()
     for col in ("best", "error", "error_se", "abs_error"):
@@ -104,7 +105,8 @@ def add_errors(table, scene: str):
         scale = 100.0 / best["mean"] if relative else 1.0
         for i, r in sub.iterrows():
             err = (r["mean"] - best["mean"]) * scale
-            se = math.sqrt(r["sd"] ** 2 / max(r["n"], 1) + best["sd"] ** 2 / best["n"]) * abs(scale)
+            own = 0.0 if i == best.name else r["sd"] ** 2 / max(r["n"], 1)
+            se = math.sqrt(own + best["sd"] ** 2 / best["n"]) * abs(scale)
             table.loc[i, ["best", "error", "error_se", "abs_error"]] = (
                 best["value"],
                 err,
