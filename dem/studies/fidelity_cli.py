@@ -130,7 +130,7 @@ def report(out: Path, scene: str, ref: dict, knobs, cost: str = "wall_s") -> int
             f"{trend[0]:.4g} ± {trend[1]:.2g} at scale 1"
         )
     png = png_path(out, ref)
-    title = f"{scene}, mu_r {ref['mu_r']:g}, w_jkr {ref['w_jkr']:g} J/m^2 (ref: {_ref_text(ref)})"
+    title = f"{scene}, mu_r {ref['mu_r']:g}, w_jkr {ref['w_jkr']:g} J/m^2\n(ref: {_ref_text(ref)})"
     plot(table, scene, png, cost, title)
     print(f"plot: {png}")
     return 0
