@@ -161,13 +161,13 @@ class Calibration:
                 f"alpha_s = {v['alpha_s_deg']:.4g} deg ({v['repose_status']}), "
                 f"rho_s = {v['rho_s']:.5g} kg/m^3 ({v['cup_status']}); inside the "
                 f"target's +-: alpha {_yes(v['alpha_s_deg'], t.alpha_s_deg, t.alpha_s_pm)}"
-                f", rho {_yes(v['rho_s'], t.rho_s, t.rho_s_pm)}",
+                f", rho {_yes(v['rho_s'], t.rho_s, t.rho_s_pm)} ({v['wall_s']:.0f} s of DEM)",
             ]
         for n in self.notes:
             lines.append(f"  note: {n}")
         for p in self.plots:
             lines.append(f"  plot: {p}")
-        lines.append(f"  ({self.wall_s:.1f} s)")
+        lines.append(f"  ({self.wall_s:.1f} s" + (" before the DEM runs)" if self.verify else ")"))
         return "\n".join(lines)
 
 

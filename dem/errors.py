@@ -18,7 +18,7 @@ class InstabilityError(RuntimeError):
         The parameter to change.
     """
 
-    def __init__(self, message, cause, step, knob):
+    def __init__(self, message: str, cause: str, step: int, knob: str):
         super().__init__(message)
         self.cause = cause
         self.step = step

@@ -6,7 +6,10 @@ the paper's Tables 2-3. :class:`MaterialSet` checks that every pair in use is de
 undefined pair is an error, not a default) and derives the pair parameter table of the kernels.
 """
 
+from __future__ import annotations
+
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -54,7 +57,7 @@ class Material:
         """G = E / (2 (1 + nu)) [Pa] (eq. 15)."""
         return self.youngs_modulus / (2.0 * (1.0 + self.poisson_ratio))
 
-    def scaled(self, e_scale):
+    def scaled(self, e_scale: float) -> Material:
         """This material with E multiplied by ``e_scale`` (E_sim = s E_real, 0 < s <= 1)."""
         check_range(e_scale, "e_scale", 0.0, 1.0, low_open=True)
         return replace(self, youngs_modulus=self.youngs_modulus * e_scale)
@@ -116,7 +119,7 @@ def eta_n0_like_tsuji(c_res: float, e_star: float, m_star: float, a: float) -> f
     return Interaction(c_res=c_res).damping_factor * math.sqrt(2.0 * e_star / (a * m_star))
 
 
-def effective_modulus(a, b):
+def effective_modulus(a: Material, b: Material) -> float:
     """E* [Pa]: 1/E* = (1 - nu_a^2)/E_a + (1 - nu_b^2)/E_b (the standard Hertz form)."""
     return 1.0 / (
         (1.0 - a.poisson_ratio**2) / a.youngs_modulus
@@ -124,7 +127,7 @@ def effective_modulus(a, b):
     )
 
 
-def effective_shear_modulus(a, b):
+def effective_shear_modulus(a: Material, b: Material) -> float:
     """G* [Pa]: 1/G* = 2(2 - nu_a)(1 + nu_a)/E_a + 2(2 - nu_b)(1 + nu_b)/E_b (Mindlin)."""
 
     def part(m):
@@ -175,7 +178,7 @@ class MaterialSet:
                 raise DemInputError(f"interactions[{key!r}] must be an Interaction")
             self._pairs[frozenset(key)] = inter
 
-    def check_ids(self, ids, what="particle material id"):
+    def check_ids(self, ids: np.ndarray, what: str = "particle material id") -> None:
         """Raise :class:`DemInputError` unless every id in ``ids`` names a material
         (0 <= id < number of materials); the message names the first bad id and its index."""
         ids = np.asarray(ids)
@@ -192,14 +195,14 @@ class MaterialSet:
                 f"<= {n - 1} (materials {[m.name for m in self.materials]})"
             )
 
-    def index(self, name):
+    def index(self, name: str) -> int:
         """Integer id of a material by name."""
         for i, m in enumerate(self.materials):
             if m.name == name:
                 return i
         raise DemInputError(f"unknown material {name!r}; known: {[m.name for m in self.materials]}")
 
-    def interaction(self, a, b):
+    def interaction(self, a: str, b: str) -> Interaction:
         """The :class:`Interaction` of materials ``a`` and ``b`` (names)."""
         try:
             return self._pairs[frozenset((a, b))]
@@ -208,7 +211,9 @@ class MaterialSet:
                 f"no interaction defined for the material pair ({a}, {b})"
             ) from None
 
-    def pairs_of(self, particle_mats, wall_mats=()):
+    def pairs_of(
+        self, particle_mats: Iterable[int], wall_mats: Iterable[int] = ()
+    ) -> list[tuple[int, int, Interaction]]:
         """The (i, j, Interaction) triples that can meet: every pair of particle materials,
         and each particle material with each wall material (walls never meet walls)."""
         pm = sorted(set(int(u) for u in particle_mats))
@@ -220,7 +225,7 @@ class MaterialSet:
             out.append((i, j, self.interaction(self.materials[i].name, self.materials[j].name)))
         return out
 
-    def table(self, pairs):
+    def table(self, pairs: Iterable[tuple[int, int, Interaction]]) -> np.ndarray:
         """Pair parameter table ``params[mat_i, mat_j, P_*]`` for the kernels, filled for the
         ``(i, j, Interaction)`` triples of :meth:`pairs_of` (other entries stay NaN)."""
         n = len(self.materials)
@@ -240,11 +245,11 @@ class MaterialSet:
             t[j, i] = row
         return t
 
-    def scaled(self, e_scale):
+    def scaled(self, e_scale: float) -> MaterialSet:
         """The same set with every Young's modulus multiplied by ``e_scale``."""
         return MaterialSet([m.scaled(e_scale) for m in self.materials], dict(self.interactions))
 
-    def to_dict(self):
+    def to_dict(self) -> dict:
         """Plain-data form (for checkpoints and result records)."""
         return {
             "materials": [m.__dict__.copy() for m in self.materials],

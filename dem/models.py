@@ -37,6 +37,8 @@ from __future__ import annotations
 from collections.abc import Iterable
 from dataclasses import dataclass, fields, replace
 
+import numpy as np
+
 from .errors import DemInputError
 from .kernels import contact as _contact  # noqa: F401 (registers every sub-model)
 from .kernels import registry
@@ -194,7 +196,7 @@ class ContactModel:
         the energy-growth guard may run."""
         return all(self.row(s).energy_guard for s in SLOTS)
 
-    def reach(self, r_max: float, pairs) -> float:
+    def reach(self, r_max: float, pairs: np.ndarray) -> float:
         """The widest gap [m] at which a contact still holds (0 for touching-only models),
         for the largest radius ``r_max`` [m] and the rows ``pairs`` of the pair table."""
         fn = self.row("normal").reach

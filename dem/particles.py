@@ -1,11 +1,18 @@
 """Particle state as flat float64 arrays (spheres only), and seeded insertion from a PSD."""
 
+from __future__ import annotations
+
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numba import njit
 
 from .errors import DemInputError
+
+if TYPE_CHECKING:
+    from .materials import MaterialSet
 
 
 @dataclass
@@ -61,7 +68,7 @@ class Particles:
         inertia = 0.4 * m * r**2
         return cls(x, v.copy(), w.copy(), r, m, inertia, mat, ids)
 
-    def check(self, materials=None):
+    def check(self, materials: MaterialSet | None = None) -> Particles:
         """Raise :class:`DemInputError` unless the state is usable: consistent shapes,
         finite positions, velocities, angular velocities, radii, masses and inertias,
         positive radii, masses and inertias, and (with ``materials``) material ids in
@@ -90,11 +97,11 @@ class Particles:
     def n(self):
         return self.x.shape[0]
 
-    def take(self, index):
+    def take(self, index: np.ndarray) -> Particles:
         """The particles at ``index`` (boolean mask or integer array), as new arrays."""
         return Particles(*(np.ascontiguousarray(getattr(self, f)[index]) for f in FIELDS))
 
-    def concat(self, other):
+    def concat(self, other: Particles) -> Particles:
         """These particles followed by ``other``'s."""
         return Particles(
             *(
@@ -103,7 +110,7 @@ class Particles:
             )
         )
 
-    def kinetic_energy(self):
+    def kinetic_energy(self) -> float:
         """Translational + rotational kinetic energy [J]."""
         return 0.5 * float(
             np.sum(self.m * np.sum(self.v**2, axis=1))
@@ -249,17 +256,17 @@ def _place(lo, hi, radii, old_x, old_r, gap, cylinder, max_tries, seed):
 
 
 def insert_random(
-    lo,
-    hi,
-    diameters,
-    rng,
-    existing_x=None,
-    existing_r=None,
-    gap=0.0,
-    cylinder=False,
-    max_tries=2000,
-    require_all=True,
-):
+    lo: np.ndarray | Sequence[float],
+    hi: np.ndarray | Sequence[float],
+    diameters: np.ndarray | Sequence[float],
+    rng: np.random.Generator,
+    existing_x: np.ndarray | None = None,
+    existing_r: np.ndarray | None = None,
+    gap: float = 0.0,
+    cylinder: bool = False,
+    max_tries: int = 2000,
+    require_all: bool = True,
+) -> tuple[np.ndarray, np.ndarray]:
     """Positions for spheres of ``diameters`` [m] placed at random, non-overlapping, in the
     box ``[lo, hi]`` [m] (or its inscribed z-cylinder), away from existing spheres.
 

@@ -6,6 +6,8 @@ Sizes are *diameters* in metres, as the paper tabulates them; the engine works w
 unit). The distribution is truncated to ``[d_min, d_max]`` (the caps c_low, c_high).
 """
 
+from __future__ import annotations
+
 import math
 from dataclasses import dataclass
 
@@ -49,7 +51,7 @@ class LogNormalPSD:
     def _bounds(self):
         return self._cdf(self.d_min), self._cdf(self.d_max)
 
-    def sample(self, n, rng):
+    def sample(self, n: int, rng: np.random.Generator) -> np.ndarray:
         """``n`` diameters [m] drawn by inverse transform of the truncated CDF (the
         expression of ``scipy.stats.lognorm.ppf``, bitwise)."""
         lo, hi = self._bounds()
@@ -57,14 +59,14 @@ class LogNormalPSD:
         d = np.exp(math.log(self.gsd) * ndtri(u)) * self.median
         return np.clip(d, self.d_min, self.d_max)
 
-    def pdf(self, d):
+    def pdf(self, d: float | np.ndarray) -> np.ndarray:
         """Number density [1/m] of the truncated distribution at diameters ``d`` [m]."""
         lo, hi = self._bounds()
         d = np.asarray(d, dtype=float)
         inside = (d >= self.d_min) & (d <= self.d_max)
         return np.where(inside, self._dist.pdf(d) / (hi - lo), 0.0)
 
-    def moment(self, k):
+    def moment(self, k: float) -> float:
         """E[d^k] over the truncated distribution [m^k], in closed form: with
         ln d ~ N(mu, s^2) cut to [a, b], E[d^k] = exp(k mu + k^2 s^2 / 2)
         (Phi(b' - k s) - Phi(a' - k s)) / (Phi(b') - Phi(a')), a' = (ln d_min - mu) / s and
@@ -83,15 +85,15 @@ class LogNormalPSD:
             / (phi(b) - phi(a))
         )
 
-    def reference_radius(self):
+    def reference_radius(self) -> float:
         """Number-weighted mean radius r_ref [m] (eq. 28)."""
         return 0.5 * self.moment(1)
 
-    def reference_surface(self):
+    def reference_surface(self) -> float:
         """Number-weighted mean particle surface A_ref = E[pi d^2] [m^2] (eq. 31)."""
         return math.pi * self.moment(2)
 
-    def mean_volume(self):
+    def mean_volume(self) -> float:
         """E[pi d^3 / 6] [m^3], for converting a solid volume to a particle count."""
         return math.pi / 6.0 * self.moment(3)
 

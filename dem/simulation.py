@@ -564,7 +564,7 @@ class Simulation:
         if not inside.all():
             self.remove(~inside)
 
-    def remove(self, mask) -> None:
+    def remove(self, mask: np.ndarray) -> None:
         """Delete the particles where ``mask`` is True, keeping every other contact's
         history."""
         mask = np.asarray(mask, dtype=bool)
@@ -702,7 +702,7 @@ class Simulation:
             )
 
     # ----------------------------------------------------------------- checkpoints
-    def save(self, path: str | os.PathLike, extra=None) -> None:
+    def save(self, path: str | os.PathLike, extra: dict | None = None) -> None:
         """Write the complete state to one ``.npz`` file, atomically (a crash leaves the old
         file intact). :meth:`load` restores it exactly; ``extra`` (JSON-able) comes back as
         the loaded simulation's :attr:`extra`, e.g. the state of a scene's phases."""

@@ -1,12 +1,19 @@
 """Time-step helpers: the Rayleigh time (eq. 22), Hertz contact duration, and the step f T_r."""
 
+from __future__ import annotations
+
 import math
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 from .errors import DemInputError
 from .units import check_range
 
+if TYPE_CHECKING:
+    from .materials import Material
 
-def rayleigh_time(r_min, material):
+
+def rayleigh_time(r_min: float, material: Material) -> float:
     """Rayleigh time T_r = pi r_min sqrt(rho/G) / (0.163 nu + 0.8766) [s] (eq. 22).
 
     ``r_min`` [m] is the smallest radius in the scene (the PSD's lower cap / 2).
@@ -23,18 +30,23 @@ def rayleigh_time(r_min, material):
     )
 
 
-def hertz_contact_time(r_star, m_star, e_star, v_impact):
+def hertz_contact_time(r_star: float, m_star: float, e_star: float, v_impact: float) -> float:
     """Duration [s] of an elastic Hertz impact at normal speed ``v_impact`` [m/s]:
     2.868 (m*^2 / (r* E*^2 v))^(1/5), for F = 4/3 E* sqrt(r*) delta^(3/2)."""
     return 2.868 * (m_star**2 / (r_star * e_star**2 * v_impact)) ** 0.2
 
 
-def hertz_peak_overlap(r_star, m_star, e_star, v_impact):
+def hertz_peak_overlap(r_star: float, m_star: float, e_star: float, v_impact: float) -> float:
     """Largest overlap [m] of an elastic Hertz impact: (15 m* v^2 / (16 E* sqrt(r*)))^(2/5)."""
     return (15.0 * m_star * v_impact**2 / (16.0 * e_star * math.sqrt(r_star))) ** 0.4
 
 
-def time_step(fraction, r_min, materials, force=False):
+def time_step(
+    fraction: float,
+    r_min: float,
+    materials: Material | Sequence[Material],
+    force: bool = False,
+) -> float:
     """T_sim = f T_r [s] with T_r the smallest Rayleigh time among ``materials`` at ``r_min``.
 
     ``fraction`` f must satisfy 0 < f <= 1; larger values are refused unless ``force``.

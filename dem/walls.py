@@ -66,7 +66,7 @@ class Plane:
         _unit(self.normal, "Plane.normal")
         _material(self.material, "Plane")
 
-    def row(self, mat_id):
+    def row(self, mat_id: int) -> np.ndarray:
         r = np.zeros(ids.NWALL)
         r[ids.W_KIND] = ids.WALL_PLANE
         r[ids.W_MAT] = mat_id
@@ -82,10 +82,10 @@ class _Revolved:
 
     kind = ids.WALL_REVOLVED
 
-    def segment(self):
+    def segment(self) -> tuple[float, float, float, float]:
         raise NotImplementedError
 
-    def row(self, mat_id):
+    def row(self, mat_id: int) -> np.ndarray:
         s0, r0, s1, r1 = self.segment()
         r = np.zeros(ids.NWALL)
         r[ids.W_KIND] = ids.WALL_REVOLVED
@@ -111,7 +111,7 @@ class Disc(_Revolved):
         _material(self.material, "Disc")
         self.segment()
 
-    def segment(self):
+    def segment(self) -> tuple[float, float, float, float]:
         return 0.0, 0.0, 0.0, _positive(self.radius, "Disc.radius")
 
 
@@ -132,7 +132,7 @@ class Cylinder(_Revolved):
         _material(self.material, "Cylinder")
         self.segment()
 
-    def segment(self):
+    def segment(self) -> tuple[float, float, float, float]:
         r = _positive(self.radius, "Cylinder.radius")
         return 0.0, r, _positive(self.height, "Cylinder.height"), r
 
@@ -155,7 +155,7 @@ class Cone(_Revolved):
         _material(self.material, "Cone")
         self.segment()
 
-    def segment(self):
+    def segment(self) -> tuple[float, float, float, float]:
         for name in ("bottom_radius", "top_radius"):
             value = getattr(self, name)
             if isinstance(value, (bool, str)) or not _finite_number(value) or value < 0:
