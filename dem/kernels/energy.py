@@ -10,6 +10,17 @@ from .neighbours import build_pairs
 from .walls import plane_distance, revolved_distance
 
 
+@njit(cache=True, inline="always")
+def pair_gap(x, r, i, j):
+    """The centre offset x_i - x_j (d0, d1, d2) [m], the distance, the overlap
+    r_i + r_j - distance [m] and the reduced radius r* [m] of the pair (i, j)."""
+    d0 = x[i, 0] - x[j, 0]
+    d1 = x[i, 1] - x[j, 1]
+    d2 = x[i, 2] - x[j, 2]
+    dist = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+    return d0, d1, d2, dist, r[i] + r[j] - dist, r[i] * r[j] / (r[i] + r[j])
+
+
 @njit(cache=True, parallel=PARALLEL)
 def potential_and_forces(x, r, params, mat, walls, reach, lo, cell, dims):
     """Hertz elastic energy 8/15 E* sqrt(r*) delta^(5/2) [J] summed over particle pairs and
@@ -23,13 +34,8 @@ def potential_and_forces(x, r, params, mat, walls, reach, lo, cell, dims):
         # each pair's energy is counted once, by its first member; forces follow serially
         for k in range(row[i], row[i + 1]):
             j = pj[k]
-            d0 = x[i, 0] - x[j, 0]
-            d1 = x[i, 1] - x[j, 1]
-            d2 = x[i, 2] - x[j, 2]
-            dist = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
-            delta = r[i] + r[j] - dist
+            d0, d1, d2, dist, delta, rs = pair_gap(x, r, i, j)
             if delta > 0.0:
-                rs = r[i] * r[j] / (r[i] + r[j])
                 e += 8.0 / 15.0 * params[mat[i], mat[j], P_ESTAR] * math.sqrt(rs) * delta**2.5
         for wi in range(walls.shape[0]):
             if walls[wi, W_KIND] == WALL_PLANE:
@@ -49,13 +55,8 @@ def potential_and_forces(x, r, params, mat, walls, reach, lo, cell, dims):
     for i in range(n):
         for k in range(row[i], row[i + 1]):
             j = pj[k]
-            d0 = x[i, 0] - x[j, 0]
-            d1 = x[i, 1] - x[j, 1]
-            d2 = x[i, 2] - x[j, 2]
-            dist = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
-            delta = r[i] + r[j] - dist
+            d0, d1, d2, dist, delta, rs = pair_gap(x, r, i, j)
             if delta > 0.0:
-                rs = r[i] * r[j] / (r[i] + r[j])
                 fn = 4.0 / 3.0 * params[mat[i], mat[j], P_ESTAR] * math.sqrt(rs) * delta**1.5
                 f[i, 0] += fn * d0 / dist
                 f[i, 1] += fn * d1 / dist
