@@ -106,7 +106,7 @@ def test_plan_shares_the_reference_and_runs_seed_rounds():
 
 
 def test_plan_refuses_unknown_knobs_and_bad_ladders():
-    with pytest.raises(ValueError, match="resting_threshold.*does not skip resting"):
+    with pytest.raises(ValueError, match="resting_threshold.*does not pay yet"):
         fidelity.plan("AlSi10Mg", "repose", ("resting_threshold",))
     with pytest.raises(ValueError, match="every rung > 0"):
         fidelity.parse_ladder("dt_fraction=0,0.2")

@@ -16,8 +16,8 @@ Ladders (:data:`LADDERS`), and which rung is the most faithful (:data:`BEST`):
 * ``feed_rate`` [kg/s at scale 1]: slower is better;
 * ``settle_speed`` [m/s]: lower is better.
 
-The resting-particle threshold is not a knob yet: the engine does not skip resting
-particles.
+The resting-particle threshold is not a ladder yet: freezing of resting particles
+(``freeze_speed``) exists but is off by default, and does not yet make the scenes cheaper.
 """
 
 from __future__ import annotations
@@ -45,7 +45,9 @@ BEST = dict(e_scale=1, dt_fraction=-1, scale=1, coarse_graining=-1, feed_rate=-1
 RELATIVE = ("feed_rate",)
 
 #: knobs the issue names that the engine cannot vary yet, with the reason
-NOT_AVAILABLE = {"resting_threshold": "the engine does not skip resting particles yet"}
+NOT_AVAILABLE = {
+    "resting_threshold": "freezing (freeze_speed) is off by default and does not pay yet"
+}
 
 
 @dataclass(frozen=True)
