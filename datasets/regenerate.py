@@ -7,6 +7,10 @@ command resumes a sweep that was stopped. Usage::
     python datasets/regenerate.py alsi10mg-quick            # one dataset
     python datasets/regenerate.py --all --workers 2         # every dataset, in order
     python datasets/regenerate.py --print --all             # the commands
+    python datasets/regenerate.py al2o3-quick --scene bulk-density   # one scene only
+
+``--scene`` runs one scene of a two-scene dataset: the same rows, with the same keys, as the
+full command writes for that scene (a later ``--scene`` wins in ``dem sweep``).
 
 The ranges cover the region where this engine's scenes bracket each powder's measured angle
 of repose and bulk density (this engine's cohesion is stronger than the paper's EDEM at
@@ -18,6 +22,8 @@ import argparse
 import shlex
 import sys
 from pathlib import Path
+
+from dem.scenes import SCENES
 
 HERE = Path(__file__).resolve().parent
 
@@ -55,11 +61,15 @@ def main(argv=None):
     ap.add_argument("--all", action="store_true", help="every dataset, in the order above")
     ap.add_argument("--print", action="store_true", help="print the commands only")
     ap.add_argument("--workers", default=None, help="dask LocalCluster workers")
+    ap.add_argument(
+        "--scene", default=None, choices=sorted(SCENES), help="run only this scene's rows"
+    )
     args = ap.parse_args(argv)
     names = list(DATASETS) if args.all else args.names
     if not names:
         ap.error("name a dataset or give --all")
     extra = ["--workers", args.workers] if args.workers else []
+    extra += ["--scene", args.scene] if args.scene else []
     from dem.cli import main as dem_main
 
     status = 0
