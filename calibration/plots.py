@@ -82,7 +82,9 @@ def lines_vs_w(path, cd, sur, cal):
     plt = _plt()
     (m0, m1), _ = cd.box()
     mus = np.unique(np.round(np.quantile(np.r_[m0, m1], [0.1, 0.5, 0.9]), 4))
-    mus = np.unique(np.r_[mus, round(cal.mu_r, 4)])
+    # the estimate's mu_r replaces a quantile line within 10 % of it (two lines that close
+    # look like one)
+    mus = np.unique(np.r_[mus[np.abs(mus / cal.mu_r - 1) > 0.1], round(cal.mu_r, 4)])
     cmap = plt.get_cmap("viridis")
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), dpi=120)
     for ax, scene, model, frame, col, to_y, label, tval, tpm in (
