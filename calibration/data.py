@@ -28,6 +28,10 @@ MIN_FINE_ROWS = 3
 #: the constants a calibration takes from the dataset, each single-valued
 CONSTANTS = ("mu_s", "c_res", "e_sim", "rho", "a_ref", "nu")
 
+#: the two scenes, and the target each one measures
+SCENES = ("repose", "bulk-density")
+TARGET_OF = {"repose": "alpha_s", "bulk-density": "rho_s"}
+
 
 class CalibrationError(ValueError):
     """A calibration cannot be made from these inputs (the message says why)."""
@@ -87,6 +91,9 @@ class CalibrationData:
         cheap: a cheaper level whose many rows a two-level surrogate
             (:class:`pidim.TwoFidelity`) corrects with the few rows of ``fidelity``, or
             None for one level.
+        scenes: the scenes with enough valid rows for a surrogate: both, or one when the
+            other's measurements failed (then only its target can be met, at a chosen
+            mu_r).
     """
 
     material: str
@@ -94,6 +101,7 @@ class CalibrationData:
     rows: pd.DataFrame
     sources: list = field(default_factory=list)
     cheap: str = None
+    scenes: tuple = SCENES
 
     def valid(self, level):
         r = self.rows
@@ -158,12 +166,28 @@ class CalibrationData:
         return a.merge(b, on="point", how="inner")
 
     def box(self):
-        """The (mu_r, w_jkr) box the valid base-level rows of both scenes cover."""
-        u = pd.concat([self.scene("repose", self.base), self.scene("bulk-density", self.base)])
+        """The (mu_r, w_jkr) box the valid base-level rows of the scenes used cover."""
+        u = pd.concat([self.scene(s, self.base) for s in self.scenes])
         return (
             (float(u["mu_r"].min()), float(u["mu_r"].max())),
             (float(u["w_jkr"].min()), float(u["w_jkr"].max())),
         )
+
+    def missing(self):
+        """Why a scene is not used, e.g. ``"0 valid of 36 repose rows (36 no_heap)"``, for
+        each scene left out; empty when both are used."""
+        out = {}
+        for scene in SCENES:
+            if scene in self.scenes:
+                continue
+            r = self.rows[(self.rows["scene"] == scene) & (self.rows["fidelity"] == self.base)]
+            kinds = r["status"].value_counts()
+            what = ", ".join(f"{n} {k}" for k, n in kinds.items()) or "none run"
+            out[scene] = (
+                f"{int((r['status'] == 'ok').sum())} valid of {len(r)} {scene} rows at "
+                f"fidelity {self.base!r} ({what})"
+            )
+        return out
 
     def counts(self):
         """Rows per scene and status (a readable table)."""
@@ -192,6 +216,10 @@ def load(material=None, data=None, fidelity=None):
         data: a dataset file or a list of files (a user's own, in the sweep schema).
         fidelity: the level to calibrate at; default the finest level (largest size ratio)
             that has at least :data:`MIN_ROWS` valid rows in each scene.
+
+    When no level has enough valid rows of both scenes but one has enough of one scene
+    (heaps that all failed their validity check, say), the calibration uses that scene
+    alone (``scenes``): its target can then be met at a chosen mu_r only.
     """
     files = [Path(f) for f in ([data] if isinstance(data, (str, Path)) else data or [])]
     if not files:
@@ -219,41 +247,47 @@ def load(material=None, data=None, fidelity=None):
             f"no rows of {material} in {', '.join(map(str, files))} "
             f"(materials there: {', '.join(materials)})"
         )
-    rows = rows.drop_duplicates("key", keep="last")
-    fidelity, cheap = (fidelity, None) if fidelity else _levels(rows)
-    cd = CalibrationData(
-        material, fidelity, rows.reset_index(drop=True), [str(f) for f in files], cheap
-    )
-    for scene in ("repose", "bulk-density"):
-        n = len(cd.scene(scene, cd.base))
-        if n < MIN_ROWS:
-            raise CalibrationError(
-                f"{material} has {n} valid {scene} rows at fidelity {fidelity!r} (of "
-                f"{int(((rows['scene'] == scene) & (rows['fidelity'] == fidelity)).sum())} in "
-                f"the data); a surrogate needs at least {MIN_ROWS}: run more of the sweep"
-            )
-    return cd
+    rows = rows.drop_duplicates("key", keep="last").reset_index(drop=True)
+    error = None
+    for scenes in (SCENES, ("bulk-density",), ("repose",)):
+        try:
+            fidelity_, cheap = _levels(rows, scenes, fidelity)
+        except CalibrationError as exc:
+            error = error or exc  # the message of the two-scene attempt
+            continue
+        return CalibrationData(
+            material, fidelity_, rows, [str(f) for f in files], cheap, tuple(scenes)
+        )
+    raise error
 
 
-def _levels(rows):
-    """``(fidelity, cheap)``: the finest level with :data:`MIN_ROWS` valid rows of each
-    scene; or, when a finer level has at least :data:`MIN_FINE_ROWS` of each, that level
-    corrected from the former (two levels)."""
+def _levels(rows, scenes=SCENES, fidelity=None):
+    """``(fidelity, cheap)``: the finest level (or the one asked) with :data:`MIN_ROWS`
+    valid rows of each of ``scenes``; or, when a finer level has at least
+    :data:`MIN_FINE_ROWS` of each, that level corrected from the former (two levels)."""
     ok = rows[rows["status"] == "ok"]
     full, fine = [], []
     for level, g in ok.groupby("fidelity"):
         n = g.groupby("scene").size()
-        least = min(n.get(s, 0) for s in ("repose", "bulk-density"))
+        least = min(n.get(s, 0) for s in scenes)
         ratio = float(g["size_ratio"].median())
         if least >= MIN_ROWS:
             full.append((ratio, level))
         if least >= MIN_FINE_ROWS:
             fine.append((ratio, level))
+    counts = ok.groupby(["fidelity", "scene"]).size().to_dict()
+    if fidelity is not None:
+        if fidelity not in [lv for _, lv in full]:
+            raise CalibrationError(
+                f"fidelity {fidelity!r} has fewer than {MIN_ROWS} valid rows of each scene "
+                f"(valid rows per level and scene: {counts}); a surrogate needs at least "
+                f"{MIN_ROWS}: run more of the sweep"
+            )
+        return fidelity, None
     if not full:
         raise CalibrationError(
             f"no fidelity level has {MIN_ROWS} valid rows of each scene yet "
-            f"(rows per level and scene: "
-            f"{ok.groupby(['fidelity', 'scene']).size().to_dict()})"
+            f"(valid rows per level and scene: {counts})"
         )
     base = max(full)
     finer = [f for f in fine if f[0] > base[0]]

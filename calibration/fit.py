@@ -32,7 +32,8 @@ from pidim.paper import C1, C2
 class Surrogates:
     """The fitted surrogates and their quality (log-space RMSE: 5-fold cross-validated for
     one level; leave-one-out over the finer level's rows for two, where ``*_cheap_only``
-    is the same error of the cheap level alone)."""
+    is the same error of the cheap level alone). A scene the calibration could not use has
+    None, NaN errors and no rows."""
 
     alpha: object
     rho: object
@@ -65,31 +66,32 @@ def _cv_rmse_log(frame, output, folds=5, random_state=0):
 
 
 def fit_surrogates(cd, random_state=0):
-    """Fit both surrogates on the valid rows of ``cd``
-    (:class:`calibration.data.CalibrationData`): GPs for one level, :class:`pidim.TwoFidelity`
+    """Fit the surrogates of the scenes ``cd`` uses (:class:`calibration.data.CalibrationData`;
+    a scene left out gets None and NaN errors): GPs for one level, :class:`pidim.TwoFidelity`
     when ``cd.cheap`` is set."""
-    rep, cup = cd.repose, cd.cup
-    if cd.cheap is None:
-        return Surrogates(
-            fit_gp(rep, "tan_alpha_s", random_state),
-            fit_gp(cup, "rho_s", random_state),
-            _cv_rmse_log(rep, "tan_alpha_s"),
-            _cv_rmse_log(cup, "rho_s"),
-            len(rep),
-            len(cup),
-        )
+    nan = float("nan")
     out = []
-    for frame, col in ((rep, "tan_alpha_s"), (cup, "rho_s")):
-        X = np.column_stack([frame[["mu_r", "w_jkr"]].to_numpy(float), cd.level_of(frame)])
-        y = frame[col].to_numpy(float)
-        model = TwoFidelity(
-            GPSurrogate(n_restarts_optimizer=2, random_state=random_state),
-            random_state=random_state,
-        )
-        two, cheap_only = holdout_error(model, X, y)
-        out.append((model.fit(X, y), _rms([two]), _rms([cheap_only])))
-    (a, ae, ac), (r, re, rc) = out
-    return Surrogates(a, r, ae, re, len(rep), len(cup), ac, rc)
+    for scene, frame, col in (
+        ("repose", cd.repose, "tan_alpha_s"),
+        ("bulk-density", cd.cup, "rho_s"),
+    ):
+        if scene not in cd.scenes:
+            out.append((None, nan, nan, 0))
+        elif cd.cheap is None:
+            out.append(
+                (fit_gp(frame, col, random_state), _cv_rmse_log(frame, col), nan, len(frame))
+            )
+        else:
+            X = np.column_stack([frame[["mu_r", "w_jkr"]].to_numpy(float), cd.level_of(frame)])
+            y = frame[col].to_numpy(float)
+            model = TwoFidelity(
+                GPSurrogate(n_restarts_optimizer=2, random_state=random_state),
+                random_state=random_state,
+            )
+            two, cheap_only = holdout_error(model, X, y)
+            out.append((model.fit(X, y), _rms([two]), _rms([cheap_only]), len(frame)))
+    (a, ae, ac, na), (r, re, rc, nr) = out
+    return Surrogates(a, r, ae, re, na, nr, ac, rc)
 
 
 # ----------------------------------------------------------------------------- collapses

@@ -86,10 +86,8 @@ def lines_vs_w(path, cd, sur, cal):
     # look like one)
     mus = np.unique(np.r_[mus[np.abs(mus / cal.mu_r - 1) > 0.1], round(cal.mu_r, 4)])
     cmap = plt.get_cmap("viridis")
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), dpi=120)
-    for ax, scene, model, frame, col, to_y, label, tval, tpm in (
+    panels = [
         (
-            axes[0],
             "bulk-density",
             sur.rho,
             cd.cup,
@@ -100,7 +98,6 @@ def lines_vs_w(path, cd, sur, cal):
             cal.target.rho_s_pm,
         ),
         (
-            axes[1],
             "repose",
             sur.alpha,
             cd.repose,
@@ -110,7 +107,16 @@ def lines_vs_w(path, cd, sur, cal):
             cal.target.alpha_s_deg,
             cal.target.alpha_s_pm,
         ),
-    ):
+    ]
+    panels = [p for p in panels if p[1] is not None]  # a scene without valid rows: no panel
+    fig, axes = plt.subplots(1, len(panels), figsize=(5.5 * len(panels), 4.2), dpi=120)
+    axes = np.atleast_1d(axes)
+    titles = {
+        "bulk-density": f"{cd.material} ({cd.fidelity}): bulk density against surface energy",
+        "repose": f"{cd.material} ({cd.fidelity}): angle of repose against surface energy",
+    }
+    for ax, (scene, model, frame, col, to_y, label, tval, tpm) in zip(axes, panels):
+        ax.set_title(titles[scene], fontsize=9)
         w = np.geomspace(frame["w_jkr"].min(), frame["w_jkr"].max(), 60)
         for mu in mus:
             c = cmap((mu - m0) / max(m1 - m0, 1e-12))
@@ -157,8 +163,6 @@ def lines_vs_w(path, cd, sur, cal):
         ax.set_xlabel("w_jkr [J/m^2]")
         ax.set_ylabel(label)
         ax.legend(fontsize=7)
-    axes[0].set_title(f"{cd.material} ({cd.fidelity}): bulk density against surface energy")
-    axes[1].set_title("angle of repose against surface energy")
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
@@ -206,11 +210,17 @@ def region_plot(path, cd, region, status="ok"):
 
 
 def write_plots(out, cd, sur, coll, region, cal):
-    """Write the three PNGs into ``out``; returns their paths."""
+    """Write the PNGs into ``out`` (no pi diagram without paired rows, no confidence region
+    when ``region`` is None, a one-target calibration); returns their paths."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    paths = [out / "pi_diagram.png", out / "rho_s_vs_w.png", out / "confidence_region.png"]
-    pi_diagram(paths[0], cd, coll)
-    lines_vs_w(paths[1], cd, sur, cal)
-    region_plot(paths[2], cd, region, cal.status)
+    paths = []
+    if coll:  # rows of both scenes at the same points
+        paths.append(out / "pi_diagram.png")
+        pi_diagram(paths[-1], cd, coll)
+    paths.append(out / "rho_s_vs_w.png")
+    lines_vs_w(paths[-1], cd, sur, cal)
+    if region is not None:
+        paths.append(out / "confidence_region.png")
+        region_plot(paths[-1], cd, region, cal.status)
     return [str(p) for p in paths]

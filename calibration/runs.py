@@ -128,8 +128,13 @@ def adaptive(
     ``calibrate_fn(extra)`` returns a fresh :class:`calibration.solve.Calibration` on the
     data plus the files in ``extra``. Returns ``(calibration, log)``; the calibration's
     ``adaptive`` record gives the runs used and whether it converged."""
-    from .data import GENERATED
+    from .data import GENERATED, CalibrationError
 
+    if len(cd.scenes) < 2:
+        raise CalibrationError(
+            "--adaptive chooses runs where the surrogates of both scenes are least sure, and "
+            f"these data have one: {'; '.join(cd.missing().values())}"
+        )
     out = Path(out) if out else GENERATED / f"{cd.material.lower()}-{cd.fidelity}-adaptive.csv"
 
     def extra():

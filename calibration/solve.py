@@ -27,7 +27,7 @@ from pidim import (
 )
 from pidim.paper import paper_groups
 
-from .data import CalibrationData, CalibrationError, Target, load
+from .data import TARGET_OF, CalibrationData, CalibrationError, Target, load
 from .fit import collapses, fit_surrogates
 
 
@@ -78,6 +78,8 @@ class Calibration:
         """The readable report."""
         t = self.target
         ci = f"{self.target.confidence:.0%}"
+        lo, hi = self.mu_r_interval
+        mu_iv = "(chosen)" if lo == hi else _iv(self.mu_r_interval)
         level = (
             f"fidelity {self.fidelity!r}"
             if not self.cheap
@@ -95,7 +97,7 @@ class Calibration:
             f"  status: {self.status}" + (f": {self.message}" if self.message else ""),
             "",
             f"  {'parameter':<22}{'estimate':>12}{f'{ci} interval (MC)':>30}",
-            f"  {'mu_r [-]':<22}{self.mu_r:>12.4g}{_iv(self.mu_r_interval):>30}",
+            f"  {'mu_r [-]':<22}{self.mu_r:>12.4g}{mu_iv:>30}",
             f"  {'w_jkr [J/m^2]':<22}{self.w_jkr:>12.4g}{_iv(self.w_jkr_interval):>30}",
             *_draws_line(self.draws, self.status),
             "",
@@ -111,6 +113,7 @@ class Calibration:
             + (
                 ""
                 if "condition number" in self.identifiability
+                or not np.isfinite(self.condition_number)
                 else f" (condition number {self.condition_number:.3g})"
             ),
         ]
@@ -127,10 +130,11 @@ class Calibration:
                         f"    from {what:<22}{f[f'w_{key}']:>11.4g}  "
                         f"{_iv(f[f'w_{key}_interval']):<24}{f[f'{key}_status']}"
                     )
-            lines.append(
-                f"    from {'the paper law, fitted':<22}{f['w_power_law']:>11.4g}  "
-                f"{'(closed form)':<24}{f['power_law_status']}"
-            )
+            if "w_power_law" in f:
+                lines.append(
+                    f"    from {'the paper law, fitted':<22}{f['w_power_law']:>11.4g}  "
+                    f"{'(closed form)':<24}{f['power_law_status']}"
+                )
         if self.collapses:
             lines += ["", f"  {'collapse':<32}{'law':<52}{'R2(log)':>8}{'CV RMSE ln rho_s':>18}"]
             for c in self.collapses:
@@ -143,7 +147,7 @@ class Calibration:
             lines += [
                 "",
                 f"  surrogates (GP, 5-fold CV RMSE in log space): tan alpha_s "
-                f"{q['alpha_cv_rmse_log']:.3f}, rho_s {q['rho_cv_rmse_log']:.3f}",
+                f"{_num(q['alpha_cv_rmse_log'])}, rho_s {_num(q['rho_cv_rmse_log'])}",
             ]
         else:
             lines += [
@@ -206,6 +210,10 @@ def _gp_notes(sur):
     return out
 
 
+def _num(v, fmt=".3f"):
+    return format(v, fmt) if np.isfinite(v) else "n/a"
+
+
 def _iv(iv):
     if iv is None or not all(np.isfinite(iv)):
         return "n/a"
@@ -217,6 +225,8 @@ def _pm(v, pm, digits=4):
 
 
 def _yes(v, target, pm):
+    if not np.isfinite(v):
+        return "-"
     return "yes" if abs(v - target) <= pm else "no"
 
 
@@ -270,16 +280,22 @@ def _problem(sur, target, box, fixed_mu_r=None, only=None):
 
 
 def _predicted(sur, mu_r, w, confidence):
-    """alpha_s [deg] and rho_s [kg/m^3] at (mu_r, w), with their +- from the GP's std."""
+    """alpha_s [deg] and rho_s [kg/m^3] at (mu_r, w), with their +- from the GP's std (NaN
+    for a scene without a surrogate)."""
     from scipy.stats import norm
 
     z = norm.ppf(0.5 + confidence / 2)
     x = np.array([[mu_r, w]])
-    t, st = sur.alpha.predict(x, return_std=True)
-    r, sr = sur.rho.predict(x, return_std=True)
-    a = math.degrees(math.atan(t[0]))
-    lo, hi = (math.degrees(math.atan(t[0] * math.exp(s * z * st[0]))) for s in (-1, 1))
-    return a, 0.5 * (hi - lo), float(r[0]), float(r[0] * math.sinh(z * sr[0]))
+    a = apm = r = rpm = float("nan")
+    if sur.alpha is not None:
+        t, st = sur.alpha.predict(x, return_std=True)
+        a = math.degrees(math.atan(t[0]))
+        lo, hi = (math.degrees(math.atan(t[0] * math.exp(s * z * st[0]))) for s in (-1, 1))
+        apm = 0.5 * (hi - lo)
+    if sur.rho is not None:
+        rr, sr = sur.rho.predict(x, return_std=True)
+        r, rpm = float(rr[0]), float(rr[0] * math.sinh(z * sr[0]))
+    return a, apm, r, rpm
 
 
 def _w_at(result, key):
@@ -312,6 +328,36 @@ def _paper_route(cd, coll, target, mu_r):
     return float(res.estimate[0]), res.status + (f" ({res.message})" if res.message else "")
 
 
+def _fixed_mu_r(cd, sur, coll, target, box, mu_r, n_draws, random_state=0):
+    """w_jkr at a chosen mu_r: from both targets, from each alone (GPs), and from the paper's
+    law fitted to these data (closed form)."""
+    p1 = _problem(sur, target, box, fixed_mu_r=mu_r)
+    r1 = solve_inverse(p1, n_draws=n_draws, random_state=random_state)
+    w_pl, pl_status = _paper_route(cd, coll, target, mu_r)
+    fixed = dict(mu_r=mu_r, **_w_at(r1, "gp"), w_power_law=w_pl, power_law_status=pl_status)
+    for only in ("rho_s", "alpha_s"):
+        alone = _problem(sur, target, box, fixed_mu_r=mu_r, only=only)
+        fixed.update(_w_at(solve_inverse(alone, n_draws=n_draws, random_state=random_state), only))
+    return fixed
+
+
+def _one_target(cd, sur, target, box, mu_r, n_draws, random_state=0):
+    """The inverse when only one scene has valid rows: w_jkr from that scene's target at a
+    chosen mu_r (the paper's route); ``(problem, result, fixed_mu_r record)``."""
+    only = TARGET_OF[cd.scenes[0]]
+    if mu_r is None:
+        why = "; ".join(cd.missing().values())
+        raise CalibrationError(
+            f"{cd.material}: only the {cd.scenes[0]} rows can be used ({why}). One target "
+            f"({only}) cannot fix both mu_r and w_jkr, which trade along a curve: give "
+            f"--mu-r VALUE, in [{box[0][0]:.3g}, {box[0][1]:.3g}], to solve w_jkr from "
+            f"{only} alone (the paper's route)"
+        )
+    problem = _problem(sur, target, box, fixed_mu_r=mu_r, only=only)
+    res = solve_inverse(problem, n_draws=n_draws, random_state=random_state)
+    return problem, res, dict(mu_r=mu_r, only=only, **_w_at(res, only))
+
+
 def calibrate(
     material=None,
     data=None,
@@ -340,28 +386,34 @@ def calibrate(
     target = target or Target.of(cd.material)
     sur = fit_surrogates(cd, random_state)
     box = cd.box()
-    problem = _problem(sur, target, box)
-    res = solve_inverse(problem, n_draws=n_draws, random_state=random_state)
-    ident = identifiability(problem, res)
-    interval = res.interval if res.interval is not None else np.full((2, 2), np.nan)
-    a, apm, r, rpm = _predicted(sur, *res.estimate, target.confidence)
+    if mu_r is not None and not box[0][0] <= mu_r <= box[0][1]:
+        raise CalibrationError(
+            f"--mu-r {mu_r:g} is outside the data's mu_r range [{box[0][0]:.3g}, {box[0][1]:.3g}]"
+        )
     coll = collapses(cd)
-    fixed = {}
-    if mu_r is not None:
-        if not box[0][0] <= mu_r <= box[0][1]:
-            raise CalibrationError(
-                f"--mu-r {mu_r:g} is outside the data's mu_r range "
-                f"[{box[0][0]:.3g}, {box[0][1]:.3g}]"
-            )
-        p1 = _problem(sur, target, box, fixed_mu_r=mu_r)
-        r1 = solve_inverse(p1, n_draws=n_draws, random_state=random_state)
-        w_pl, pl_status = _paper_route(cd, coll, target, mu_r)
-        fixed = dict(mu_r=mu_r, **_w_at(r1, "gp"), w_power_law=w_pl, power_law_status=pl_status)
-        for only in ("rho_s", "alpha_s"):
-            alone = _problem(sur, target, box, fixed_mu_r=mu_r, only=only)
-            fixed.update(
-                _w_at(solve_inverse(alone, n_draws=n_draws, random_state=random_state), only)
-            )
+    if len(cd.scenes) == 2:
+        problem = _problem(sur, target, box)
+        res = solve_inverse(problem, n_draws=n_draws, random_state=random_state)
+        ident = identifiability(problem, res)
+        verdict, cond = ident.verdict, float(ident.condition_number)
+        estimate = tuple(map(float, res.estimate))
+        interval = res.interval if res.interval is not None else np.full((2, 2), np.nan)
+        fixed = (
+            {}
+            if mu_r is None
+            else _fixed_mu_r(cd, sur, coll, target, box, mu_r, n_draws, random_state)
+        )
+    else:
+        problem, res, fixed = _one_target(cd, sur, target, box, mu_r, n_draws, random_state)
+        verdict = (
+            f"w_jkr only, from {fixed['only']} at the chosen mu_r = {mu_r:.4g}: mu_r is not "
+            f"identified by these data (no valid rows of the other scene)"
+        )
+        cond = float("nan")
+        estimate = (float(mu_r), float(res.estimate[0]))
+        iv = res.interval[0] if res.interval is not None else (np.nan, np.nan)
+        interval = np.array([[mu_r, mu_r], iv], float)
+    a, apm, r, rpm = _predicted(sur, *estimate, target.confidence)
     counts = cd.rows[cd.rows["fidelity"].isin([cd.fidelity, cd.cheap])]
     cal = Calibration(
         material=cd.material,
@@ -370,16 +422,16 @@ def calibrate(
         target=target,
         status=res.status,
         message=res.message,
-        mu_r=float(res.estimate[0]),
-        w_jkr=float(res.estimate[1]),
+        mu_r=estimate[0],
+        w_jkr=estimate[1],
         mu_r_interval=tuple(map(float, interval[0])),
         w_jkr_interval=tuple(map(float, interval[1])),
         alpha_s_pred=a,
         alpha_s_pred_pm=apm,
         rho_s_pred=r,
         rho_s_pred_pm=rpm,
-        identifiability=ident.verdict,
-        condition_number=float(ident.condition_number),
+        identifiability=verdict,
+        condition_number=cond,
         fixed_mu_r=fixed,
         collapses=[
             dict(
@@ -402,14 +454,18 @@ def calibrate(
             n=int(getattr(res, "n_draws", 0) or 0),
             unreachable=int(getattr(res, "n_unreachable_draws", 0) or 0),
         ),
-        notes=_gp_notes(sur),
+        notes=[
+            f"{scene} not used: {why}; only the other target is met"
+            for scene, why in cd.missing().items()
+        ]
+        + _gp_notes(sur),
         internals=dict(data=cd, surrogates=sur, problem=problem, result=res),
     )
     if plots:
         from .plots import write_plots
 
         out = Path(out_dir or f"calibration-{cd.material}")
-        region = confidence_region(problem, res, n_grid=41)
+        region = confidence_region(problem, res, n_grid=41) if len(cd.scenes) == 2 else None
         cal.plots = write_plots(out, cd, sur, coll, region, cal)
     cal.wall_s = time.perf_counter() - t0
     return cal

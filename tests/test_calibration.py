@@ -5,6 +5,7 @@ line, and the record, plots and CLI work."""
 
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -177,6 +178,44 @@ def test_a_target_outside_the_data_is_unreachable(dataset, tmp_path):
     assert m0 / tol <= cal.mu_r <= m1 * tol and w0 / tol <= cal.w_jkr <= w1 * tol
 
 
+@pytest.fixture(scope="module")
+def heapless(tmp_path_factory):
+    """The synthetic rows with every heap failed (as Al2O3's quick heaps: no heap forms)."""
+    frame = synthetic(tmp_path_factory.mktemp("heapless") / "tmp.csv")
+    rep = frame["scene"] == "repose"
+    frame.loc[rep, "status"] = "no_heap"
+    frame.loc[rep, "alpha_s_deg"] = np.nan
+    path = tmp_path_factory.mktemp("heapless") / "powderium-quick.csv"
+    write_dataset(frame, path)
+    return path
+
+
+def test_without_valid_heaps_w_comes_from_rho_s_at_a_chosen_mu_r(heapless, tmp_path):
+    """The paper's route when the heaps all failed: w_jkr from rho_s alone at the chosen
+    mu_r; alpha_s is not predicted, and the report says why."""
+    cal = calibrate(
+        data=heapless, target=target_at(*TRUE), mu_r=TRUE[0], n_draws=60, out_dir=tmp_path
+    )
+    assert cal.rows["repose"] == 0 and cal.rows["bulk-density"] == 40
+    assert cal.mu_r == TRUE[0] and cal.mu_r_interval == (TRUE[0], TRUE[0])
+    lo, hi = cal.w_jkr_interval
+    assert lo < TRUE[1] < hi and abs(math.log(cal.w_jkr / TRUE[1])) < 0.15
+    assert math.isnan(cal.alpha_s_pred)
+    assert "mu_r is not identified" in cal.identifiability
+    table = cal.table()
+    assert "40 no_heap" in table and "(chosen)" in table
+    assert [Path(p).name for p in cal.plots] == ["rho_s_vs_w.png"]
+
+
+def test_without_valid_heaps_and_no_mu_r_the_error_says_give_mu_r(heapless):
+    with pytest.raises(CalibrationError, match=r"give --mu-r VALUE.*rho_s alone"):
+        calibrate(data=heapless, target=target_at(*TRUE), n_draws=0, plots=False)
+    assert (
+        pidim_main(["calibrate", "--data", str(heapless), "--alpha-s", "40", "--rho-s", "1300"])
+        == 2
+    )
+
+
 def test_the_record_is_json(calibrated):
     from calibration.solve import to_json
 
@@ -234,12 +273,16 @@ def test_too_few_valid_rows_say_so(tmp_path):
     frame = synthetic(path, n=10)
     frame.loc[frame["scene"] == "repose", "status"] = "column"
     write_dataset(frame, path)
+    cd = load(data=path)  # ten valid cups: the cup alone is used
+    assert cd.scenes == ("bulk-density",)
+    assert cd.missing() == {"repose": "0 valid of 10 repose rows at fidelity 'quick' (10 column)"}
+    cups = frame.index[frame["scene"] == "bulk-density"]
+    frame.loc[cups[:5], "status"] = "feeder_blocked"  # five valid cups: too few as well
+    write_dataset(frame, path)
     with pytest.raises(CalibrationError, match="no fidelity level has 6 valid rows"):
         load(data=path)
-    with pytest.raises(CalibrationError, match="0 valid repose rows"):
+    with pytest.raises(CalibrationError, match="'quick' has fewer than 6 valid rows"):
         load(data=path, fidelity="quick")
-    with pytest.raises(CalibrationError):
-        load(data=path)
 
 
 def test_cli_target_errors(dataset, capsys):
