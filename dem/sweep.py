@@ -184,9 +184,16 @@ def sweep_runs(
 ):
     """The runs of a sweep: every scene at every design point, each with ``seeds``; the
     ``replicate`` points nearest the design's centre also with ``replicate_seeds`` (to
-    measure the seed spread where it matters most). ``fixed`` holds settings applied to
-    every run after the fidelity level's. The runs come ordered by seed round, so that a
+    measure the seed spread where it matters most). ``fixed`` holds settings applied after
+    the fidelity level's to every run of a scene that has them (a name no scene has is an
+    error). The runs come ordered by seed round, so that a
     sweep stopped early covers the whole design once before it repeats any point."""
+    fixed = dict(fixed or {})
+    unknown = set(fixed) - set().union(*(scene_settings(s) for s in scenes))
+    if unknown:
+        raise DemInputError(
+            f"fixed settings {sorted(unknown)} are settings of none of the scenes {scenes}"
+        )
     extra = set(central(points, replicate)) if replicate else set()
     rounds = [(s, range(len(points))) for s in dict.fromkeys(seeds)]
     rounds += [(s, sorted(extra)) for s in dict.fromkeys(replicate_seeds) if s not in seeds]
@@ -195,11 +202,20 @@ def sweep_runs(
         for i in indices:
             for scene in scenes:
                 settings = fidelity_settings(fidelity, scene)
-                settings.update(fixed or {})
+                settings.update({k: v for k, v in fixed.items() if k in scene_settings(scene)})
                 settings.update(points[i])
                 settings["seed"] = int(seed)
                 runs.append(RunSpec(scene, material, settings, fidelity))
     return runs
+
+
+def scene_settings(scene):
+    """The names a run of ``scene`` takes as settings: its config's fields and the powder's
+    mu_s and c_res."""
+    from .scenes import SCENES
+    from .scenes.config import settings_of
+
+    return {f.name for f in settings_of(SCENES[scene][1])} | {"mu_s", "c_res"}
 
 
 def central(points, n):

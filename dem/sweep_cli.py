@@ -65,7 +65,8 @@ def add_sweep_parser(sub):
         "--set",
         action="append",
         metavar="NAME=VALUE",
-        help="a fixed scene setting for every run (a fidelity knob: scale, "
+        help="a fixed scene setting for every run of the scenes that have it (a fidelity "
+        "knob: scale, "
         "coarse_graining, e_scale, dt_fraction, feed_rate, ...)",
     )
     s.add_argument("--seeds", default="0", help="comma-separated seeds of every point (default: 0)")
@@ -147,7 +148,7 @@ def build_sweep(args):
     from .cli import _settings
     from .errors import DemInputError
     from .scenes import SCENES
-    from .sweep import SWEPT, Axis, Sweep, design, sweep_runs
+    from .sweep import SWEPT, Axis, Sweep, design, scene_settings, sweep_runs
 
     axes = [Axis.parse(n, getattr(args, n)) for n in SWEPT if getattr(args, n) is not None]
     if args.replicate < 0:
@@ -157,8 +158,17 @@ def build_sweep(args):
     points = design(axes, args.design, args.n, seed=args.design_seed)
     scenes = list(SCENES) if args.scene == ALL else [args.scene]
     fixed = {}
-    for scene in scenes:
-        fixed.update(_settings(SCENES[scene][1], args.set))
+    for item in args.set or ():
+        # a setting goes to the scenes that have it (rim_height: the repose table only)
+        name = item.partition("=")[0].strip().replace("-", "_")
+        owners = [s for s in scenes if name in scene_settings(s)]
+        if not owners:
+            known = sorted(set().union(*(scene_settings(s) for s in scenes)))
+            raise DemInputError(
+                f"--set {item!r}: expected name=value with name a setting of "
+                f"{' or '.join(scenes)}: one of {known}"
+            )
+        fixed.update(_settings(SCENES[owners[0]][1], [item]))
     runs = sweep_runs(
         args.material,
         scenes,

@@ -200,6 +200,24 @@ def test_cli_dry_run_lists_the_runs(tmp_path, capsys):
     assert "10 runs (0 already in" in out and out.count("repose") == 5  # (3 + 2 seeds) x 1
 
 
+def test_a_set_goes_to_the_scenes_that_have_it():
+    """``--set rim_height=2`` with both scenes: the heaps get the lip, the cups (which have no
+    such setting) are the runs they would be without it, keys included."""
+    from dem.cli import build_parser
+    from dem.sweep_cli import build_sweep
+
+    base = "sweep --material Al2O3 --n 2 --mu-r 0.1 --w-jkr 1e-3 --out x.csv".split()
+    plain = build_sweep(build_parser().parse_args(base)).runs
+    lipped = build_sweep(build_parser().parse_args([*base, "--set", "rim_height=2"])).runs
+    for a, b in zip(plain, lipped):
+        if a.scene == "repose":
+            assert b.settings["rim_height"] == 2.0 and a.key != b.key
+        else:
+            assert "rim_height" not in b.settings and a.key == b.key
+    with pytest.raises(DemInputError, match="settings of none of the scenes"):
+        sweep_runs("Al2O3", ["bulk-density"], [{"mu_r": 0.1}], "quick", {"rim_height": 2.0})
+
+
 @pytest.mark.parametrize(
     "extra, message",
     [
