@@ -46,8 +46,8 @@ def run_settings(cd, scene):
     return settings
 
 
-def specs_at(cd, mu_r, w_jkr, seed=0):
-    """The two runs (repose, bulk density) at (mu_r, w_jkr)."""
+def specs_at(cd, mu_r, w_jkr, seed=0, scenes=("repose", "bulk-density")):
+    """The runs of ``scenes`` (default both) at (mu_r, w_jkr)."""
     from dem.powders import load_powders
 
     if cd.material not in load_powders():
@@ -56,7 +56,7 @@ def specs_at(cd, mu_r, w_jkr, seed=0):
             "need the powder's full record (PSD, solid) in datasets/powders"
         )
     specs = []
-    for scene in ("repose", "bulk-density"):
+    for scene in scenes:
         s = run_settings(cd, scene)
         s.update(mu_r=float(f"{mu_r:.6g}"), w_jkr=float(f"{w_jkr:.6g}"), seed=seed)
         specs.append(RunSpec(scene, cd.material, s, cd.fidelity))
@@ -88,53 +88,61 @@ def verify(cal, out, workers=None, serial=False, progress=True):
 def next_point(cal):
     """The next design point: among the Monte Carlo estimates of (mu_r, w_jkr) (where the
     calibrated parameters may lie), the one where the surrogates are least sure (largest
-    sum of the two log-space stds, each over its target's log-space sd)."""
+    sum of the log-space stds, each over its target's log-space sd; of the one surrogate
+    there is when only one scene's rows are valid, the estimates then at the chosen mu_r)."""
     sur, res = cal.internals["surrogates"], cal.internals["result"]
     cand = np.vstack(
         [res.estimate[None, :]]
         + ([res.samples] if res.samples is not None and len(res.samples) else [])
     )
+    if cand.shape[1] == 1:  # w_jkr alone, at the chosen mu_r
+        cand = np.column_stack([np.full(len(cand), cal.mu_r), cand[:, 0]])
     t = cal.target
-    s_alpha = math.radians(t.alpha_s_pm / 1.96) / math.sin(2 * math.radians(t.alpha_s_deg)) * 2
-    s_rho = t.rho_s_pm / 1.96 / t.rho_s
-    _, sa = sur.alpha.predict(cand, return_std=True)
-    _, sr = sur.rho.predict(cand, return_std=True)
-    score = sa / s_alpha + sr / s_rho
+    score = np.zeros(len(cand))
+    for model, sd in (
+        (
+            sur.alpha,
+            math.radians(t.alpha_s_pm / 1.96) / math.sin(2 * math.radians(t.alpha_s_deg)) * 2,
+        ),
+        (sur.rho, t.rho_s_pm / 1.96 / t.rho_s),
+    ):
+        if model is not None:
+            score += model.predict(cand, return_std=True)[1] / sd
     k = int(np.argmax(score))
     return float(cand[k, 0]), float(cand[k, 1]), float(score[k])
 
 
 def converged(cal, fraction=0.5):
     """The predictions at the estimate lie inside the targets' +-, and their own 95 % +- is
-    below ``fraction`` of the targets'."""
+    below ``fraction`` of the targets' (of the targets predicted: a scene without valid rows
+    has none)."""
     t = cal.target
+    checks = [
+        (cal.alpha_s_pred, cal.alpha_s_pred_pm, t.alpha_s_deg, t.alpha_s_pm),
+        (cal.rho_s_pred, cal.rho_s_pred_pm, t.rho_s, t.rho_s_pm),
+    ]
+    checks = [c for c in checks if np.isfinite(c[0])]
     return (
         cal.status == "ok"
-        and abs(cal.alpha_s_pred - t.alpha_s_deg) <= t.alpha_s_pm
-        and abs(cal.rho_s_pred - t.rho_s) <= t.rho_s_pm
-        and cal.alpha_s_pred_pm <= fraction * t.alpha_s_pm
-        and cal.rho_s_pred_pm <= fraction * t.rho_s_pm
+        and bool(checks)
+        and all(abs(v - tv) <= tpm and vpm <= fraction * tpm for v, vpm, tv, tpm in checks)
     )
 
 
 def adaptive(
     calibrate_fn, cd, budget, workers=None, serial=False, progress=True, fraction=0.5, out=None
 ):
-    """Alternate calibration and DEM runs until :func:`converged` or ``budget`` runs (two
-    per point) are spent.
+    """Alternate calibration and DEM runs until :func:`converged` or ``budget`` runs (one
+    per scene and point) are spent. When only one scene's rows are valid (a calibration at
+    a chosen mu_r), only that scene is run.
 
     The new rows go to ``out`` (default ``datasets/generated/<material>-<fidelity>-
     adaptive.csv``, which later calibrations of the shipped data read with the rest).
     ``calibrate_fn(extra)`` returns a fresh :class:`calibration.solve.Calibration` on the
     data plus the files in ``extra``. Returns ``(calibration, log)``; the calibration's
     ``adaptive`` record gives the runs used and whether it converged."""
-    from .data import GENERATED, CalibrationError
+    from .data import GENERATED
 
-    if len(cd.scenes) < 2:
-        raise CalibrationError(
-            "--adaptive chooses runs where the surrogates of both scenes are least sure, and "
-            f"these data have one: {'; '.join(cd.missing().values())}"
-        )
     out = Path(out) if out else GENERATED / f"{cd.material.lower()}-{cd.fidelity}-adaptive.csv"
 
     def extra():
@@ -142,11 +150,14 @@ def adaptive(
 
     log, used = [], 0
     cal = calibrate_fn(extra())
-    while not converged(cal, fraction) and used + 2 <= budget:
+    per_point = len(cd.scenes)
+    while not converged(cal, fraction) and used + per_point <= budget:
         mu_r, w, score = next_point(cal)
-        sweep = Sweep(specs_at(cal.internals["data"], mu_r, w), out)
+        # a new seed each step, so that a point chosen twice is a replicate, not a skip
+        specs = specs_at(cal.internals["data"], mu_r, w, seed=len(log), scenes=cd.scenes)
+        sweep = Sweep(specs, out)
         sweep.run(workers=workers, serial=serial, progress=progress)
-        used += 2
+        used += per_point
         cal = calibrate_fn(extra())
         log.append(
             dict(

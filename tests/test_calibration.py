@@ -390,3 +390,29 @@ def test_adaptive_adds_runs_until_it_converges_or_the_budget_ends(tmp_path, monk
         return abs(math.log(c.w_jkr / TRUE[1])) + abs(math.log(c.mu_r / TRUE[0]))
 
     assert miss(cal) < miss(first)
+
+
+def test_adaptive_with_one_valid_scene_runs_only_that_scene(tmp_path, monkeypatch):
+    """Heaps that all failed and a chosen mu_r: the loop runs cups only, one per step, at
+    the chosen mu_r, and the w_jkr it finds meets rho_s."""
+    import dem.sweep
+    from calibration.runs import adaptive
+
+    monkeypatch.setattr(dem.sweep, "run_one", fake_run_one)
+    start = tmp_path / "alsi10mg-quick.csv"
+    frame = synthetic(start, n=7, material="AlSi10Mg", noise=(0.4, 0.01))
+    frame.loc[frame["scene"] == "repose", "status"] = "no_heap"
+    write_dataset(frame, start)
+    target = target_at(*TRUE, pm=(2.0, 8.0))
+    out = tmp_path / "adaptive.csv"
+
+    def fn(extra):
+        return calibrate(data=[start, *extra], target=target, mu_r=TRUE[0], n_draws=30, plots=False)
+
+    first = fn([])
+    cal, log = adaptive(fn, first.internals["data"], budget=4, serial=True, progress=False, out=out)
+    rows = pd.read_csv(out)
+    assert set(rows["scene"]) == {"bulk-density"} and len(rows) == cal.adaptive["runs"] == len(log)
+    assert np.allclose(rows["mu_r"], TRUE[0])
+    assert abs(cal.rho_s_pred - target.rho_s) <= target.rho_s_pm
+    assert abs(math.log(cal.w_jkr / TRUE[1])) < abs(math.log(first.w_jkr / TRUE[1])) + 0.05
