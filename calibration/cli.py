@@ -129,7 +129,8 @@ def run(args, out=None):
             folder = Path(args.out or f"calibration-{name or 'data'}")
 
             def once(extra=(), plots=not args.no_plots, name=name, target=target, folder=folder):
-                data = list(args.data or []) + list(extra) or None
+                # the shipped files (data None) already include the adaptive rows' file
+                data = list(args.data) + list(extra) if args.data else None
                 return calibrate(
                     name, data, target, args.mu_r, args.fidelity, args.draws, folder, plots
                 )
