@@ -70,6 +70,13 @@ def register(sub):
         help="run both DEM scenes at the estimate, at the data's fidelity",
     )
     c.add_argument(
+        "--verify-seeds",
+        type=int,
+        default=1,
+        metavar="N",
+        help="--verify with N seeds of each scene that has valid rows (mean +- sd; default 1)",
+    )
+    c.add_argument(
         "--adaptive",
         action="store_true",
         help="let the GP choose DEM runs until the estimate is sure or the budget is spent",
@@ -120,8 +127,8 @@ def run(args, out=None):
         names = [args.material]
     else:
         raise ValueError("name a material (AlSi10Mg, Al2O3, PEEK), or give --all or --data")
-    if args.draws < 0 or args.budget < 2:
-        raise ValueError("--draws must be >= 0 and --budget >= 2")
+    if args.draws < 0 or args.budget < 2 or args.verify_seeds < 1:
+        raise ValueError("--draws must be >= 0, --budget >= 2 and --verify-seeds >= 1")
     status = 0
     for name in names:
         try:
@@ -147,7 +154,7 @@ def run(args, out=None):
             if args.verify:
                 from .runs import verify
 
-                cal.verify = verify(cal, folder, workers=args.workers)
+                cal.verify = verify(cal, folder, workers=args.workers, seeds=args.verify_seeds)
             if cal.adaptive:
                 a = cal.adaptive
                 print(

@@ -63,26 +63,35 @@ def specs_at(cd, mu_r, w_jkr, seed=0, scenes=("repose", "bulk-density")):
     return specs
 
 
-def verify(cal, out, workers=None, serial=False, progress=True):
-    """Run both scenes at ``cal``'s estimate; returns the achieved values and statuses."""
+def verify(cal, out, workers=None, serial=False, progress=True, seeds=1):
+    """Run both scenes at ``cal``'s estimate, with ``seeds`` seeds (0, 1, ...) for each
+    scene the calibration used and one for a scene without valid rows (to show whether it
+    still fails); returns the achieved values (the mean over the valid runs, and their sd
+    where there are two or more) and statuses."""
     cd = cal.internals["data"]
-    sweep = Sweep(specs_at(cd, cal.mu_r, cal.w_jkr), Path(out) / "verify.csv")
+    specs = []
+    for seed in range(max(int(seeds), 1)):
+        scenes = [s for s in ("repose", "bulk-density") if seed == 0 or s in cd.scenes]
+        specs += specs_at(cd, cal.mu_r, cal.w_jkr, seed=seed, scenes=scenes)
+    sweep = Sweep(specs, Path(out) / "verify.csv")
     t0 = time.perf_counter()
     sweep.run(workers=workers, serial=serial, progress=progress)
     t = sweep.table()
     t = t[t["key"].isin(sweep.keys)]
-    rep = t[t["scene"] == "repose"].iloc[0]
-    cup = t[t["scene"] == "bulk-density"].iloc[0]
-    return dict(
-        mu_r=cal.mu_r,
-        w_jkr=cal.w_jkr,
-        alpha_s_deg=float(rep["alpha_s_deg"]),
-        repose_status=str(rep["status"]),
-        rho_s=float(cup["rho_s"]),
-        cup_status=str(cup["status"]),
-        wall_s=time.perf_counter() - t0,
-        dataset=str(sweep.out),
-    )
+    out = dict(mu_r=cal.mu_r, w_jkr=cal.w_jkr, wall_s=0.0, dataset=str(sweep.out))
+    for scene, col, name in (
+        ("repose", "alpha_s_deg", "repose"),
+        ("bulk-density", "rho_s", "cup"),
+    ):
+        rows = t[t["scene"] == scene]
+        ok = rows[rows["status"] == "ok"][col].to_numpy(float)
+        statuses = sorted(set(rows["status"]))
+        out[col] = float(ok.mean()) if len(ok) else float(rows[col].iloc[0])
+        out[f"{col}_sd"] = float(ok.std(ddof=1)) if len(ok) > 1 else float("nan")
+        out[f"{name}_runs"] = len(rows)
+        out[f"{name}_status"] = statuses[0] if len(statuses) == 1 else ", ".join(statuses)
+    out["wall_s"] = time.perf_counter() - t0
+    return out
 
 
 def next_point(cal):

@@ -162,8 +162,8 @@ class Calibration:
             lines += [
                 "",
                 "  verify (DEM at the estimate, same fidelity): "
-                f"alpha_s = {v['alpha_s_deg']:.4g} deg ({v['repose_status']}), "
-                f"rho_s = {v['rho_s']:.5g} kg/m^3 ({v['cup_status']}); inside the "
+                f"alpha_s = {_sd(v, 'alpha_s_deg', '.4g')} deg ({_runs(v, 'repose')}), "
+                f"rho_s = {_sd(v, 'rho_s', '.5g')} kg/m^3 ({_runs(v, 'cup')}); inside the "
                 f"target's +-: alpha {_yes(v['alpha_s_deg'], t.alpha_s_deg, t.alpha_s_pm)}"
                 f", rho {_yes(v['rho_s'], t.rho_s, t.rho_s_pm)} ({v['wall_s']:.0f} s of DEM)",
             ]
@@ -208,6 +208,18 @@ def _gp_notes(sur):
                 "noise fitted as signal; trust its std less"
             )
     return out
+
+
+def _sd(v, key, fmt):
+    """A verified value, with ``+- sd`` when several seeds measured it."""
+    sd = v.get(f"{key}_sd", float("nan"))
+    return format(v[key], fmt) + (f" +- {sd:.2g} (sd)" if np.isfinite(sd) else "")
+
+
+def _runs(v, name):
+    """The status of a scene's verify runs, with their number when more than one."""
+    n = v.get(f"{name}_runs", 1)
+    return v[f"{name}_status"] + (f", {n} seeds" if n > 1 else "")
 
 
 def _num(v, fmt=".3f"):

@@ -365,6 +365,26 @@ def test_verify_runs_both_scenes_at_the_estimate(alsi_like, tmp_path, monkeypatc
     assert abs(v["rho_s"] - cal.target.rho_s) < cal.target.rho_s_pm
 
 
+def test_verify_with_seeds_repeats_the_scenes_that_had_valid_rows(tmp_path, monkeypatch):
+    """Heaps that all failed: --verify-seeds 3 runs three cups and one heap (to show whether
+    it still fails), and reports the cups' mean and sd."""
+    import dem.sweep
+    from calibration.runs import verify
+
+    monkeypatch.setattr(dem.sweep, "run_one", fake_run_one)
+    start = tmp_path / "alsi10mg-quick.csv"
+    frame = synthetic(start, n=8, material="AlSi10Mg")
+    frame.loc[frame["scene"] == "repose", "status"] = "no_heap"
+    write_dataset(frame, start)
+    cal = calibrate(data=start, target=target_at(*TRUE), mu_r=TRUE[0], n_draws=0, plots=False)
+    v = verify(cal, tmp_path / "v", serial=True, progress=False, seeds=3)
+    assert (v["repose_runs"], v["cup_runs"]) == (1, 3)
+    assert v["rho_s"] == pytest.approx(float(rho_of(TRUE[0], cal.w_jkr)), rel=1e-5)
+    assert v["rho_s_sd"] == pytest.approx(0.0, abs=1e-9)  # the stand-in has no seed noise
+    cal.verify = v
+    assert "3 seeds" in cal.table()
+
+
 def test_adaptive_adds_runs_until_it_converges_or_the_budget_ends(tmp_path, monkeypatch):
     """Seven initial points and tight targets: the loop spends its budget, each run where
     the surrogates are least sure, and the estimate moves towards the truth."""
