@@ -149,10 +149,16 @@ def run_scene(
     return record
 
 
+#: a run record keeps between this many and twice as many samples of the active particles
+MAX_ACTIVE_SAMPLES = 200
+
+
 def _add_cost(state, phase, sim, n, steps, before, t0):
     """Add one chunk to ``state["phase_cost"][phase]`` (wall time [s] of the chunk and its
     phase step, steps, particle-steps, particle-steps integrated, rebuilds) and a sample
-    [simulated time s, particles, frozen particles] to ``state["active_samples"]``."""
+    [simulated time s, particles, frozen particles] to ``state["active_samples"]``, thinned
+    to every other sample whenever there are more than 2 :data:`MAX_ACTIVE_SAMPLES` (a
+    long run's record stays short; the samples then thin out towards the start)."""
     cost = state.setdefault("phase_cost", {}).setdefault(
         phase, dict(wall_s=0.0, steps=0, particle_steps=0, integrated_steps=0, rebuilds=0)
     )
@@ -161,7 +167,11 @@ def _add_cost(state, phase, sim, n, steps, before, t0):
     cost["particle_steps"] += n * steps
     cost["integrated_steps"] += sim.integrated - before[0]
     cost["rebuilds"] += sim.rebuilds - before[1]
-    state.setdefault("active_samples", []).append([sim.time, int(sim.p.n), int(sim.frozen().sum())])
+    samples = state.setdefault("active_samples", [])
+    samples.append([sim.time, int(sim.p.n), int(sim.frozen().sum())])
+    if len(samples) > 2 * MAX_ACTIVE_SAMPLES:
+        # keep the record short on long runs: every other sample, the latest always kept
+        samples[:] = samples[-1::-2][::-1]
 
 
 def phase_cost(state: dict) -> dict:
