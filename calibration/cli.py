@@ -8,6 +8,7 @@ Registered in pidim's command line through the ``pidim.commands`` entry point, s
     pidim calibrate --data my.csv --alpha-s 38 --rho-s 1450 --alpha-s-pm 2 --rho-s-pm 15
     pidim calibrate AlSi10Mg --mu-r 0.15           # also w_jkr alone at a chosen mu_r
     pidim calibrate AlSi10Mg --verify              # run both scenes at the estimate
+    pidim calibrate Al2O3 --mu-r 0.14 --verify --verify-seeds 3   # mean of 3 seeds
     pidim calibrate AlSi10Mg --adaptive --budget 20
 """
 
