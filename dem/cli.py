@@ -218,9 +218,9 @@ def _add_scene_parser(scenes, name, scene_cls, config_cls, quick):
     for f in settings_of(config_cls):
         flag = "--" + f.name.replace("_", "-")
         slot = f.metadata.get("slot")
-        if slot is not None:
-            choices = keywords(slot)
-            p.add_argument(flag, default=None, choices=choices, help=_flag_help(f, quick))
+        choices = keywords(slot) if slot is not None else f.metadata.get("choices")
+        if choices is not None:
+            p.add_argument(flag, default=None, choices=list(choices), help=_flag_help(f, quick))
         else:
             kind = field_kind(f)
             p.add_argument(

@@ -30,15 +30,18 @@ def setting(
     slot: str | None = None,
     kind: type | None = None,
     none: str | None = None,
+    choices: tuple | None = None,
 ) -> Field:
     """A config field with the metadata of its command-line flag.
 
     ``help`` and ``unit`` (``"-"`` for dimensionless, None for none) make the flag's help;
     ``slot`` names the :data:`dem.models.REGISTRY` slot whose model names are the allowed
     values; ``kind`` is the value's type where the default does not show it (a None
-    default); ``none`` says what a None default means."""
+    default); ``none`` says what a None default means; ``choices`` are the allowed values
+    of a setting that is not a registry slot."""
     return field(
-        default=default, metadata=dict(help=help, unit=unit, slot=slot, kind=kind, none=none)
+        default=default,
+        metadata=dict(help=help, unit=unit, slot=slot, kind=kind, none=none, choices=choices),
     )
 
 
@@ -74,6 +77,19 @@ def in_record(f: Field) -> bool:
     (a sub-model setting after ``dem-inputs-1`` is not: see
     :data:`RECORDED_MODEL_SETTINGS`)."""
     return f.metadata.get("slot") is None or f.name in RECORDED_MODEL_SETTINGS
+
+
+#: settings recorded only when they differ from their default, so that the records and
+#: keys of the runs made before they existed are unchanged
+RECORDED_WHEN_SET = ("backend",)
+
+
+def recorded(config, f: Field) -> bool:
+    """Whether ``config``'s setting ``f`` is an entry of its records: :func:`in_record`, and
+    for one of :data:`RECORDED_WHEN_SET` only when it is not its default."""
+    if f.name in RECORDED_WHEN_SET and getattr(config, f.name) == f.default:
+        return False
+    return in_record(f)
 
 
 def settings_of(config_cls: type) -> list[Field]:
@@ -127,6 +143,11 @@ class SceneConfig:
         With ``"viscoelastic"`` each pair's eta_n0 is matched to its restitution at one
         reference contact (:meth:`materials`). Recorded in the input record's
         ``contact_model`` only (:data:`RECORDED_MODEL_SETTINGS`).
+    backend : str
+        The engine that advances the dynamics between two chunk boundaries
+        (:mod:`dem.scenes.backend`): ``"dem"``, this engine, or ``"lammps"``, LAMMPS through
+        its Python module (:mod:`dem_lammps.scene_backend`). Recorded only when not
+        ``"dem"`` (:data:`RECORDED_WHEN_SET`), so that the keys of this engine's runs stay.
     growth_window, growth_tol : float
         Feeding stops once the scene's measured mass (the heap; the cup below its rim) grew
         by less than ``growth_tol`` (relative) over the last ``growth_window`` [s] of
@@ -174,6 +195,12 @@ class SceneConfig:
         "at two median spheres at the JKR zero-load contact",
         slot="damping",
     )
+    backend: str = setting(
+        "dem",
+        "the engine that advances the dynamics between chunks: dem (this engine) or lammps "
+        "(LAMMPS through its Python module; the feeder, stop rules and measurement stay ours)",
+        choices=("dem", "lammps"),
+    )
     growth_window: float = setting(
         0.02,
         "feeding stops once the measured mass grew by less "
@@ -216,6 +243,9 @@ class SceneConfig:
         check_range(self.max_time, "max_time [s]", 0.0, low_open=True)
         if int(self.chunk) < 1:
             raise DemInputError(f"chunk = {self.chunk!r} must be >= 1 [steps]")
+        allowed = self.__dataclass_fields__["backend"].metadata["choices"]
+        if self.backend not in allowed:
+            raise DemInputError(f"backend = {self.backend!r} is unknown; allowed: {list(allowed)}")
         self.freezing()
         return self
 
@@ -285,7 +315,7 @@ class SceneConfig:
         d = {
             f.name: getattr(self, f.name)
             for f in fields(self)
-            if f.name != "powder" and in_record(f)
+            if f.name != "powder" and recorded(self, f)
         }
         d["powder"] = self.powder.name
         return d

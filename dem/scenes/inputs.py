@@ -56,14 +56,14 @@ def _canonical(value):
 def input_record(scene_name, config):
     """The full input record of a run of ``scene_name`` with ``config`` (a scene config):
     a flat dict of canonical values (every float as its ``repr``)."""
-    from .config import in_record
+    from .config import recorded
 
     rec = {"scene": scene_name, "powder": _canonical(config.powder)}
     skip = ("powder",) + OUTPUT_ONLY
     if getattr(config, "freeze_speed", None) is None:
         skip += FREEZE_SETTINGS
     for f in fields(config):
-        if f.name not in skip and in_record(f):
+        if f.name not in skip and recorded(config, f):
             rec[f.name] = _canonical(getattr(config, f.name))
     rec["contact_model"] = _canonical(config.contact_model().to_dict())
     return rec

@@ -2,7 +2,9 @@
 snapshots and a result record.
 
 The runner advances the simulation in fixed chunks of ``config.chunk`` steps and, after each
-chunk, walks the phase list one step (:meth:`dem.scenes.phases.Phases.advance`). All of a
+chunk, walks the phase list one step (:meth:`dem.scenes.phases.Phases.advance`). A chunk's
+dynamics is the backend's (:mod:`dem.scenes.backend`, ``config.backend``): this engine, or
+LAMMPS; everything between chunks is this module's and the scene's, whichever it is. All of a
 scene's state lives in one JSON-able dict, saved with the simulation in every checkpoint;
 chunk boundaries depend only on the step count, so a resumed run gives the same result as an
 uninterrupted one.
@@ -22,9 +24,10 @@ import numpy as np
 from .. import __version__
 from ..errors import DemInputError
 from ..simulation import Simulation
+from .backend import make_backend
 from .inputs import claim_folder
 from .phases import DONE
-from .progress import ProgressBar, compile_notice
+from .progress import ProgressBar
 from .signals import Interrupted, StopSignals
 from .storage import load_checkpoint, read_result, save_checkpoint, write_json_atomic
 
@@ -54,14 +57,18 @@ def run_scene(
     SIGTERM stop the run at the next chunk boundary with a checkpoint (:class:`Interrupted`);
     so does ``stop_after_chunks`` chunks of this call (tests). A run whose phases are not
     done after ``max_time`` of simulated time stops with :class:`dem.DemInputError` (and a
-    checkpoint to inspect or resume)."""
+    checkpoint to inspect or resume). A backend that cannot run the scene
+    (``config.backend``, :meth:`check`) refuses it before anything is written."""
     cfg = scene.config
     phases = scene.phases
+    backend = make_backend(cfg.backend)
+    backend.check(scene)
     out = Path(out_dir)
     created = not out.exists()
     resumable = claim_folder(out, scene.input_record(), fresh=not resume)
     ckpt = out / "checkpoint.npz"
     if resumable and (out / "result.json").exists():
+        backend.close()
         return read_result(out / "result.json")
     rng = np.random.default_rng(cfg.seed)
     wall0 = time.perf_counter()
@@ -77,7 +84,9 @@ def run_scene(
                 )
         else:
             sim, state = scene.build(), new_state(phases.first)
+        backend.attach(scene, sim)
     except DemInputError:
+        backend.close()
         if created:
             shutil.rmtree(out, ignore_errors=True)
         raise
@@ -100,8 +109,7 @@ def run_scene(
                 t_chunk, before = time.perf_counter(), (sim.integrated, sim.rebuilds)
                 phase_now, n_now = state["phase"], sim.p.n
                 state["particle_steps"] = state.get("particle_steps", 0) + sim.p.n * cfg.chunk
-                with compile_notice(sim, progress):
-                    sim.run(cfg.chunk, chunk=cfg.chunk)
+                backend.advance(sim, cfg.chunk, progress)
                 state["chunks"] += 1
                 chunks_now += 1
                 phases.advance(sim, state, rng)
@@ -140,9 +148,11 @@ def run_scene(
         finally:
             if bar is not None:
                 bar.close()
+            backend_info = backend.info()
+            backend.close()
     state["wall_s"] += time.perf_counter() - wall0
     result = scene.measure(sim, state, out)
-    record = result_record(scene, sim, state, result)
+    record = result_record(scene, sim, state, result, backend_info)
     series.write(sim)
     checkpoint(None)
     write_json_atomic(out / "result.json", record)
@@ -177,10 +187,20 @@ def phase_cost(state: dict) -> dict:
     return out
 
 
-def result_record(scene: Scene, sim: Simulation, state: dict, result: dict) -> dict:
-    """The record of a finished run: its key, status, inputs, the measurement and what the
-    run cost."""
+def result_record(
+    scene: Scene, sim: Simulation, state: dict, result: dict, backend_info: dict | None = None
+) -> dict:
+    """The record of a finished run: its key, status, inputs, the measurement, what the run
+    cost, and the backend that ran the dynamics (``backend``; with ``backend_info``, what
+    the backend says of itself, e.g. LAMMPS's version and the cost of its restarts)."""
+    extra = {}
+    if backend_info:
+        extra = dict(backend_info=backend_info)
+        if "version" in backend_info:
+            extra[f"{scene.config.backend}_version"] = backend_info["version"]
     return dict(
+        backend=scene.config.backend,
+        **extra,
         scene=scene.name,
         key=scene.key(),
         status=result.get("status", "ok"),

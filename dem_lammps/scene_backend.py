@@ -1,0 +1,549 @@
+"""The scenes on LAMMPS: a backend of :mod:`dem.scenes.backend` that runs each chunk's
+dynamics in LAMMPS (serial, one process, through the ``lammps`` Python module).
+
+Everything at a chunk boundary stays the scene's own code: the feeder, the stop rules, the
+spill removal, the settle test, the checkpoints and the measurement act on the
+:class:`dem.Simulation`'s particle arrays, as on our engine. Per chunk
+(:meth:`LammpsBackend.advance`):
+
+1. **push**: the particles the scene deleted since the last chunk are deleted in LAMMPS
+   (``delete_atoms ... compress no``, so atom IDs stay), the ones it inserted are created
+   (``lammps_create_atoms``, then their radius, mass and spin written into LAMMPS's
+   arrays). Particles are matched by our persistent id, their radius and their position
+   bit for bit; LAMMPS's atom IDs are the backend's own counter, never reused.
+2. **run**: ``run N pre no post no`` when nothing changed (the set-up, the neighbour lists
+   and every contact's history are kept), ``run N pre yes post no`` after insertions or
+   deletions (a set-up: neighbour lists rebuilt and forces recomputed; the contact history
+   is kept, LAMMPS does not advance it during a set-up). :meth:`info` reports what the
+   set-ups cost.
+3. **pull**: positions, velocities and spins back into ``sim.p`` by atom ID; ``sim.steps``,
+   ``sim.time`` and ``sim.integrated`` advance; particles that left the simulation's domain
+   (or LAMMPS's box, slightly larger) are deleted, as :meth:`dem.Simulation.run` does.
+
+**The mapping** (:func:`granular_args`, :func:`region_command`, :func:`refusals`):
+
+- materials: ``pair_style granular`` with one atom type, and each wall a
+  ``fix wall/gran/region granular`` with the particle-wall interaction; E and nu go across
+  (for a wall of another solid, the (E, nu) whose E* and G* are ours, :func:`lammps_elastic`);
+- normal: ``hertz`` -> ``hertz/material``; ``jkr-fmin`` -> ``jkr`` (the same force and
+  break point, gamma = ``w_jkr``); our default ``jkr`` (break at delta_c) is refused;
+- damping: ``tsuji`` -> ``coeff_restitution`` (Hertz only: LAMMPS refuses it with JKR);
+  ``viscoelastic`` -> ``viscoelastic`` with our eta_n0; ``none`` -> ``viscoelastic`` 0;
+- tangential: ``mindlin`` -> ``mindlin NULL x mu_s`` (x = sqrt(2(1-nu)/(2-nu)) with Tsuji, 1
+  otherwise); ``none`` -> ``linear_nohistory 0 0``;
+- friction load: ``thornton`` (LAMMPS's JKR load); ``net``, ``overlap`` refused with JKR;
+- rolling: ``epsd`` -> ``sds k gamma mu_r``, k and gamma EPSD's at the reference contact
+  (:func:`sds_coefficients`); ``cdt``, ``relative`` refused (no counterpart; sds is the
+  closest);
+- walls: ``Disc`` -> a closed ``cylinder`` region ``side out``, 1e-3 d_min thick below the
+  disc's plane (top face, edge); ``Cylinder`` -> an open ``cylinder`` (both end faces open:
+  inner and outer face, rims); ``Cone`` -> an open ``cone``; ``Plane`` -> a ``plane`` region.
+  Axes along z only;
+- time step, gravity (9.81 m/s^2 down): the simulation's. Freezing is refused.
+
+**Tangential history at the rim.** A LAMMPS region matches a particle's wall contacts from
+one step to the next by the face they touch (``FixWallGranRegion::update_contacts``). An open
+cylinder's inside is one face (``iwall`` 2) and its outside, rims included, another
+(``iwall`` 0): a particle that slides up the inner wall of the cup over its rim starts a new
+contact at the rim, with its tangential and rolling springs at zero, where our revolved
+segment keeps one contact and its history. Likewise a particle passing from one wall fix to
+another (the table to its lip) starts afresh, in both engines (ours keeps one history per
+wall). The reset costs at most the friction a spring had built up, once per crossing; we
+did not find a way round it within LAMMPS's regions and leave it, documented
+(``docs/lammps.md``, "The scenes on LAMMPS").
+
+**Curvature.** LAMMPS takes a curved region face into the effective radius of a wall contact
+(R* = r R_w / (r + R_w) with R_w = -2R inside a cylinder of radius R, +2R outside a closed
+one); ours treats every wall contact as flat (R* = r). In the quick cup (R = 0.29 mm,
+r = 34 um) that raises R* by 6 % against the inner wall.
+
+**Resuming.** A checkpoint holds our arrays only: a resumed LAMMPS run starts LAMMPS afresh
+from them, with every contact's history at zero, so it is not bitwise the uninterrupted run.
+
+Units: SI throughout.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from dem.errors import InstabilityError
+from dem.walls import Cone, Cylinder, Disc, Plane
+
+from .errors import LammpsInputError, LammpsRunError
+from .mpi import load_lammps, version_string
+
+if TYPE_CHECKING:
+    from dem import ContactModel, Interaction, Material, Simulation
+    from dem.scenes import Scene
+
+#: the values of the scene flags this backend runs (the registry's that LAMMPS expresses)
+ALLOWED = {
+    "cohesion": ("none", "jkr-fmin-thornton"),
+    "damping": ("tsuji (without cohesion)", "viscoelastic", "none"),
+    "rolling": ("epsd", "none"),
+}
+
+#: thickness of the region standing in for a (zero-thickness) disc, in smallest diameters
+DISC_THICKNESS = 1e-3
+
+
+def refusals(model: ContactModel) -> list[str]:
+    """Why LAMMPS cannot run the contact model ``model`` (the scene's model reduced to its
+    interactions): one line per sub-model without a LAMMPS counterpart, naming the flag, the
+    allowed values and the closest one; empty when it can."""
+    out = []
+    adhesive = model.row("normal").adhesive
+    cohesion = model.cohesion or f"{model.normal}-{model.friction_load}"
+    if model.normal == "jkr":
+        out.append(
+            f"--cohesion {cohesion}: our jkr holds a contact down to delta_c, LAMMPS's jkr "
+            "breaks it at the force minimum; use --cohesion jkr-fmin-thornton (LAMMPS's JKR "
+            f"exactly); allowed: {', '.join(ALLOWED['cohesion'])}"
+        )
+    elif adhesive and model.normal != "jkr-fmin":
+        out.append(
+            f"--cohesion {cohesion}: no LAMMPS counterpart; allowed: "
+            f"{', '.join(ALLOWED['cohesion'])}"
+        )
+    if adhesive and model.friction_load != "thornton":
+        out.append(
+            f"--cohesion {cohesion}: LAMMPS's JKR loads the sliding and rolling limits with "
+            "|F_n + 2F_c| only; use --cohesion jkr-fmin-thornton"
+        )
+    if model.damping == "tsuji" and adhesive:
+        out.append(
+            "--damping tsuji: LAMMPS refuses its restitution damping (coeff_restitution) "
+            "with jkr; use --damping viscoelastic (eta_n0 matched to c_res at the reference "
+            f"contact), the closest; allowed: {', '.join(ALLOWED['damping'])}"
+        )
+    elif model.damping not in ("tsuji", "viscoelastic", "none"):
+        out.append(
+            f"--damping {model.damping}: no LAMMPS counterpart; allowed: "
+            f"{', '.join(ALLOWED['damping'])}"
+        )
+    if model.rolling not in ("epsd", "none"):
+        out.append(
+            f"--rolling {model.rolling}: no LAMMPS counterpart; use --rolling epsd, the "
+            "closest (LAMMPS's rolling sds: the same slider mu_r r* L, a spring-dashpot); "
+            f"allowed: {', '.join(ALLOWED['rolling'])}"
+        )
+    if model.tangential not in ("mindlin", "none"):
+        out.append(f"tangential {model.tangential!r}: no LAMMPS counterpart (mindlin, none)")
+    return out
+
+
+def lammps_elastic(a: Material, b: Material) -> tuple[float, float]:
+    """``(E [Pa], nu)`` that LAMMPS, which mixes a contact as if both bodies had them, turns
+    into our E* and G* of the pair ``a``-``b`` (:func:`dem.materials.effective_modulus`,
+    :func:`~dem.materials.effective_shear_modulus`): a's own for a like pair; otherwise nu
+    from G*/E* = (1 - nu) / (2 (2 - nu)) and E = 2 (1 - nu^2) E*."""
+    from dem.materials import effective_modulus, effective_shear_modulus  # noqa: PLC0415
+
+    if (a.youngs_modulus, a.poisson_ratio) == (b.youngs_modulus, b.poisson_ratio):
+        return float(a.youngs_modulus), float(a.poisson_ratio)
+    e_star, g_star = effective_modulus(a, b), effective_shear_modulus(a, b)
+    rho = g_star / e_star
+    nu = (4.0 * rho - 1.0) / (2.0 * rho - 1.0)
+    return 2.0 * (1.0 - nu * nu) * e_star, nu
+
+
+def reference_contact_radius(gamma: float, e_star: float, r_star: float) -> float:
+    """Contact radius a0 [m] of the reference contact: the JKR zero-load radius
+    (9 pi gamma r*^2 / E*)^(1/3) with adhesion (gamma [J/m^2] > 0), else the Hertz radius
+    at an overlap of 1e-3 r* (the reference of the viscoelastic match,
+    :meth:`dem.scenes.SceneConfig.materials`)."""
+    if gamma > 0:
+        return (9.0 * math.pi * gamma * r_star**2 / e_star) ** (1.0 / 3.0)
+    return math.sqrt(1e-3) * r_star
+
+
+def sds_coefficients(
+    inter: Interaction, e_star: float, r_star: float, radius: float, mass: float, wall: bool
+) -> tuple[float, float]:
+    """``(k_roll [N/m], gamma_roll [kg/s])`` of LAMMPS ``rolling sds`` equal to our EPSD at
+    the reference contact a0 (:func:`reference_contact_radius`) of spheres of ``radius`` [m]
+    and ``mass`` [kg] (as :func:`dem_lammps.twobody.sds_coefficients`): EPSD's torque
+    stiffness 2.25 (2 E* a0) mu_r^2 r*^2 is LAMMPS's k_roll r*^2, its damping
+    2 eta_r sqrt(I_r k_r) is gamma_roll r*^2, with I_r the contact-point inertia 1.4 m R^2 on
+    a wall and half of it for a pair."""
+    gamma = inter.w_jkr
+    a0 = reference_contact_radius(gamma, e_star, r_star)
+    k_roll = 2.25 * 2.0 * e_star * a0 * inter.mu_r**2
+    i_body = 1.4 * mass * radius**2
+    i_r = i_body if wall else 0.5 * i_body
+    gamma_roll = 2.0 * inter.rolling_damping * math.sqrt(i_r * k_roll * r_star**2) / r_star**2
+    return k_roll, gamma_roll
+
+
+def granular_args(
+    model: ContactModel,
+    inter: Interaction,
+    a: Material,
+    b: Material,
+    radius: float,
+    wall: bool,
+) -> str:
+    """The ``pair_coeff`` / ``fix wall/gran/region granular`` model of the pair ``a``-``b``
+    with coefficients ``inter`` under ``model`` (checked by :func:`refusals` first; raises
+    :class:`dem_lammps.errors.LammpsInputError` otherwise). ``radius`` [m] is the reference
+    sphere's (the median of the PSD) for the rolling coefficients; ``wall``: a wall pair."""
+    why = refusals(model)
+    if why:
+        raise LammpsInputError("; ".join(why))
+    from dem.materials import effective_modulus  # noqa: PLC0415
+
+    e, nu = lammps_elastic(a, b)
+    damp = {"tsuji": inter.c_res, "viscoelastic": inter.eta_n0, "none": 0.0}[model.damping]
+    if model.normal == "hertz":
+        normal = f"hertz/material {e:.12g} {damp:.12g} {nu:.12g}"
+    else:
+        normal = f"jkr {e:.12g} {damp:.12g} {nu:.12g} {inter.w_jkr:.12g}"
+    dname = "coeff_restitution" if model.damping == "tsuji" else "viscoelastic"
+    if model.tangential == "mindlin":
+        xt = math.sqrt(2 * (1 - nu) / (2 - nu)) if model.damping == "tsuji" else 1.0
+        tang = f"mindlin NULL {xt:.12g} {inter.mu_s:.12g}"
+    else:
+        tang = "linear_nohistory 0 0"
+    s = f"{normal} damping {dname} tangential {tang}"
+    if model.rolling == "epsd":
+        mass = a.density * 4.0 / 3.0 * math.pi * radius**3
+        r_star = radius if wall else 0.5 * radius
+        k, g = sds_coefficients(inter, effective_modulus(a, b), r_star, radius, mass, wall)
+        s += f" rolling sds {k:.12g} {g:.12g} {inter.mu_r:.12g}"
+    return s
+
+
+def _along_z(wall) -> float:
+    """+1 or -1: the wall's axis along +z or -z; anything else is refused."""
+    ax = np.asarray(wall.axis, dtype=float)
+    ax = ax / np.linalg.norm(ax)
+    if abs(abs(ax[2]) - 1.0) > 1e-12:
+        raise LammpsInputError(
+            f"{type(wall).__name__} with axis {tuple(wall.axis)}: the LAMMPS backend maps "
+            "walls along z only"
+        )
+    return float(np.sign(ax[2]))
+
+
+def region_command(name: str, wall, d_min: float) -> str:
+    """The LAMMPS ``region`` of one of our walls (see the module's docstring), in box units
+    [m]; ``d_min`` [m] sizes a disc's thickness."""
+    if isinstance(wall, Plane):
+        p, n = np.asarray(wall.point, float), np.asarray(wall.normal, float)
+        n = n / np.linalg.norm(n)
+        return (
+            f"region {name} plane {p[0]:.12g} {p[1]:.12g} {p[2]:.12g} "
+            f"{n[0]:.12g} {n[1]:.12g} {n[2]:.12g} side in units box"
+        )
+    s = _along_z(wall)
+    cx, cy, cz = (float(c) for c in wall.centre)
+    if isinstance(wall, Disc):
+        t = DISC_THICKNESS * d_min
+        lo, hi = (cz - t, cz) if s > 0 else (cz, cz + t)
+        return (
+            f"region {name} cylinder z {cx:.12g} {cy:.12g} {wall.radius:.12g} "
+            f"{lo:.12g} {hi:.12g} side out units box"
+        )
+    if isinstance(wall, Cylinder):
+        lo, hi = sorted((cz, cz + s * wall.height))
+        return (
+            f"region {name} cylinder z {cx:.12g} {cy:.12g} {wall.radius:.12g} "
+            f"{lo:.12g} {hi:.12g} open 1 open 2 units box"
+        )
+    if isinstance(wall, Cone):
+        r0, r1 = wall.bottom_radius, wall.top_radius
+        if s > 0:
+            lo, hi, rlo, rhi = cz, cz + wall.height, r0, r1
+        else:
+            lo, hi, rlo, rhi = cz - wall.height, cz, r1, r0
+        return (
+            f"region {name} cone z {cx:.12g} {cy:.12g} {rlo:.12g} {rhi:.12g} "
+            f"{lo:.12g} {hi:.12g} open 1 open 2 units box"
+        )
+    raise LammpsInputError(f"wall {wall!r:.60}: no LAMMPS region for it")
+
+
+class LammpsBackend:
+    """A scene's dynamics in a serial LAMMPS instance (see the module's docstring).
+
+    Parameters
+    ----------
+    log : str or None
+        A LAMMPS log file (None: no log, no screen output).
+    """
+
+    name = "lammps"
+
+    def __init__(self, log: str | None = None):
+        try:
+            self._module = load_lammps()
+        except OSError as exc:  # the MPI library of the wheel did not load
+            raise ImportError(f"the lammps module did not load ({exc})") from None
+        self.log = log
+        self.lmp = None
+        self.commands: list[str] = []
+        self._cost = dict(
+            runs=0, setups=0, steps=0, run_wall_s=0.0, loop_s=0.0, sync_s=0.0, created=0,
+            deleted=0, lost=0, velocities_set=0,
+        )  # fmt: skip
+        self._version = None
+
+    # ------------------------------------------------------------------ set-up
+    def check(self, scene: Scene) -> None:
+        """Refuse a scene this backend cannot run, naming each flag: sub-models without a
+        LAMMPS counterpart (:func:`refusals`), freezing, walls not along z."""
+        c = scene.config
+        model = c.contact_model().reduced_to(c.materials().interactions.values())
+        why = refusals(model)
+        if c.freeze_speed is not None:
+            why.append("--freeze-speed: freezing is our engine's; leave it unset")
+        for w in scene.walls:
+            if not isinstance(w, Plane):
+                try:
+                    _along_z(w)
+                except LammpsInputError as exc:
+                    why.append(str(exc))
+        if why:
+            raise LammpsInputError("--backend lammps cannot run this scene: " + "; ".join(why))
+
+    def attach(self, scene: Scene, sim: Simulation) -> None:
+        """Start LAMMPS with ``sim``'s box, walls, materials, time step and gravity, and its
+        particles (none for a new run; a resumed run's all, contact history at zero)."""
+        self.close()
+        c = scene.config
+        ms = sim.materials
+        model = sim.model
+        radius = 0.5 * c.psd.median
+        d_max, d_min = c.psd.d_max, c.psd.d_min
+        solid = ms.materials[0]
+        pp = granular_args(
+            model, ms.interaction(solid.name, solid.name), solid, solid, radius, wall=False
+        )
+        # LAMMPS's box: the domain with a margin, so that what leaves the domain during a
+        # chunk is still there to be deleted by our rule at its end
+        pad = 4.0 * d_max
+        lo, hi = sim.lo - pad, sim.hi + pad
+        g = np.asarray(sim.gravity, float)
+        gm = float(np.linalg.norm(g))
+        cmds = [
+            "units si",
+            "atom_style sphere",
+            "atom_modify map array",
+            "dimension 3",
+            "boundary f f f",
+            "newton off",
+            "comm_modify vel yes",
+            f"region box block {lo[0]:.12g} {hi[0]:.12g} {lo[1]:.12g} {hi[1]:.12g} "
+            f"{lo[2]:.12g} {hi[2]:.12g} units box",
+            "create_box 1 box",
+            # the default skin is 1 mm in SI units: ours (0.2 r_min, more with JKR's reach)
+            f"neighbor {sim.skin:.12g} bin",
+            "neigh_modify delay 0 every 1 check yes",
+            "pair_style granular",
+            f"pair_coeff 1 1 {pp}",
+            f"timestep {sim.dt:.15g}",
+            "fix integ all nve/sphere",
+        ]
+        if gm > 0:
+            u = g / gm
+            cmds.append(
+                f"fix grav all gravity {gm:.15g} vector {u[0]:.15g} {u[1]:.15g} {u[2]:.15g}"
+            )
+        for k, w in enumerate(sim.walls):
+            mat = ms.materials[ms.index(w.material)]
+            inter = ms.interaction(solid.name, w.material)
+            wm = granular_args(model, inter, solid, mat, radius, wall=True)
+            cmds.append(region_command(f"w{k}", w, d_min))
+            cmds.append(f"fix w{k} all wall/gran/region granular {wm} region w{k}")
+        cmds += ["thermo_style custom step atoms ke cpu", "thermo_modify lost ignore norm no"]
+        args = ["-log", self.log or "none", "-screen", "none", "-nocite"]
+        self.lmp = self._module.lammps(cmdargs=args)
+        self._version = version_string(self.lmp)
+        try:
+            for cmd in cmds:
+                self.lmp.command(cmd)
+        except Exception as exc:  # LAMMPS raises a plain Exception with its error line
+            raise LammpsRunError(f"LAMMPS set-up failed at {cmd!r}: {exc}") from None
+        self.commands = cmds
+        self._dt, self._lo, self._hi = sim.dt, sim.lo.copy(), sim.hi.copy()
+        self._ids = np.zeros(0, dtype=np.int64)
+        self._tags = np.zeros(0, dtype=np.int64)
+        self._x = np.zeros((0, 3))
+        self._v = np.zeros((0, 3))
+        self._w = np.zeros((0, 3))
+        self._r = np.zeros(0)
+        self._next_tag = 1
+        self._set_up = False
+
+    # ------------------------------------------------------------------ a chunk
+    def advance(self, sim: Simulation, steps: int, progress: bool = False) -> None:
+        """``steps`` steps of LAMMPS on ``sim``'s particles: push the scene's insertions and
+        deletions, run, pull the state back, delete what left the domain."""
+        if self.lmp is None:
+            raise LammpsRunError("the LAMMPS backend is not attached to a simulation")
+        t0 = time.perf_counter()
+        changed = self._push(sim)
+        t1 = time.perf_counter()
+        if sim.p.n:
+            pre = "yes" if (changed or not self._set_up) else "no"
+            try:
+                self.lmp.command(f"run {int(steps)} pre {pre} post no")
+            except Exception as exc:
+                raise LammpsRunError(f"LAMMPS run failed at step {sim.steps}: {exc}") from None
+            self._set_up = True
+            c = self._cost
+            c["runs"] += 1
+            c["setups"] += pre == "yes"
+            c["steps"] += int(steps)
+            c["loop_s"] += float(self.lmp.last_thermo().get("CPU", 0.0))
+        t2 = time.perf_counter()
+        n = sim.p.n
+        self._pull(sim)
+        sim.steps += int(steps)
+        sim.time += int(steps) * sim.dt
+        sim.integrated += n * int(steps)
+        t3 = time.perf_counter()
+        self._cost["run_wall_s"] += t2 - t1
+        self._cost["sync_s"] += (t1 - t0) + (t3 - t2)
+
+    def _local(self):
+        """LAMMPS's local atoms: (tags, x, v, omega, radius, rmass), views of its arrays."""
+        nlocal = int(self.lmp.extract_global("nlocal"))
+        get = self.lmp.numpy.extract_atom
+        if nlocal == 0:
+            z3 = np.zeros((0, 3))
+            return np.zeros(0, dtype=np.int64), z3, z3, z3, np.zeros(0), np.zeros(0)
+        return (
+            np.asarray(get("id")[:nlocal], dtype=np.int64),
+            get("x")[:nlocal],
+            get("v")[:nlocal],
+            get("omega")[:nlocal],
+            get("radius")[:nlocal],
+            get("rmass")[:nlocal],
+        )
+
+    def _push(self, sim: Simulation) -> bool:
+        """Bring LAMMPS's atoms to ``sim.p``: delete what the scene deleted, create what it
+        inserted, set velocities it changed. Returns whether atoms were created or deleted."""
+        p = sim.p
+        if p.n and np.any(p.mat != 0):
+            raise LammpsInputError("the LAMMPS backend runs one particle material (id 0)")
+        n_old = len(self._ids)
+        match = np.zeros(p.n, dtype=bool)
+        cand = np.zeros(p.n, dtype=np.int64)
+        if n_old and p.n:
+            order = np.argsort(self._ids, kind="stable")
+            sorted_ids = self._ids[order]
+            k = np.clip(np.searchsorted(sorted_ids, p.ids), 0, n_old - 1)
+            cand = order[k]
+            match = (
+                (sorted_ids[k] == p.ids)
+                & (self._r[cand] == p.r)
+                & np.all(self._x[cand] == p.x, axis=1)
+            )
+        kept = np.zeros(n_old, dtype=bool)
+        kept[cand[match]] = True
+        gone = self._tags[~kept]
+        new = ~match
+        tags = np.empty(p.n, dtype=np.int64)
+        tags[match] = self._tags[cand[match]]
+        tags[new] = np.arange(self._next_tag, self._next_tag + int(new.sum()))
+        self._next_tag += int(new.sum())
+        lmp = self.lmp
+        if gone.size:
+            for s in range(0, gone.size, 2000):
+                lmp.command("group gone id " + " ".join(str(t) for t in gone[s : s + 2000]))
+            lmp.command("delete_atoms group gone compress no")
+            lmp.command("group gone delete")
+            self._cost["deleted"] += int(gone.size)
+        if new.any():
+            m = int(new.sum())
+            made = lmp.create_atoms(
+                m, tags[new].tolist(), [1] * m, p.x[new].ravel().tolist(), p.v[new].ravel().tolist()
+            )
+            if made != m:
+                raise LammpsRunError(
+                    f"LAMMPS created {made} of {m} inserted particles (outside its box?)"
+                )
+            self._cost["created"] += m
+        # radius, mass, spin of the new atoms; velocities the scene changed
+        vel = match.copy()
+        if match.any():
+            vel[match] = ~(
+                np.all(self._v[cand[match]] == p.v[match], axis=1)
+                & np.all(self._w[cand[match]] == p.w[match], axis=1)
+            )
+        if new.any() or vel.any():
+            ltag, _, lv, lw, lr, lm = self._local()
+            lorder = np.argsort(ltag)
+            at = lorder[np.searchsorted(ltag[lorder], tags)]
+            for sel in (new, vel):
+                if sel.any():
+                    i = at[sel]
+                    lv[i] = p.v[sel]
+                    lw[i] = p.w[sel]
+                    lr[i] = p.r[sel]
+                    lm[i] = p.m[sel]
+            self._cost["velocities_set"] += int(vel.sum())
+        self._ids, self._tags = p.ids.copy(), tags
+        self._x, self._v, self._w, self._r = p.x.copy(), p.v.copy(), p.w.copy(), p.r.copy()
+        return bool(gone.size or new.any())
+
+    def _pull(self, sim: Simulation) -> None:
+        """LAMMPS's state into ``sim.p`` by atom ID; then delete the particles LAMMPS lost or
+        that left the domain (deleted in LAMMPS at the next push)."""
+        p = sim.p
+        if p.n == 0:
+            return
+        ltag, lx, lv, lw, _, _ = self._local()
+        found = np.zeros(p.n, dtype=bool)
+        at = np.zeros(0, dtype=np.int64)
+        if len(ltag):
+            lorder = np.argsort(ltag)
+            k = np.clip(np.searchsorted(ltag[lorder], self._tags), 0, len(ltag) - 1)
+            found = ltag[lorder][k] == self._tags
+            at = lorder[k[found]]
+        p.x[found] = lx[at]
+        p.v[found] = lv[at]
+        p.w[found] = lw[at]
+        if not (np.all(np.isfinite(p.x[found])) and np.all(np.isfinite(p.v[found]))):
+            raise InstabilityError(
+                f"LAMMPS returned non-finite positions or velocities by step {sim.steps}: "
+                f"lower dt (dt = {sim.dt:.3e} s) or E (youngs_modulus)",
+                "nonfinite",
+                sim.steps,
+                "dt",
+            )
+        lost = ~found
+        self._cost["lost"] += int(lost.sum())
+        # what LAMMPS holds now, for the next push
+        self._ids, self._tags = p.ids[found].copy(), self._tags[found]
+        self._x, self._v, self._w, self._r = (
+            p.x[found].copy(), p.v[found].copy(), p.w[found].copy(), p.r[found].copy()
+        )  # fmt: skip
+        outside = ~np.all((p.x >= sim.lo) & (p.x <= sim.hi), axis=1)
+        gone = lost | outside
+        if gone.any():
+            sim.remove(gone)
+
+    # ------------------------------------------------------------------ record
+    def info(self) -> dict:
+        """The run record's ``backend_info``: LAMMPS's version, the commands of the set-up,
+        and what the chunks cost: runs, set-ups (``pre yes``), steps, the wall time of the
+        ``run`` commands and LAMMPS's loop time in them [s] (their difference is the
+        set-ups' cost, ``restart_s``), the time spent pushing and pulling the arrays
+        (``sync_s``), atoms created, deleted, lost."""
+        c = dict(self._cost)
+        c["restart_s"] = max(0.0, c["run_wall_s"] - c["loop_s"])
+        return dict(name=self.name, version=self._version, cost=c, commands=list(self.commands))
+
+    def close(self) -> None:
+        """Close the LAMMPS instance (a later :meth:`attach` opens a new one)."""
+        if self.lmp is not None:
+            self.lmp.close()
+            self.lmp = None
