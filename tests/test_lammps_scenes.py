@@ -1,0 +1,155 @@
+"""The scenes on the LAMMPS backend (:mod:`dem_lammps.scene_backend`).
+
+Skipped where the ``lammps`` module is not importable. The fast tests check what the backend
+refuses, the records and keys, and that LAMMPS holds exactly our particles chunk after chunk
+(the feeder's insertions, the spill removal, deletions of our own); the slow one runs a tiny
+cup on both engines with the same seeds and compares rho_s.
+"""
+
+import numpy as np
+import pytest
+
+pytest.importorskip("lammps")
+try:
+    from dem_lammps.mpi import load_lammps
+
+    load_lammps()
+except (ImportError, OSError) as exc:  # pragma: no cover - a wheel without its MPI
+    pytest.skip(f"lammps does not load: {exc}", allow_module_level=True)
+
+from dem.errors import DemInputError  # noqa: E402
+from dem.scenes import DONE, QUICK, BulkDensity, BulkDensityConfig  # noqa: E402
+from dem.scenes.inputs import input_record  # noqa: E402
+from dem.scenes.runner import new_state  # noqa: E402
+from dem_lammps.errors import LammpsInputError  # noqa: E402
+from dem_lammps.scene_backend import LammpsBackend, refusals  # noqa: E402
+
+#: the sub-models LAMMPS runs like for like (docs/lammps.md)
+LIKE_LAMMPS = dict(cohesion="jkr-fmin-thornton", damping="viscoelastic", rolling="epsd")
+#: a cup of 0.2 x the paper's (0.39 mm across, about 6 particles wide at k = 2)
+TINY = dict(QUICK["bulk-density"], scale=0.2)
+
+
+def cup(backend="lammps", **kw):
+    opts = dict(TINY, mu_r=0.15, w_jkr=2.5e-4, seed=1, backend=backend, **LIKE_LAMMPS)
+    opts.update(kw)
+    return BulkDensity(BulkDensityConfig(**opts))
+
+
+def test_refuses_the_sub_models_lammps_lacks_naming_flag_and_closest(tmp_path):
+    scene = BulkDensity(BulkDensityConfig(backend="lammps", w_jkr=1e-3, mu_r=0.1, **TINY))
+    with pytest.raises(LammpsInputError) as err:
+        scene.run(tmp_path / "run", progress=False)
+    msg = str(err.value)
+    # the defaults: JKR breaking at delta_c, Tsuji damping, CDT rolling
+    assert "--cohesion jkr-thornton" in msg and "jkr-fmin-thornton" in msg
+    assert "--damping tsuji" in msg and "viscoelastic" in msg
+    assert "--rolling cdt" in msg and "epsd" in msg and "sds" in msg
+    assert isinstance(err.value, DemInputError)
+    assert not (tmp_path / "run").exists()  # refused before anything is written
+
+
+@pytest.mark.parametrize(
+    "kw, flag",
+    [
+        (dict(rolling="relative"), "--rolling relative"),
+        (dict(cohesion="jkr-fmin"), "--cohesion jkr-fmin"),
+        (dict(cohesion="jkr-fmin-overlap"), "|F_n + 2F_c|"),
+        (dict(freeze_speed=1e-3), "--freeze-speed"),
+    ],
+)
+def test_each_refusal_names_its_flag(kw, flag):
+    with pytest.raises(LammpsInputError, match=f"{flag.replace('|', '[|]').replace('+', '[+]')}"):
+        LammpsBackend().check(cup(**kw))
+
+
+def test_like_for_like_models_and_reduced_ones_pass():
+    LammpsBackend().check(cup())
+    # without adhesion Tsuji damping maps exactly (coeff_restitution); mu_r = 0 drops CDT
+    LammpsBackend().check(cup(w_jkr=0.0, damping="tsuji", rolling="cdt", mu_r=0.0))
+    c = cup(w_jkr=0.0, damping="tsuji", mu_r=0.0).config
+    assert refusals(c.contact_model().reduced_to(c.materials().interactions.values())) == []
+
+
+def test_backend_is_recorded_only_when_not_ours():
+    ours, theirs = cup(backend="dem"), cup()
+    assert "backend" not in input_record(ours.name, ours.config)
+    assert "backend" not in ours.config.to_record()
+    assert input_record(theirs.name, theirs.config)["backend"] == "lammps"
+    assert theirs.key() != ours.key()
+    with pytest.raises(DemInputError, match="backend"):
+        BulkDensityConfig(backend="gromacs").validate()
+
+
+def _lammps_atoms(be):
+    """LAMMPS's atoms as (tags, x) sorted by tag."""
+    tag, x, *_ = be._local()
+    order = np.argsort(tag)
+    return tag[order], np.array(x[order])
+
+
+def test_lammps_holds_exactly_our_particles_through_feeding_and_deletions():
+    scene = cup(scale=0.15)
+    sim = scene.build()
+    be = LammpsBackend()
+    be.check(scene)
+    be.attach(scene, sim)
+    state, rng = new_state(scene.phases.first), np.random.default_rng(scene.config.seed)
+    try:
+        forced = 0
+        for k in range(400):  # to the end of the pour and the settling
+            if state["phase"] == DONE or (forced and sim.removed > forced):
+                break  # spilled particles deleted as well
+            be.advance(sim, scene.config.chunk)
+            scene.phases.advance(sim, state, rng)
+            if k == 40:  # a deletion of our own, in the middle of the arrays
+                mask = np.zeros(sim.p.n, dtype=bool)
+                mask[sim.p.n // 3 : sim.p.n // 3 + 5] = True
+                forced = int(mask.sum())
+                sim.remove(mask)
+            be._push(sim)
+            tags, x = _lammps_atoms(be)
+            assert len(tags) == sim.p.n
+            # the same particles: each of ours at its LAMMPS atom's position
+            mine = np.argsort(be._tags)
+            assert np.array_equal(be._tags[mine], tags)
+            assert np.array_equal(sim.p.x[mine], x)
+        cost = be.info()["cost"]
+        assert state["inserted"] > 0 and cost["created"] == state["inserted"]
+        assert forced == 5 and cost["deleted"] == sim.removed > forced  # spills too
+        assert sim.p.n == state["inserted"] - sim.removed
+        assert cost["setups"] < cost["runs"]  # unchanged chunks run on without a set-up
+    finally:
+        be.close()
+
+
+def test_run_record_names_the_backend_and_version(tmp_path):
+    """A run of a cup 0.15 x the paper's (about 10 s): measured, the record says LAMMPS and
+    its version, and the set-ups cost a small part of LAMMPS's time."""
+    scene = cup(scale=0.15)
+    rec = scene.run(tmp_path, progress=False)
+    assert rec["status"] == "ok", rec["status_reason"]
+    assert rec["backend"] == "lammps" and rec["lammps_version"][-4:].isdigit()
+    assert rec["key"] == scene.key() != cup(scale=0.15, backend="dem").key()
+    assert rec["result"]["bulk_density_kg_m3"] > 0
+    cost = rec["backend_info"]["cost"]
+    assert cost["steps"] <= rec["steps"] and cost["created"] == rec["particles_inserted"]
+    assert cost["restart_s"] < 0.5 * cost["run_wall_s"]
+    assert rec["particles_left"] == rec["particles_inserted"] - rec["particles_removed"]
+
+
+@pytest.mark.slow
+def test_tiny_cup_agrees_between_the_engines(tmp_path):
+    """rho_s of a tiny cup on both engines, three seeds each, the same sub-models: the
+    means agree within 6 % (about twice the seed-to-seed spread of either at this size, ~60
+    particles in the cup), and the LAMMPS record says so."""
+    rho = {"dem": [], "lammps": []}
+    for seed in (1, 2, 3):
+        for backend in rho:
+            rec = cup(backend=backend, seed=seed).run(tmp_path / f"{backend}{seed}", progress=False)
+            assert rec["status"] == "ok", rec["status_reason"]
+            assert rec["backend"] == backend
+            rho[backend].append(rec["result"]["bulk_density_kg_m3"])
+    assert rec["lammps_version"] and rec["backend_info"]["cost"]["runs"] > 0
+    ours, theirs = np.mean(rho["dem"]), np.mean(rho["lammps"])
+    assert theirs == pytest.approx(ours, rel=0.06), rho
