@@ -107,7 +107,11 @@ def _run(args):
         f"scale {c.scale:g}, k {c.coarse_graining:g}, seed {c.seed}, key {scene.key()}"
     )
     print(f"  folder: {out}", flush=True)
+    if c.backend != "dem":
+        print(f"  backend: {c.backend} (the dynamics between chunks; the scene is ours)")
     record = scene.run(out, resume=not args.fresh, progress=not args.no_progress)
+    if record.get("backend_info", {}).get("version"):
+        print(f"  {record['backend']} version: {record['backend_info']['version']}")
     res = record["result"]
     status = record.get("status", "ok")
     if status != "ok":

@@ -9,6 +9,7 @@ from dataclasses import fields
 import pytest
 
 from dem.cli import build_parser, main, scene_options
+from dem.errors import DemInputError
 from dem.models import keywords
 from dem.scenes import QUICK, SCENES, powder_spec
 from dem.scenes.config import settings_of
@@ -299,3 +300,16 @@ def test_quick_cup_with_viscoelastic_damping(tmp_path, capsys):
     assert 0.45 < res["solid_fraction"] < 0.64
     rho = scene.config.powder.material.density
     assert res["bulk_density_kg_m3"] == pytest.approx(res["solid_fraction"] * rho, rel=1e-9)
+
+
+def test_a_backend_whose_package_is_missing_says_how_to_install(monkeypatch, capsys):
+    import dem.scenes.backend as backend
+
+    monkeypatch.setitem(backend.BACKENDS, "lammps", "no_such_package_pidim:Backend")
+    with pytest.raises(DemInputError, match=r"--backend lammps: .*install it with pip install"):
+        backend.make_backend("lammps")
+    assert (
+        main(["run", "bulk-density", "--quick", "--backend", "lammps", "--out", "/nonexistent/x"])
+        != 0
+    )
+    assert "install it with" in capsys.readouterr().err
