@@ -4,7 +4,8 @@ The same polydisperse, cohesive AlSi10Mg bed as ``benchmarks/bed.py`` (same posi
 box, material, time step and gravity) runs in LAMMPS (pip wheels ``lammps`` and ``mpich``) on
 one or more MPI ranks, and reports its throughput and contact density, so that the benchmark
 compares particle-steps per second against a widely used code. It depends on ``dem``; ``dem``
-does not import it. It is meant to grow into the LAMMPS backend that runs the engine's scenes.
+does not import it (``dem.scenes.backend`` imports :mod:`dem_lammps.scene_backend` only when a
+scene asks for ``backend="lammps"``).
 
 **What is the same in both engines, and what is not.** The same: E (scaled), nu, rho, the
 PSD and the particles, mu_s, mu_r, the surface energy gamma = ``w_jkr``, the restitution c_res
@@ -62,6 +63,9 @@ differences.
 - :mod:`~dem_lammps.twobody`: two-body set-ups run in both engines, serial LAMMPS through
   its Python module (:func:`~dem_lammps.twobody.run`, :func:`~dem_lammps.twobody.case`,
   :func:`~dem_lammps.twobody.lammps_model`), the verification of ``docs/lammps.md``;
+- :mod:`~dem_lammps.scene_backend`: the scenes on LAMMPS, the backend of ``dem run ...
+  --backend lammps`` (:class:`~dem_lammps.scene_backend.LammpsBackend`): our scene code at
+  the chunk boundaries, LAMMPS's dynamics between them;
 - :mod:`~dem_lammps.cli`: ``python -m dem_lammps bench`` and ``python -m dem_lammps twobody``.
 
 The names below are importable from ``dem_lammps`` itself; they are loaded on first use, so
@@ -87,6 +91,7 @@ _EXPORTS = {
     "LammpsInputError": "errors",
     "LammpsRunError": "errors",
     "MpiNotFoundError": "errors",
+    "LammpsBackend": "scene_backend",
 }
 
 __all__ = sorted(_EXPORTS)

@@ -57,8 +57,16 @@ did not find a way round it within LAMMPS's regions and leave it, documented
 one); ours treats every wall contact as flat (R* = r). In the quick cup (R = 0.29 mm,
 r = 34 um) that raises R* by 6 % against the inner wall.
 
-**Resuming.** A checkpoint holds our arrays only: a resumed LAMMPS run starts LAMMPS afresh
-from them, with every contact's history at zero, so it is not bitwise the uninterrupted run.
+**Resuming.** Beside each checkpoint the backend writes LAMMPS's restart file (atoms, pair
+and wall contact history) and its map of our particles to LAMMPS's atoms (:meth:`save`); a
+resumed run reads them back, re-issues what a restart file does not restore (the pair
+style and its coefficients: with ``pair_coeff`` alone pair granular keeps a zero cutoff and
+loses the pair history; the fixes; the neighbour settings) and goes on with every contact's
+history. Its first chunk starts with a set-up (``pre yes``), which evaluates the
+velocity-dependent forces at the full-step velocities where the uninterrupted run would
+have kept those of the half step: the resumed run is the same run to rounding, not bit
+for bit. Without those files (or with files of another step) LAMMPS starts from the
+checkpoint's particles with the contact history at zero.
 
 Units: SI throughout.
 """
@@ -66,7 +74,9 @@ Units: SI throughout.
 from __future__ import annotations
 
 import math
+import os
 import time
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -268,6 +278,12 @@ def region_command(name: str, wall, d_min: float) -> str:
     raise LammpsInputError(f"wall {wall!r:.60}: no LAMMPS region for it")
 
 
+def _companions(checkpoint) -> tuple[Path, Path]:
+    """The backend's files beside a checkpoint: LAMMPS's restart file and the atom map."""
+    base = Path(checkpoint)
+    return base.with_name(base.name + ".lammps"), base.with_name(base.name + ".lammps.npz")
+
+
 class LammpsBackend:
     """A scene's dynamics in a serial LAMMPS instance (see the module's docstring).
 
@@ -289,7 +305,7 @@ class LammpsBackend:
         self.commands: list[str] = []
         self._cost = dict(
             runs=0, setups=0, steps=0, run_wall_s=0.0, loop_s=0.0, sync_s=0.0, created=0,
-            deleted=0, lost=0, velocities_set=0,
+            deleted=0, lost=0, velocities_set=0, restored=0,
         )  # fmt: skip
         self._version = None
 
@@ -311,9 +327,12 @@ class LammpsBackend:
         if why:
             raise LammpsInputError("--backend lammps cannot run this scene: " + "; ".join(why))
 
-    def attach(self, scene: Scene, sim: Simulation) -> None:
+    def attach(self, scene: Scene, sim: Simulation, checkpoint=None) -> None:
         """Start LAMMPS with ``sim``'s box, walls, materials, time step and gravity, and its
-        particles (none for a new run; a resumed run's all, contact history at zero)."""
+        particles: none for a new run. A run resumed from the checkpoint file ``checkpoint``
+        restarts from the LAMMPS restart file :meth:`save` wrote beside it, contact history
+        included, when that file is of the same step; otherwise LAMMPS starts from the
+        checkpoint's particles with every contact's history at zero."""
         self.close()
         c = scene.config
         ms = sim.materials
@@ -330,37 +349,46 @@ class LammpsBackend:
         lo, hi = sim.lo - pad, sim.hi + pad
         g = np.asarray(sim.gravity, float)
         gm = float(np.linalg.norm(g))
-        cmds = [
+        box = [
             "units si",
             "atom_style sphere",
             "atom_modify map array",
             "dimension 3",
             "boundary f f f",
             "newton off",
-            "comm_modify vel yes",
             f"region box block {lo[0]:.12g} {hi[0]:.12g} {lo[1]:.12g} {hi[1]:.12g} "
             f"{lo[2]:.12g} {hi[2]:.12g} units box",
             "create_box 1 box",
+        ]
+        # what a restart file does not hold, or does not restore: the pair style is given
+        # again (given only its coefficients, pair granular restored from a restart keeps a
+        # zero cutoff and drops the pair contacts' history)
+        rest = [
+            "pair_style granular",
+            "comm_modify vel yes",
             # the default skin is 1 mm in SI units: ours (0.2 r_min, more with JKR's reach)
             f"neighbor {sim.skin:.12g} bin",
             "neigh_modify delay 0 every 1 check yes",
-            "pair_style granular",
             f"pair_coeff 1 1 {pp}",
             f"timestep {sim.dt:.15g}",
             "fix integ all nve/sphere",
         ]
         if gm > 0:
             u = g / gm
-            cmds.append(
+            rest.append(
                 f"fix grav all gravity {gm:.15g} vector {u[0]:.15g} {u[1]:.15g} {u[2]:.15g}"
             )
         for k, w in enumerate(sim.walls):
             mat = ms.materials[ms.index(w.material)]
             inter = ms.interaction(solid.name, w.material)
             wm = granular_args(model, inter, solid, mat, radius, wall=True)
-            cmds.append(region_command(f"w{k}", w, d_min))
-            cmds.append(f"fix w{k} all wall/gran/region granular {wm} region w{k}")
-        cmds += ["thermo_style custom step atoms ke cpu", "thermo_modify lost ignore norm no"]
+            rest.append(region_command(f"w{k}", w, d_min))
+            rest.append(f"fix w{k} all wall/gran/region granular {wm} region w{k}")
+        rest += ["thermo_style custom step atoms ke cpu", "thermo_modify lost ignore norm no"]
+        snapshot = self._snapshot_of(checkpoint, sim)
+        if snapshot is not None:
+            box = [f'read_restart "{_companions(checkpoint)[0]}"']
+        cmds = box + rest
         args = ["-log", self.log or "none", "-screen", "none", "-nocite"]
         self.lmp = self._module.lammps(cmdargs=args)
         self._version = version_string(self.lmp)
@@ -370,7 +398,6 @@ class LammpsBackend:
         except Exception as exc:  # LAMMPS raises a plain Exception with its error line
             raise LammpsRunError(f"LAMMPS set-up failed at {cmd!r}: {exc}") from None
         self.commands = cmds
-        self._dt, self._lo, self._hi = sim.dt, sim.lo.copy(), sim.hi.copy()
         self._ids = np.zeros(0, dtype=np.int64)
         self._tags = np.zeros(0, dtype=np.int64)
         self._x = np.zeros((0, 3))
@@ -379,6 +406,54 @@ class LammpsBackend:
         self._r = np.zeros(0)
         self._next_tag = 1
         self._set_up = False
+        if snapshot is not None:
+            for k in ("ids", "tags", "x", "v", "w", "r"):
+                setattr(self, f"_{k}", snapshot[k])
+            self._next_tag = int(snapshot["next_tag"])
+            self._cost["restored"] += 1
+
+    @staticmethod
+    def _snapshot_of(checkpoint, sim: Simulation) -> dict | None:
+        """The backend's state saved beside ``checkpoint`` (:meth:`save`), if both its files
+        are there and of ``sim``'s step; else None."""
+        if checkpoint is None:
+            return None
+        restart, npz = _companions(checkpoint)
+        if not (restart.exists() and npz.exists()):
+            return None
+        try:
+            with np.load(npz, allow_pickle=False) as z:
+                snap = {k: z[k] for k in z.files}
+        except (OSError, ValueError):
+            return None
+        if int(snap["steps"]) != int(sim.steps):
+            return None
+        return snap
+
+    def save(self, checkpoint, sim: Simulation) -> None:
+        """Write LAMMPS's restart file (atoms, contact and wall history) and the map of our
+        particles to its atoms beside the checkpoint file ``checkpoint``
+        (``checkpoint.npz.lammps``, ``checkpoint.npz.lammps.npz``), each atomically; the map
+        carries ``sim``'s step, so that a restart file of another step is never used."""
+        if self.lmp is None:
+            return
+        restart, npz = _companions(checkpoint)
+        tmp = restart.with_name(restart.name + ".tmp")
+        self.lmp.command(f'write_restart "{tmp}"')
+        os.replace(tmp, restart)
+        tmpz = npz.with_name(npz.name + ".tmp.npz")
+        np.savez(
+            tmpz,
+            ids=self._ids,
+            tags=self._tags,
+            x=self._x,
+            v=self._v,
+            w=self._w,
+            r=self._r,
+            next_tag=self._next_tag,
+            steps=int(sim.steps),
+        )
+        os.replace(tmpz, npz)
 
     # ------------------------------------------------------------------ a chunk
     def advance(self, sim: Simulation, steps: int, progress: bool = False) -> None:

@@ -18,7 +18,7 @@ except (ImportError, OSError) as exc:  # pragma: no cover - a wheel without its 
     pytest.skip(f"lammps does not load: {exc}", allow_module_level=True)
 
 from dem.errors import DemInputError  # noqa: E402
-from dem.scenes import DONE, QUICK, BulkDensity, BulkDensityConfig  # noqa: E402
+from dem.scenes import DONE, QUICK, BulkDensity, BulkDensityConfig, Interrupted  # noqa: E402
 from dem.scenes.inputs import input_record  # noqa: E402
 from dem.scenes.runner import new_state  # noqa: E402
 from dem_lammps.errors import LammpsInputError  # noqa: E402
@@ -136,6 +136,46 @@ def test_run_record_names_the_backend_and_version(tmp_path):
     assert cost["steps"] <= rec["steps"] and cost["created"] == rec["particles_inserted"]
     assert cost["restart_s"] < 0.5 * cost["run_wall_s"]
     assert rec["particles_left"] == rec["particles_inserted"] - rec["particles_removed"]
+
+
+def test_a_resumed_run_restarts_lammps_with_its_contact_history(tmp_path):
+    """The checkpoint's companions (LAMMPS's restart file and atom map) bring back the same
+    atoms; one more chunk from them agrees with the run that went on (to rounding: the
+    restored run starts with a set-up), and a run stopped and resumed finishes."""
+    from dem import Simulation
+
+    scene = cup(scale=0.15)
+    sim = scene.build()
+    a = LammpsBackend()
+    a.attach(scene, sim)
+    state, rng = new_state(scene.phases.first), np.random.default_rng(1)
+    try:
+        for _ in range(60):
+            a.advance(sim, scene.config.chunk)
+            scene.phases.advance(sim, state, rng)
+        ckpt = tmp_path / "checkpoint.npz"
+        sim.save(ckpt)
+        a.save(ckpt, sim)
+        twin = Simulation.load(ckpt)
+        b = LammpsBackend()
+        b.attach(scene, twin, ckpt)
+        try:
+            assert b.info()["cost"]["restored"] == 1
+            assert np.array_equal(_lammps_atoms(a)[1], _lammps_atoms(b)[1])
+            a.advance(sim, scene.config.chunk)
+            b.advance(twin, scene.config.chunk)
+            assert twin.p.n == sim.p.n > 0
+            assert np.allclose(twin.p.x, sim.p.x, rtol=0, atol=1e-6 * scene.config.psd.d_min)
+        finally:
+            b.close()
+    finally:
+        a.close()
+    # through the runner: stopped, then resumed from the checkpoint and its companions
+    with pytest.raises(Interrupted):
+        cup(scale=0.15).run(tmp_path / "run", progress=False, stop_after_chunks=50)
+    assert (tmp_path / "run" / "checkpoint.npz.lammps").exists()
+    rec = cup(scale=0.15).run(tmp_path / "run", progress=False)
+    assert rec["status"] == "ok" and rec["backend_info"]["cost"]["restored"] == 1
 
 
 @pytest.mark.slow

@@ -10,6 +10,7 @@ One job per module:
 * :mod:`~dem.scenes.conditions`: the stop conditions as plain predicates;
 * :mod:`~dem.scenes.scene`: the base class (:class:`Scene`), shared steps and stop tests;
 * :mod:`~dem.scenes.runner`: the run loop, checkpoints, VTK and the result record;
+* :mod:`~dem.scenes.backend`: the engine of a chunk's dynamics (ours, or LAMMPS);
 * :mod:`~dem.scenes.storage`: JSON and checkpoint files; :mod:`~dem.scenes.signals`:
   SIGINT/SIGTERM; :mod:`~dem.scenes.progress`: progress bar and compile notice;
 * :mod:`~dem.scenes.inputs`: the input record and key; :mod:`~dem.scenes.measure`: the

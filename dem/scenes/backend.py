@@ -6,10 +6,13 @@ measurement all act on the :class:`~dem.simulation.Simulation`'s particle arrays
 only advances those arrays by ``n`` steps. The narrow interface:
 
 - ``check(scene)``: refuse, before anything is written, a scene the backend cannot run;
-- ``attach(scene, sim)``: start on ``sim`` (a new or a resumed run);
+- ``attach(scene, sim, checkpoint)``: start on ``sim``, a new run (``checkpoint`` None) or
+  one resumed from the checkpoint file ``checkpoint``;
 - ``advance(sim, n, progress)``: ``n`` steps of dynamics; afterwards ``sim.p`` holds the new
   state, ``sim.steps``, ``sim.time`` and ``sim.integrated`` have grown, and the particles
   that left the domain are deleted (as :meth:`dem.Simulation.run` does);
+- ``save(checkpoint, sim)``: after the runner wrote the checkpoint file ``checkpoint``, save
+  beside it what the backend needs to resume from it (LAMMPS: its restart file);
 - ``info()``: what the run record says about the backend (name, version, cost);
 - ``close()``.
 
@@ -51,8 +54,11 @@ class EngineBackend:
     def check(self, scene: Scene) -> None:
         """Every scene runs on this engine."""
 
-    def attach(self, scene: Scene, sim: Simulation) -> None:
-        """Nothing to set up: the simulation is the engine."""
+    def attach(self, scene: Scene, sim: Simulation, checkpoint=None) -> None:
+        """Nothing to set up: the simulation is the engine (its checkpoint holds all)."""
+
+    def save(self, checkpoint, sim: Simulation) -> None:
+        """Nothing beyond the checkpoint."""
 
     def advance(self, sim: Simulation, steps: int, progress: bool = False) -> None:
         """``steps`` steps of :meth:`dem.Simulation.run` (one chunk; the first chunk of a

@@ -73,7 +73,8 @@ def run_scene(
     rng = np.random.default_rng(cfg.seed)
     wall0 = time.perf_counter()
     try:
-        if resumable and ckpt.exists():
+        resumed = resumable and ckpt.exists()
+        if resumed:
             sim, state = load_checkpoint(ckpt)
             rng.bit_generator.state = state.pop("rng")
             if state["phase"] != DONE and state["phase"] not in phases.by_name:
@@ -84,7 +85,7 @@ def run_scene(
                 )
         else:
             sim, state = scene.build(), new_state(phases.first)
-        backend.attach(scene, sim)
+        backend.attach(scene, sim, ckpt if resumed else None)
     except DemInputError:
         backend.close()
         if created:
@@ -96,6 +97,7 @@ def run_scene(
         if wall_start is not None:
             s["wall_s"] = state["wall_s"] + time.perf_counter() - wall_start
         save_checkpoint(ckpt, sim, s, rng, scene.name)
+        backend.save(ckpt, sim)
 
     series = _vtk_series(out, scene.name, resume=resumable and ckpt.exists())
     # snapshots written after the checkpoint are written again by the resumed run
