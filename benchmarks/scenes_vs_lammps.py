@@ -18,6 +18,7 @@ how shared the machine was. The last line is one JSON object.
     python benchmarks/scenes_vs_lammps.py                 # the quick cup (scale 0.3)
     python benchmarks/scenes_vs_lammps.py --scale 0.2     # a smaller cup
     python benchmarks/scenes_vs_lammps.py --heap          # and the quick heap
+    python benchmarks/scenes_vs_lammps.py --heap-only --mu-r 0.25 --w-jkr 5.4e-4
 """
 
 import argparse
@@ -79,6 +80,7 @@ def main(argv=None):
     )
     ap.add_argument("--scale", type=float, default=None, help="cup scale (default: --quick's)")
     ap.add_argument("--heap", action="store_true", help="also the quick heap")
+    ap.add_argument("--heap-only", action="store_true", help="the quick heap only")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--mu-r", type=float, default=0.15)
     ap.add_argument("--w-jkr", type=float, default=2.5e-4, help="[J/m^2]")
@@ -87,7 +89,9 @@ def main(argv=None):
     ap.add_argument("--rolling", default="epsd")
     ap.add_argument("--out", default=None, help="folder for the runs (default: a temporary one)")
     a = ap.parse_args(argv)
-    scenes = ["bulk-density"] + (["repose"] if a.heap else [])
+    scenes = (["bulk-density"] if not a.heap_only else []) + (
+        ["repose"] if a.heap or a.heap_only else []
+    )
     common = dict(
         mu_r=a.mu_r, w_jkr=a.w_jkr, seed=a.seed, cohesion=a.cohesion, damping=a.damping,
         rolling=a.rolling,
@@ -122,7 +126,7 @@ def main(argv=None):
                     f"load {row['load_avg'][0]:.1f}-{row['load_avg'][1]:.1f}",
                     flush=True,
                 )
-    out = dict(inputs=dict(common, scale=a.scale, heap=a.heap), runs=rows)
+    out = dict(inputs=dict(common, scale=a.scale, scenes=scenes), runs=rows)
     print(json.dumps(out), flush=True)
     return 0
 
