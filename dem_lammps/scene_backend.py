@@ -201,7 +201,10 @@ def granular_args(
     """The ``pair_coeff`` / ``fix wall/gran/region granular`` model of the pair ``a``-``b``
     with coefficients ``inter`` under ``model`` (checked by :func:`refusals` first; raises
     :class:`dem_lammps.errors.LammpsInputError` otherwise). ``radius`` [m] is the reference
-    sphere's (the median of the PSD) for the rolling coefficients; ``wall``: a wall pair."""
+    sphere's (the median of the PSD) for the rolling coefficients; ``wall``: a wall pair.
+    For a particle pair these are the coefficients of the bed's mapping,
+    :func:`dem_lammps.coefficients.lammps_contact_coeffs` (``tests/test_lammps_scenes.py``
+    checks it); a wall pair takes R* = R and the contact-point inertia on a wall."""
     why = refusals(model)
     if why:
         raise LammpsInputError("; ".join(why))

@@ -193,3 +193,28 @@ def test_tiny_cup_agrees_between_the_engines(tmp_path):
     assert rec["lammps_version"] and rec["backend_info"]["cost"]["runs"] > 0
     ours, theirs = np.mean(rho["dem"]), np.mean(rho["lammps"])
     assert theirs == pytest.approx(ours, rel=0.06), rho
+
+
+def test_pair_coefficients_are_those_of_dem_lammps_coefficients():
+    """The scene's particle-particle model equals the bed's mapping
+    (:func:`dem_lammps.coefficients.lammps_contact_coeffs`) for the same material and PSD
+    median: JKR with gamma, viscoelastic eta_n0, Mindlin, sds rolling k and gamma."""
+    from dem_lammps.coefficients import lammps_contact_coeffs
+    from dem_lammps.scene_backend import granular_args
+
+    c = cup().config
+    ms = c.materials()
+    solid = ms.materials[0]
+    inter = ms.interaction(solid.name, solid.name)
+    model = c.contact_model().reduced_to(ms.interactions.values())
+    words = granular_args(model, inter, solid, solid, c.psd.median / 2, wall=False).split()
+    params = dict(
+        E=solid.youngs_modulus, nu=solid.poisson_ratio, density=solid.density,
+        w_jkr=inter.w_jkr, c_res=inter.c_res, mu_s=inter.mu_s, mu_r=inter.mu_r,
+    )  # fmt: skip
+    ref = lammps_contact_coeffs(params, [c.psd.median / 2])
+    assert words[:1] == ["jkr"] and words[5:7] == ["damping", "viscoelastic"]
+    got = dict(E=words[1], eta_n0=words[2], nu=words[3], cohesion=words[4])
+    got.update(mu_s=words[11], k_roll=words[14], gamma_roll=words[15], mu_r=words[16])
+    for k, v in got.items():
+        assert float(v) == pytest.approx(ref[k], rel=1e-9), k
