@@ -218,3 +218,37 @@ def test_pair_coefficients_are_those_of_dem_lammps_coefficients():
     got.update(mu_s=words[11], k_roll=words[14], gamma_roll=words[15], mu_r=words[16])
     for k, v in got.items():
         assert float(v) == pytest.approx(ref[k], rel=1e-9), k
+
+
+def test_walls_map_to_regions_along_z_only():
+    from dem.walls import Cone, Cylinder, Disc, Plane
+    from dem_lammps.scene_backend import region_command
+
+    d = 1e-5
+    disc = region_command("w0", Disc((0, 0, 0), 1e-3, "wall"), d)
+    assert disc.split()[2:] == "cylinder z 0 0 0.001 -1e-08 0 side out units box".split()
+    tube = region_command("w1", Cylinder((0, 0, 0), 5e-4, 2e-4, "wall"), d)
+    assert tube.endswith("0 0.0002 open 1 open 2 units box")
+    funnel = region_command("w2", Cone((0, 0, 1e-3), 1e-4, 3e-4, 5e-4, "wall"), d)
+    assert "cone z 0 0 0.0001 0.0003 0.001 0.0015 open 1 open 2" in funnel
+    down = region_command("w3", Cone((0, 0, 1e-3), 1e-4, 3e-4, 5e-4, "wall", (0, 0, -1)), d)
+    assert "cone z 0 0 0.0003 0.0001 0.0005 0.001" in down
+    assert "plane 0 0 0 0 0 1 side in" in region_command("w4", Plane((0, 0, 0), (0, 0, 2), "w"), d)
+    with pytest.raises(LammpsInputError, match="along z only"):
+        region_command("w5", Cylinder((0, 0, 0), 5e-4, 2e-4, "wall", (1, 0, 0)), d)
+
+
+def test_a_wall_of_another_solid_keeps_our_effective_moduli():
+    """LAMMPS mixes a wall contact as if both bodies had the fix's (E, nu): the pair chosen
+    gives our E* and G* of the two solids."""
+    from dem.materials import Material, effective_modulus, effective_shear_modulus
+    from dem_lammps.scene_backend import lammps_elastic
+
+    a, b = Material("p", 7.5e7, 0.33, 2670.0), Material("w", 2e8, 0.28, 7800.0)
+    e, nu = lammps_elastic(a, b)
+    same = Material("x", e, nu, 1.0)
+    assert effective_modulus(same, same) == pytest.approx(effective_modulus(a, b), rel=1e-12)
+    assert effective_shear_modulus(same, same) == pytest.approx(
+        effective_shear_modulus(a, b), rel=1e-12
+    )
+    assert lammps_elastic(a, a) == (7.5e7, 0.33)
