@@ -252,3 +252,27 @@ def test_a_wall_of_another_solid_keeps_our_effective_moduli():
         effective_shear_modulus(a, b), rel=1e-12
     )
     assert lammps_elastic(a, a) == (7.5e7, 0.33)
+
+
+def test_the_heap_runs_on_lammps_with_its_table_and_lip(tmp_path):
+    """The repose scene's walls (a disc and its lip) and feeder on LAMMPS: the first chunks
+    run, the particles fall towards the table, none is lost by LAMMPS."""
+    from dem.scenes import Repose, ReposeConfig
+
+    scene = Repose(ReposeConfig(**dict(QUICK["repose"], mu_r=0.15, w_jkr=2.5e-4, **LIKE_LAMMPS)))
+    cfg = scene.config
+    sim = scene.build()
+    be = LammpsBackend()
+    be.check(scene)
+    be.attach(scene, sim)
+    assert sum("wall/gran/region" in c for c in be.commands) == len(scene.walls) == 2
+    state, rng = new_state(scene.phases.first), np.random.default_rng(0)
+    try:
+        for _ in range(30):
+            be.advance(sim, cfg.chunk)
+            scene.phases.advance(sim, state, rng)
+        assert state["inserted"] > 0 and be.info()["cost"]["lost"] == 0
+        assert sim.p.x[:, 2].min() < scene.feeder.z0  # they fall
+        assert np.all(np.isfinite(sim.p.v))
+    finally:
+        be.close()
