@@ -130,6 +130,7 @@ def test_run_record_names_the_backend_and_version(tmp_path):
     rec = scene.run(tmp_path, progress=False)
     assert rec["status"] == "ok", rec["status_reason"]
     assert rec["backend"] == "lammps" and rec["lammps_version"][-4:].isdigit()
+    assert rec["engine"].endswith(f"dynamics lammps {rec['lammps_version']}")
     assert rec["key"] == scene.key() != cup(scale=0.15, backend="dem").key()
     assert rec["result"]["bulk_density_kg_m3"] > 0
     cost = rec["backend_info"]["cost"]

@@ -195,11 +195,13 @@ def result_record(
     """The record of a finished run: its key, status, inputs, the measurement, what the run
     cost, and the backend that ran the dynamics (``backend``; with ``backend_info``, what
     the backend says of itself, e.g. LAMMPS's version and the cost of its restarts)."""
-    extra = {}
+    extra, engine = {}, f"dem {__version__}"
     if backend_info:
         extra = dict(backend_info=backend_info)
         if "version" in backend_info:
             extra[f"{scene.config.backend}_version"] = backend_info["version"]
+            # a sweep's row keeps only this: it says whose dynamics the run had
+            engine += f", dynamics {scene.config.backend} {backend_info['version']}"
     return dict(
         backend=scene.config.backend,
         **extra,
@@ -224,7 +226,7 @@ def result_record(
         wall_time_s=float(state["wall_s"]),
         numba_threads=int(numba.get_num_threads()),
         phase_end_times_s=state["phase_times"],
-        engine=f"dem {__version__}",
+        engine=engine,
         contact_model=sim.model.to_dict(),
         seed=scene.config.seed,
         host=socket.gethostname(),
