@@ -28,6 +28,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from dem.errors import DemInputError
 from dem.scenes import QUICK, SCENES, Interrupted
 
 
@@ -87,6 +88,9 @@ def main(argv=None):
     ap.add_argument("--cohesion", default="jkr-fmin-thornton")
     ap.add_argument("--damping", default="viscoelastic")
     ap.add_argument("--rolling", default="epsd")
+    ap.add_argument(
+        "--max-time", type=float, default=None, help="simulated time cap [s] (default: --quick's)"
+    )
     ap.add_argument("--out", default=None, help="folder for the runs (default: a temporary one)")
     a = ap.parse_args(argv)
     scenes = (["bulk-density"] if not a.heap_only else []) + (
@@ -103,10 +107,20 @@ def main(argv=None):
             opts = dict(QUICK[name], **common)
             if name == "bulk-density" and a.scale is not None:
                 opts["scale"] = a.scale
+            if a.max_time is not None:
+                opts["max_time"] = a.max_time
             for backend in ("dem", "lammps"):
                 load0 = os.getloadavg()[0]
                 t0 = time.perf_counter()
-                rec = run_one(name, opts, backend, root / f"{name}-{backend}")
+                try:
+                    rec = run_one(name, opts, backend, root / f"{name}-{backend}")
+                except DemInputError as exc:  # max_time reached: say so, go on
+                    wall = time.perf_counter() - t0
+                    row = dict(scene=name, backend=backend, status="unfinished", reason=str(exc))
+                    row.update(wall_s=wall, load_avg=[load0, os.getloadavg()[0]])
+                    rows.append(row)
+                    print(f"{name:<12} {backend:<6} unfinished after {wall:.0f} s: {exc}")
+                    continue
                 wall = time.perf_counter() - t0
                 row = summary(name, backend, rec, rec["wall_time_s"], [load0, os.getloadavg()[0]])
                 row["wall_with_warmup_s"] = wall
