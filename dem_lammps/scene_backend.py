@@ -173,15 +173,23 @@ def reference_contact_radius(gamma: float, e_star: float, r_star: float) -> floa
 
 
 def sds_coefficients(
-    inter: Interaction, e_star: float, r_star: float, radius: float, mass: float, wall: bool
+    inter: Interaction,
+    e_star: float,
+    r_star: float,
+    radius: float,
+    mass: float,
+    wall: bool,
+    adhesive: bool = True,
 ) -> tuple[float, float]:
     """``(k_roll [N/m], gamma_roll [kg/s])`` of LAMMPS ``rolling sds`` equal to our EPSD at
-    the reference contact a0 (:func:`reference_contact_radius`) of spheres of ``radius`` [m]
-    and ``mass`` [kg] (as :func:`dem_lammps.twobody.sds_coefficients`): EPSD's torque
+    the reference contact a0 (:func:`reference_contact_radius`, with the surface energy
+    ``inter.w_jkr`` when the normal model is ``adhesive``, else none) of spheres of
+    ``radius`` [m] and ``mass`` [kg] (as :func:`dem_lammps.twobody.sds_coefficients`):
+    EPSD's torque
     stiffness 2.25 (2 E* a0) mu_r^2 r*^2 is LAMMPS's k_roll r*^2, its damping
     2 eta_r sqrt(I_r k_r) is gamma_roll r*^2, with I_r the contact-point inertia 1.4 m R^2 on
     a wall and half of it for a pair."""
-    gamma = inter.w_jkr
+    gamma = inter.w_jkr if adhesive else 0.0
     a0 = reference_contact_radius(gamma, e_star, r_star)
     k_roll = 2.25 * 2.0 * e_star * a0 * inter.mu_r**2
     i_body = 1.4 * mass * radius**2
@@ -226,7 +234,9 @@ def granular_args(
     if model.rolling == "epsd":
         mass = a.density * 4.0 / 3.0 * math.pi * radius**3
         r_star = radius if wall else 0.5 * radius
-        k, g = sds_coefficients(inter, effective_modulus(a, b), r_star, radius, mass, wall)
+        adhesive = model.row("normal").adhesive
+        e_star = effective_modulus(a, b)
+        k, g = sds_coefficients(inter, e_star, r_star, radius, mass, wall, adhesive)
         s += f" rolling sds {k:.12g} {g:.12g} {inter.mu_r:.12g}"
     return s
 

@@ -277,3 +277,30 @@ def test_the_heap_runs_on_lammps_with_its_table_and_lip(tmp_path):
         assert np.all(np.isfinite(sim.p.v))
     finally:
         be.close()
+
+
+@pytest.mark.parametrize(
+    "kw",
+    [
+        dict(w_jkr=0.0, damping="tsuji", rolling="epsd"),  # hertz/material, coeff_restitution
+        dict(cohesion="none", damping="none", rolling="cdt", mu_r=0.0),  # no damping, rolling
+    ],
+)
+def test_the_cohesionless_mappings_run(kw):
+    scene = cup(scale=0.15, **kw)
+    sim = scene.build()
+    be = LammpsBackend()
+    be.check(scene)
+    be.attach(scene, sim)
+    state, rng = new_state(scene.phases.first), np.random.default_rng(0)
+    try:
+        for _ in range(10):
+            be.advance(sim, scene.config.chunk)
+            scene.phases.advance(sim, state, rng)
+        pair = next(c for c in be.commands if c.startswith("pair_coeff"))
+        assert pair.split()[3] == "hertz/material"
+        assert ("coeff_restitution" in pair) == (kw["damping"] == "tsuji")
+        assert ("rolling sds" in pair) == (kw["rolling"] == "epsd")
+        assert state["inserted"] == sim.p.n > 0
+    finally:
+        be.close()
