@@ -7,7 +7,7 @@ dynamics is the backend's (:mod:`dem.scenes.backend`, ``config.backend``): this 
 LAMMPS; everything between chunks is this module's and the scene's, whichever it is. All of a
 scene's state lives in one JSON-able dict, saved with the simulation in every checkpoint;
 chunk boundaries depend only on the step count, so a resumed run gives the same result as an
-uninterrupted one.
+uninterrupted one (on LAMMPS the same to rounding: :mod:`dem_lammps.scene_backend`).
 """
 
 from __future__ import annotations
