@@ -107,7 +107,11 @@ def _run(args):
         f"scale {c.scale:g}, k {c.coarse_graining:g}, seed {c.seed}, key {scene.key()}"
     )
     print(f"  folder: {out}", flush=True)
+    if c.backend != "dem":
+        print(f"  backend: {c.backend} (the dynamics between chunks; the scene is ours)")
     record = scene.run(out, resume=not args.fresh, progress=not args.no_progress)
+    if record.get("backend_info", {}).get("version"):
+        print(f"  {record['backend']} version: {record['backend_info']['version']}")
     res = record["result"]
     status = record.get("status", "ok")
     if status != "ok":
@@ -218,9 +222,9 @@ def _add_scene_parser(scenes, name, scene_cls, config_cls, quick):
     for f in settings_of(config_cls):
         flag = "--" + f.name.replace("_", "-")
         slot = f.metadata.get("slot")
-        if slot is not None:
-            choices = keywords(slot)
-            p.add_argument(flag, default=None, choices=choices, help=_flag_help(f, quick))
+        choices = keywords(slot) if slot is not None else f.metadata.get("choices")
+        if choices is not None:
+            p.add_argument(flag, default=None, choices=list(choices), help=_flag_help(f, quick))
         else:
             kind = field_kind(f)
             p.add_argument(
