@@ -33,8 +33,12 @@ DATASETS = {
     "--mu-r 0.02:0.3 --w-jkr 5e-5:3e-3:log --fidelity quick --replicate 3",
     "al2o3-quick": "--material Al2O3 --scene both --design lhs --n 30 "
     "--mu-r 0.014:0.3 --w-jkr 1e-4:1e-2:log --fidelity quick --replicate 3",
+    # PEEK is fed at AlSi10Mg's volume rate (the quick levels' mass rates x 1300/2670): at
+    # the mass rate its light, soft particles hit at twice the speed and overlap beyond the
+    # engine's 5 % guard (datasets/README.md)
     "peek-quick": "--material PEEK --scene both --design lhs --n 30 "
-    "--mu-r 0.05:0.52 --w-jkr 5e-5:4e-3:log --fidelity quick --replicate 3",
+    "--mu-r 0.05:0.52 --w-jkr 5e-5:4e-3:log --fidelity quick --replicate 3 "
+    "--set bulk-density.feed_rate=2.434e-4 --set repose.feed_rate=2.434e-6",
     # the higher fidelity: half the paper's size, k = 1 (size ratio ~ 28), overlapping the
     # cheap designs around the targets
     "alsi10mg-half": "--material AlSi10Mg --scene both --design lhs --n 6 "

@@ -185,11 +185,13 @@ def sweep_runs(
     """The runs of a sweep: every scene at every design point, each with ``seeds``; the
     ``replicate`` points nearest the design's centre also with ``replicate_seeds`` (to
     measure the seed spread where it matters most). ``fixed`` holds settings applied after
-    the fidelity level's to every run of a scene that has them (a name no scene has is an
-    error). The runs come ordered by seed round, so that a
+    the fidelity level's to every run of a scene that has them, or, named
+    ``"<scene>.<name>"``, to that scene's runs only (:func:`scene_fixed`; a name that
+    reaches no scene is an error). The runs come ordered by seed round, so that a
     sweep stopped early covers the whole design once before it repeats any point."""
-    fixed = dict(fixed or {})
-    unknown = set(fixed) - set().union(*(scene_settings(s) for s in scenes))
+    per_scene = {s: scene_fixed(fixed or {}, s) for s in scenes}
+    used = {k for s in scenes for k in fixed or {} if _applies(k, s)}
+    unknown = set(fixed or {}) - used
     if unknown:
         raise DemInputError(
             f"fixed settings {sorted(unknown)} are settings of none of the scenes {scenes}"
@@ -202,7 +204,7 @@ def sweep_runs(
         for i in indices:
             for scene in scenes:
                 settings = fidelity_settings(fidelity, scene)
-                settings.update({k: v for k, v in fixed.items() if k in scene_settings(scene)})
+                settings.update(per_scene[scene])
                 settings.update(points[i])
                 settings["seed"] = int(seed)
                 runs.append(RunSpec(scene, material, settings, fidelity))
@@ -216,6 +218,23 @@ def scene_settings(scene):
     from .scenes.config import settings_of
 
     return {f.name for f in settings_of(SCENES[scene][1])} | {"mu_s", "c_res"}
+
+
+def _applies(name, scene):
+    """Whether the fixed setting ``name`` (``"feed_rate"`` or ``"repose.feed_rate"``)
+    reaches the runs of ``scene``."""
+    target, dot, bare = name.rpartition(".")
+    return (not dot or target == scene) and bare in scene_settings(scene)
+
+
+def scene_fixed(fixed, scene):
+    """The fixed settings that reach ``scene``, by their bare names; a scene-qualified one
+    (``"repose.feed_rate"``) wins over the unqualified one."""
+    plain = {k: v for k, v in fixed.items() if "." not in k and _applies(k, scene)}
+    plain.update(
+        {k.partition(".")[2]: v for k, v in fixed.items() if "." in k and _applies(k, scene)}
+    )
+    return plain
 
 
 def central(points, n):

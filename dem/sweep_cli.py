@@ -65,9 +65,9 @@ def add_sweep_parser(sub):
         "--set",
         action="append",
         metavar="NAME=VALUE",
-        help="a fixed scene setting for every run of the scenes that have it (a fidelity "
-        "knob: scale, "
-        "coarse_graining, e_scale, dt_fraction, feed_rate, ...)",
+        help="a fixed scene setting (a fidelity knob: scale, coarse_graining, e_scale, "
+        "dt_fraction, feed_rate, ...) for every run of the scenes that have it, or for one "
+        "scene's runs as SCENE.NAME=VALUE (e.g. repose.feed_rate=2.4e-6)",
     )
     s.add_argument("--seeds", default="0", help="comma-separated seeds of every point (default: 0)")
     s.add_argument(
@@ -159,16 +159,21 @@ def build_sweep(args):
     scenes = list(SCENES) if args.scene == ALL else [args.scene]
     fixed = {}
     for item in args.set or ():
-        # a setting goes to the scenes that have it (rim_height: the repose table only)
-        name = item.partition("=")[0].strip().replace("-", "_")
-        owners = [s for s in scenes if name in scene_settings(s)]
+        # a setting goes to the scenes that have it (rim_height: the repose table only), or
+        # to one scene when named SCENE.NAME (repose.feed_rate)
+        name, _, text = item.partition("=")
+        name = name.strip().replace("-", "_")
+        scene_of, dot, bare = name.rpartition(".")
+        owners = [s for s in scenes if (not dot or s == scene_of.replace("_", "-"))]
+        owners = [s for s in owners if bare in scene_settings(s)]
         if not owners:
             known = sorted(set().union(*(scene_settings(s) for s in scenes)))
             raise DemInputError(
-                f"--set {item!r}: expected name=value with name a setting of "
-                f"{' or '.join(scenes)}: one of {known}"
+                f"--set {item!r}: expected NAME=VALUE or SCENE.NAME=VALUE with SCENE one of "
+                f"{scenes} and NAME a setting of it: one of {known}"
             )
-        fixed.update(_settings(SCENES[owners[0]][1], [item]))
+        value = _settings(SCENES[owners[0]][1], [f"{bare}={text}"])[bare]
+        fixed[f"{owners[0]}.{bare}" if dot else bare] = value
     runs = sweep_runs(
         args.material,
         scenes,

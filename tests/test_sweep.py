@@ -216,6 +216,15 @@ def test_a_set_goes_to_the_scenes_that_have_it():
             assert "rim_height" not in b.settings and a.key == b.key
     with pytest.raises(DemInputError, match="settings of none of the scenes"):
         sweep_runs("Al2O3", ["bulk-density"], [{"mu_r": 0.1}], "quick", {"rim_height": 2.0})
+    # SCENE.NAME reaches that scene only, and wins over the plain name there
+    args = [*base, "--set", "feed_rate=1e-4", "--set", "repose.feed_rate=2e-6"]
+    rates = {
+        r.scene: r.settings["feed_rate"] for r in build_sweep(build_parser().parse_args(args)).runs
+    }
+    assert rates == {"repose": 2e-6, "bulk-density": 1e-4}
+    for bad in ("cup.feed_rate=1", "bulk-density.rim_height=2"):
+        with pytest.raises(DemInputError, match="SCENE.NAME=VALUE"):
+            build_sweep(build_parser().parse_args([*base, "--set", bad]))
 
 
 @pytest.mark.parametrize(
