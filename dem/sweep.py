@@ -248,6 +248,14 @@ def central(points, n):
     return [int(i) for i in np.argsort((ranks**2).sum(axis=1), kind="stable")[:n]]
 
 
+#: the environment of a LocalCluster's workers. numba's threads are set by :func:`run_one`
+#: (``numba.set_num_threads(1)``), not by NUMBA_NUM_THREADS: with that variable in a
+#: worker's env, numba's first compilation in the worker stopped with "Cannot set
+#: NUMBA_NUM_THREADS to a different value once the threads have been launched", so every
+#: run of a sweep on a cold numba cache was lost (tests/test_sweep.py).
+WORKER_ENV = {"OMP_NUM_THREADS": "1"}
+
+
 def run_one(spec, runs_dir):
     """Run one sweep run in ``runs_dir/<key>`` and return its dataset row (a dict). A run
     stopped by an instability guard or its time limit gives a row with status ``failed``
@@ -486,7 +494,7 @@ class Sweep:
                 threads_per_worker=1,
                 processes=True,
                 dashboard_address=None,
-                env={"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"},
+                env=WORKER_ENV,
             )
         client = Client(cluster if cluster is not None else scheduler)
         try:

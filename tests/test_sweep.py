@@ -127,6 +127,36 @@ def _wait_for(predicate, timeout):
 
 
 @pytest.mark.slow
+def _compile_in_worker():
+    import numba
+
+    numba.set_num_threads(1)
+
+    @numba.njit
+    def plus_one(x):
+        return x + 1
+
+    return plus_one(1), numba.get_num_threads()
+
+
+def test_a_sweep_worker_can_compile():
+    """A LocalCluster worker with the sweep's environment compiles numba code (a run on a
+    cold cache compiles its kernels there) and runs it on one thread."""
+    from distributed import Client, LocalCluster
+
+    with (
+        LocalCluster(
+            n_workers=1,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            env=sweep_mod.WORKER_ENV,
+        ) as cluster,
+        Client(cluster) as client,
+    ):
+        assert client.submit(_compile_in_worker, pure=False).result() == (2, 1)
+
+
 def test_a_killed_worker_costs_only_its_run_and_the_rerun_completes(tmp_path):
     """Two LocalCluster workers; one is killed with SIGKILL mid-run. Only that run is lost
     (dask may not retry it here: allowed-failures = 0), and rerunning the sweep finishes it
