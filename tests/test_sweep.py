@@ -126,10 +126,14 @@ def _wait_for(predicate, timeout):
     return False
 
 
-@pytest.mark.slow
-def _compile_in_worker():
-    import numba
+#: a sweep's parent as the ``dem`` command is one: its main module imports dem (and so numba)
+#: at the top, which a spawned worker imports again before dask applies the worker's env
+WORKER_SCRIPT = """
+import dem.sweep
+import numba
 
+
+def compile_in_worker():
     numba.set_num_threads(1)
 
     @numba.njit
@@ -139,24 +143,33 @@ def _compile_in_worker():
     return plus_one(1), numba.get_num_threads()
 
 
-def test_a_sweep_worker_can_compile():
-    """A LocalCluster worker with the sweep's environment compiles numba code (a run on a
-    cold cache compiles its kernels there) and runs it on one thread."""
+if __name__ == "__main__":
     from distributed import Client, LocalCluster
 
-    with (
-        LocalCluster(
-            n_workers=1,
-            threads_per_worker=1,
-            processes=True,
-            dashboard_address=None,
-            env=sweep_mod.WORKER_ENV,
-        ) as cluster,
-        Client(cluster) as client,
-    ):
-        assert client.submit(_compile_in_worker, pure=False).result() == (2, 1)
+    with LocalCluster(
+        n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None,
+        env=dem.sweep.WORKER_ENV,
+    ) as cluster, Client(cluster) as client:
+        print("result", client.submit(compile_in_worker, pure=False).result())
+"""
 
 
+def test_a_sweep_worker_can_compile(tmp_path):
+    """A LocalCluster worker with the sweep's environment, started from a main module that
+    imports dem, compiles numba code (a run on a cold cache compiles its kernels there) and
+    runs it on one thread. With NUMBA_NUM_THREADS in that environment it failed."""
+    import subprocess
+    import sys
+
+    script = tmp_path / "worker_compiles.py"
+    script.write_text(WORKER_SCRIPT)
+    done = subprocess.run(
+        [sys.executable, str(script)], capture_output=True, text=True, timeout=240
+    )
+    assert "result (2, 1)" in done.stdout, done.stdout + done.stderr[-2000:]
+
+
+@pytest.mark.slow
 def test_a_killed_worker_costs_only_its_run_and_the_rerun_completes(tmp_path):
     """Two LocalCluster workers; one is killed with SIGKILL mid-run. Only that run is lost
     (dask may not retry it here: allowed-failures = 0), and rerunning the sweep finishes it
