@@ -39,6 +39,9 @@ def run(scene, size, freeze, seed, args, out=None, chunks=None):
             freeze_speed=args.freeze_speed,
             freeze_steps=args.freeze_steps,
             wake_force=args.wake_force,
+            freeze_force=args.freeze_force,
+            wake_speed=args.wake_speed,
+            freeze_every=args.freeze_every,
         )
     cfg = config_cls(
         powder=powder_spec(args.material), mu_r=args.mu_r, w_jkr=args.w_jkr, seed=seed, **opts
@@ -95,6 +98,9 @@ def main(argv=None):
     ap.add_argument("--freeze-speed", type=float, default=Freezing.speed)
     ap.add_argument("--freeze-steps", type=int, default=Freezing.steps)
     ap.add_argument("--wake-force", type=float, default=Freezing.wake_force)
+    ap.add_argument("--freeze-force", type=float, default=Freezing.force)
+    ap.add_argument("--wake-speed", type=float, default=None, help="default 5 x freeze speed")
+    ap.add_argument("--freeze-every", type=int, default=Freezing.every)
     ap.add_argument("--out", default=str(Path.home() / "pidim-runs" / "scene-speed"))
     ap.add_argument("--no-progress", action="store_true")
     ap.add_argument(
@@ -103,8 +109,9 @@ def main(argv=None):
     args = ap.parse_args(argv)
     print(
         f"{args.material}, mu_r {args.mu_r:g}, w_jkr {args.w_jkr:g} J/m^2, seed {args.seed}, "
-        f"freeze speed {args.freeze_speed:g} m/s, {args.freeze_steps} steps, wake force "
-        f"{args.wake_force:g} x weight"
+        f"freeze speed {args.freeze_speed:g} m/s, {args.freeze_steps} steps, force "
+        f"{args.freeze_force:g} x weight, every {args.freeze_every} steps; wake force "
+        f"{args.wake_force:g} x weight, wake speed {args.wake_speed or 5 * args.freeze_speed:g} m/s"
     )
     print(
         f"{'run':<28} {'inserted':>9} {'p-steps':>12} {'integrated':>12} {'wall [s]':>9} "

@@ -21,7 +21,7 @@ from .freezing import Freezing
 from .kernels import ids
 from .kernels.energy import potential_and_forces
 from .kernels.freeze import ACTIVE, F_EREMOVED, NFSTATE
-from .kernels.neighbours import remap_pairs
+from .kernels.neighbours import remap_pairs, remap_values
 from .kernels.step import advance, call_specialised
 from .materials import MaterialSet
 from .models import ContactModel
@@ -244,6 +244,7 @@ class Simulation:
         self.freeze = freeze
         self._configure()
         self._frozen, self._calm, self._fstate = self._freeze_arrays(self.p.n)
+        self._forget_forces()
 
     def frozen(self) -> np.ndarray:
         """Mask of the particles frozen now (all False without freezing)."""
@@ -380,8 +381,19 @@ class Simulation:
             hist=np.zeros((0, h)),
             active=np.zeros(0, dtype=np.uint8),
         )
+        self._forget_forces()
         self._x_ref = self.p.x.copy()
         self._need_rebuild = True
+
+    #: the per-pair force arrays of the step (:func:`dem.kernels.step.advance`), kept with
+    #: the pair list while freezing is on
+    PAIR_FORCES = ("pf", "pti", "ptj", "pm")
+
+    def _forget_forces(self):
+        """No per-pair forces known: the next chunk computes every pair (the arrays are
+        kept only with freezing, where the forces of frozen pairs are not recomputed)."""
+        for k, c in zip(self.PAIR_FORCES, (3, 3, 3, 2)):
+            self._nl[k] = np.zeros((0, c))
 
     # ----------------------------------------------------------------- running
     @property
@@ -456,11 +468,16 @@ class Simulation:
                 nl["rev"],
                 nl["hist"],
                 nl["active"],
+                nl["pf"],
+                nl["pti"],
+                nl["ptj"],
+                nl["pm"],
                 self._x_ref,
                 self._frozen,
                 self._calm,
                 self._fstate,
                 self._fprm,
+                self.steps,
                 self.gravity,
                 self.dt,
                 self.reach,
@@ -474,8 +491,11 @@ class Simulation:
                 self._need_rebuild,
             )
         done, status, value, rebuilds, need, integrated = out[:6]
-        for key, arr in zip(("row", "pj", "pi", "rev_row", "rev", "hist", "active"), out[6:]):
+        keys = ("row", "pj", "pi", "rev_row", "rev", "hist", "active") + self.PAIR_FORCES
+        for key, arr in zip(keys, out[6:]):
             nl[key] = arr
+        if self.freeze is None:
+            self._forget_forces()
         self.integrated += int(integrated)
         if self.freeze is not None:
             self.freeze_energy += float(self._fstate[:, F_EREMOVED].sum())
@@ -571,6 +591,12 @@ class Simulation:
         keep = ~mask
         new_index = np.where(keep, np.cumsum(keep) - 1, -1).astype(np.int64)
         nl = self._nl
+        if nl["pf"].shape[0] == nl["pj"].shape[0] and nl["pj"].shape[0]:
+            for k in self.PAIR_FORCES:
+                if nl[k].shape[0] == nl["pj"].shape[0]:
+                    nl[k] = remap_values(nl["row"], nl["pj"], nl[k], new_index)
+        else:
+            self._forget_forces()
         row, pj, hist, act = remap_pairs(nl["row"], nl["pj"], nl["hist"], nl["active"], new_index)
         self.removed += int(mask.sum())
         self.p = self.p.take(keep)
@@ -779,6 +805,9 @@ class Simulation:
         )
         sim._nl = {k: z[f"nl_{k}"] for k in ("row", "pj", "pi", "rev_row", "rev", "hist", "active")}
         sim._nl["hist"] = sim._history_of(z["nl_hist"], path)
+        sim._forget_forces()
+        if "nl_pf" in z:  # files written before the forces were kept hold none
+            sim._nl.update({k: z[f"nl_{k}"] for k in sim.PAIR_FORCES})
         sim._whist = sim._history_of(z["whist"], path)
         sim._wactive = z["wactive"]
         sim._x_ref = z["x_ref"]

@@ -15,7 +15,7 @@ from dem.freezing import Freezing
 from tests.dem_cases import R, material
 
 L = 0.5e-3  # [m] box width
-FREEZE = Freezing(speed=2e-3, steps=200)
+FREEZE = Freezing(speed=2e-3, steps=200, force=1.0)
 
 
 def bed_materials(c_res=0.5, mu_s=0.5):
@@ -85,6 +85,14 @@ def test_freezing_thresholds_are_checked():
         Freezing(wake_force=float("nan"))
     with pytest.raises(dem.DemInputError, match="freeze must be a dem.freezing.Freezing"):
         new_bed(n=2, freeze=1e-3)
+    with pytest.raises(dem.DemInputError, match=r"freeze force \[-\] = 4.0"):
+        Freezing(force=4.0)  # above wake_force: no hysteresis
+    with pytest.raises(dem.DemInputError, match=r"freeze wake_speed \[m/s\] = 0.0001"):
+        Freezing(wake_speed=1e-4)  # below the freeze speed
+    with pytest.raises(dem.DemInputError, match=r"freeze every = 0 must be an integer"):
+        Freezing(every=0)
+    assert Freezing(speed=2e-3).wake_speed == 1e-2
+    assert Freezing(**Freezing(speed=2e-3).to_dict()) == Freezing(speed=2e-3)
 
 
 def test_a_frozen_particle_never_moves(settled_bed):
@@ -222,3 +230,56 @@ def test_freeze_settings_key_a_run_only_when_freezing_is_on():
     assert scene(config(freeze_speed=1e-3, freeze_steps=5)).key() != on
     with pytest.raises(dem.DemInputError, match=r"freeze speed \[m/s\] = -1.0"):
         config(freeze_speed=-1.0).validate()
+
+
+def test_results_with_freezing_do_not_depend_on_the_chunk_length(settled_bed):
+    """The forces of frozen pairs are kept between chunks and the freeze passes fall on
+    multiples of ``every`` of the step count, so chunks of 100 and of 350 steps give the
+    same run bitwise, through freezing, an impact and wakes."""
+    out = []
+    for chunk in (100, 350):
+        sim = loaded(settled_bed)
+        sim.run(400, chunk=chunk)
+        impactor(sim, 1)
+        sim.run(1400, chunk=chunk)
+        out.append((sim.p.x.tobytes(), sim.p.v.tobytes(), sim.frozen(), sim.integrated))
+    (xa, va, fa, na), (xb, vb, fb, nb) = out
+    assert xa == xb and va == vb and np.array_equal(fa, fb) and na == nb
+
+
+def test_frozen_pairs_keep_their_forces_across_rebuilds(settled_bed):
+    """A particle shot through the empty space above the frozen bed forces neighbour-list
+    rebuilds; it comes nowhere near the bed, which stays frozen (but for a few that the
+    impulse rule wakes), and every pair of two particles frozen throughout keeps its force
+    bitwise (carried, not recomputed)."""
+    sim = loaded(settled_bed)
+    sim.run(400, chunk=100)
+    top = float((sim.p.x[:, 2] + sim.p.r).max())
+    sim.add(
+        dem.Particles.spheres(
+            [[0.2 * L, 0.5 * L, top + 8 * R]], [R], 0, sim.materials, v=[[0.3, 0, 0]]
+        )
+    )
+    sim.run(1, chunk=1)
+    frozen0 = sim.frozen().copy()
+    assert frozen0.sum() > 0.8 * (sim.p.n - 1)
+
+    def frozen_pairs(s):
+        nl = s._nl
+        pi = np.repeat(np.arange(s.p.n), np.diff(nl["row"]))
+        both = frozen0[pi] & frozen0[nl["pj"]] & (nl["active"] == 1)
+        return {
+            (int(i), int(j)): f.tobytes()
+            for i, j, f in zip(pi[both], nl["pj"][both], nl["pf"][both])
+        }
+
+    before = frozen_pairs(sim)
+    rebuilds, stayed = sim.rebuilds, frozen0.copy()
+    for _ in range(10):  # a particle woken in 30 steps cannot freeze again (steps = 200)
+        sim.run(30, chunk=30)
+        stayed &= sim.frozen()
+    assert sim.rebuilds - rebuilds >= 3
+    assert stayed.sum() > 0.9 * frozen0.sum()
+    frozen0 = stayed
+    after = frozen_pairs(sim)
+    assert after and all(before[k] == f for k, f in after.items())

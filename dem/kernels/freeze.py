@@ -1,14 +1,16 @@
 """Freezing: particles at rest are not integrated (see ``docs/dem_engine.md``, "Freezing").
 
 Per particle the step keeps ``frozen[p, :]`` (uint8): its state (:data:`ACTIVE`,
-:data:`JUST` frozen this step, :data:`FROZEN`), a *touched* flag (a pair with a moving
-partner changed a force on it this step) and a *wake* flag (a moving particle came within
-the skin); ``calm[p]``, the steps its translational and rim speeds have stayed below the
-freeze speed; and ``fstate[p, :]`` (float): the net force at freezing ``F0`` [N] (columns
-0..2), the impulse absorbed since [N s] (3..5) and the kinetic energy removed by freezing
-[J] (6). The parameters ``fprm`` are :data:`F_SPEED` [m/s], :data:`F_WAKE` (fraction of
-the weight), :data:`F_GAP` [m], :data:`F_STEPS` [steps] and :data:`F_GRAVITY` (|g|
-[m/s^2]).
+:data:`JUST` frozen this step, :data:`FROZEN`), a *touched* flag (it has an active partner
+in the pair list, whose pair may have changed a force on it this step) and a third column
+kept for the checkpoint layout (once a wake flag); ``calm[p]``, the steps its
+translational and rim speeds have stayed below the freeze speed and its net force below
+the freeze force; and ``fstate[p, :]`` (float): the net force at freezing ``F0`` [N]
+(columns 0..2), the impulse absorbed since [N s] (3..5) and the kinetic energy removed by
+freezing [J] (6). The parameters ``fprm`` are :data:`F_SPEED` [m/s], :data:`F_WAKE`
+(fraction of the weight), :data:`F_GAP` [m], :data:`F_STEPS` [steps], :data:`F_GRAVITY`
+(|g| [m/s^2]), :data:`F_FORCE` (fraction of the weight), :data:`F_WAKE_SPEED` [m/s] and
+:data:`F_EVERY` [steps].
 
 The step calls :func:`wake_and_freeze` after the integration; the pair loop and the
 integrator of :mod:`.step` skip what is frozen. Every write another thread could read in
@@ -28,7 +30,6 @@ JUST = 1  # frozen this step: v = w = 0, its pairs still computed once, F0 taken
 FROZEN = 2
 #: columns of ``frozen``
 TOUCHED = 1
-WAKE = 2
 #: columns of ``fstate``
 F_IMPULSE = 3
 F_EREMOVED = 6
@@ -39,6 +40,9 @@ F_WAKE = 1
 F_GAP = 2
 F_STEPS = 3
 F_GRAVITY = 4
+F_FORCE = 5
+F_WAKE_SPEED = 6
+F_EVERY = 7
 
 
 @njit(cache=True)
@@ -59,10 +63,10 @@ def gap(x, r, i, j):
 @njit(cache=True, inline="always")
 def calm_now(v, w, r, m, p, fx, fy, fz, fprm):
     """p is at rest, not merely slow: its speed and rim speed |w| r are below ``F_SPEED``
-    [m/s] and its net force (fx, fy, fz) [N] is at most ``F_WAKE`` of its weight (so a
+    [m/s] and its net force (fx, fy, fz) [N] is at most ``F_FORCE`` of its weight (so a
     particle at the top of its flight, or vibrating in a contact, is not calm)."""
     speed = fprm[F_SPEED]
-    lim = fprm[F_WAKE] * m[p] * fprm[F_GRAVITY]
+    lim = fprm[F_FORCE] * m[p] * fprm[F_GRAVITY]
     s2 = v[p, 0] * v[p, 0] + v[p, 1] * v[p, 1] + v[p, 2] * v[p, 2]
     w2 = w[p, 0] * w[p, 0] + w[p, 1] * w[p, 1] + w[p, 2] * w[p, 2]
     f2 = fx * fx + fy * fy + fz * fz
@@ -70,16 +74,30 @@ def calm_now(v, w, r, m, p, fx, fy, fz, fprm):
 
 
 @njit(cache=True, inline="always")
-def mark_neighbours(p, x, r, row, pj, rev_row, rev, pi, frozen, skin):
-    """A moving particle p raises the wake flag of every frozen partner within ``skin``."""
+def moving(v, w, r, p, fprm):
+    """p moves clearly: its speed or its rim speed |w| r [m/s] is at least ``F_WAKE_SPEED``
+    (it then wakes the frozen particles within the skin)."""
+    lim = fprm[F_WAKE_SPEED] * fprm[F_WAKE_SPEED]
+    s2 = v[p, 0] * v[p, 0] + v[p, 1] * v[p, 1] + v[p, 2] * v[p, 2]
+    w2 = w[p, 0] * w[p, 0] + w[p, 1] * w[p, 1] + w[p, 2] * w[p, 2]
+    return s2 >= lim or w2 * r[p] * r[p] >= lim
+
+
+@njit(cache=True, inline="always")
+def near_mover(p, x, v, w, r, row, pj, rev_row, rev, pi, fprm):
+    """A partner of p within the skin ``F_GAP`` [m] moves clearly (:func:`moving`). Only
+    velocities are read (a frozen partner is at rest), so the scan may run while other
+    particles wake."""
+    skin = fprm[F_GAP]
     for k in range(row[p], row[p + 1]):
         j = pj[k]
-        if frozen[j, 0] != ACTIVE and gap(x, r, p, j) < skin:
-            frozen[j, WAKE] = 1
+        if moving(v, w, r, j, fprm) and gap(x, r, p, j) < skin:
+            return True
     for q in range(rev_row[p], rev_row[p + 1]):
         i = pi[rev[q]]
-        if frozen[i, 0] != ACTIVE and gap(x, r, i, p) < skin:
-            frozen[i, WAKE] = 1
+        if moving(v, w, r, i, fprm) and gap(x, r, i, p) < skin:
+            return True
+    return False
 
 
 @njit(cache=True, inline="always")
@@ -87,12 +105,11 @@ def check_frozen(p, fx, fy, fz, m, frozen, calm, fstate, fprm, dt):
     """A frozen (or just frozen) particle after its forces were summed: True when it stays
     frozen (the integrator skips it), False when it wakes (and is integrated now).
 
-    Just frozen: its net force (at v = w = 0) is kept as ``F0``. Frozen: it wakes when its
-    net force differs from ``F0`` by more than ``F_WAKE`` of its weight, or when the
-    impulse absorbed since freezing, the integral of that difference, would have given it
-    more than the freeze speed."""
+    Just frozen: its net force (at v = w = 0) is kept as ``F0`` [N]. Frozen: it wakes when
+    its net force differs from ``F0`` by more than ``F_WAKE`` of its weight, or when the
+    impulse absorbed since freezing [N s], the integral of that difference, would have
+    given it more than the wake speed ``F_WAKE_SPEED``."""
     lim = fprm[F_WAKE] * m[p] * fprm[F_GRAVITY]
-    frozen[p, TOUCHED] = 0
     if frozen[p, 0] == JUST:
         fstate[p, 0] = fx
         fstate[p, 1] = fy
@@ -105,7 +122,7 @@ def check_frozen(p, fx, fy, fz, m, frozen, calm, fstate, fprm, dt):
     jx = fstate[p, F_IMPULSE] + dfx * dt
     jy = fstate[p, F_IMPULSE + 1] + dfy * dt
     jz = fstate[p, F_IMPULSE + 2] + dfz * dt
-    jlim = m[p] * fprm[F_SPEED]
+    jlim = m[p] * fprm[F_WAKE_SPEED]
     if dfx * dfx + dfy * dfy + dfz * dfz > lim * lim or jx * jx + jy * jy + jz * jz > jlim * jlim:
         frozen[p, 0] = ACTIVE
         calm[p] = 0
@@ -136,24 +153,33 @@ def wake_and_freeze(
     fstate,
     fprm,
     nchunks,
+    freeze_now,
 ):
-    """After the integration: apply the wake flags, then freeze every active particle that
-    has been calm (:func:`calm_now`) for ``F_STEPS`` steps and has no partner within
-    ``F_GAP`` that is not calm (calm count 0). Freezing sets v = w = 0 and adds the kinetic
-    energy removed to ``fstate[p, F_EREMOVED]``.
+    """After the integration: wake every touched frozen particle that has a clearly
+    moving partner within the skin (:func:`near_mover`), then (if ``freeze_now``, every
+    ``F_EVERY`` steps) freeze every active particle that has been calm (:func:`calm_now`)
+    for ``F_STEPS`` steps and has no partner within ``F_GAP`` that is not calm (calm count
+    0). Freezing sets v = w = 0 and adds the kinetic energy removed [J] to
+    ``fstate[p, F_EREMOVED]``.
 
-    Two parallel loops: the first writes only its particle's ``calm``, the second reads
-    ``calm`` and writes only its particle's state and velocities."""
+    Two parallel loops: the first reads velocities and writes only its particle's state
+    and ``calm``; the second reads ``calm`` and writes only its particle's state and
+    velocities. The first costs a pair scan only for frozen particles with an active
+    partner, so a step with nothing frozen pays no pair work for freezing."""
     n = x.shape[0]
     for c in prange(nchunks):
         for p in range(c * n // nchunks, (c + 1) * n // nchunks):
-            if frozen[p, WAKE]:
-                frozen[p, WAKE] = 0
-                if frozen[p, 0] != ACTIVE:
+            if frozen[p, TOUCHED]:
+                frozen[p, TOUCHED] = 0
+                if frozen[p, 0] != ACTIVE and near_mover(
+                    p, x, v, w, r, row, pj, rev_row, rev, pi, fprm
+                ):
                     frozen[p, 0] = ACTIVE
                     calm[p] = 0
                     for d in range(3):
                         fstate[p, F_IMPULSE + d] = 0.0
+    if not freeze_now:
+        return
     steps = fprm[F_STEPS]
     skin = fprm[F_GAP]
     for c in prange(nchunks):

@@ -173,3 +173,51 @@ def remap_pairs(row, pj, hist, active, new_index):
                 q += 1
         nrow[ni + 1] = q
     return nrow, npj, nhist, nact
+
+
+@njit(cache=True, parallel=PARALLEL)
+def carry_values(old_row, old_pj, old_vals, row, pj, vals):
+    """Copy each surviving pair's row of ``old_vals`` (per-pair values, e.g. its forces)
+    from the old list to ``vals`` of the new one; new pairs keep what ``vals`` holds."""
+    n = row.shape[0] - 1
+    n_old = old_row.shape[0] - 1
+    for i in prange(min(n, n_old)):
+        lo0 = old_row[i]
+        hi0 = old_row[i + 1]
+        for p in range(row[i], row[i + 1]):
+            j = pj[p]
+            lo = lo0
+            hi = hi0
+            while lo < hi:
+                mid = (lo + hi) // 2
+                if old_pj[mid] < j:
+                    lo = mid + 1
+                else:
+                    hi = mid
+            if lo < hi0 and old_pj[lo] == j:
+                for c in range(vals.shape[1]):
+                    vals[p, c] = old_vals[lo, c]
+
+
+@njit(cache=True)
+def remap_values(row, pj, vals, new_index):
+    """The rows of ``vals`` (per-pair values) of the pairs :func:`remap_pairs` keeps, in its
+    order."""
+    n_old = row.shape[0] - 1
+    keep = 0
+    for i in range(n_old):
+        if new_index[i] >= 0:
+            for p in range(row[i], row[i + 1]):
+                if new_index[pj[p]] >= 0:
+                    keep += 1
+    out = np.zeros((keep, vals.shape[1]))
+    q = 0
+    for i in range(n_old):
+        if new_index[i] < 0:
+            continue
+        for p in range(row[i], row[i + 1]):
+            if new_index[pj[p]] >= 0:
+                for c in range(vals.shape[1]):
+                    out[q, c] = vals[p, c]
+                q += 1
+    return out

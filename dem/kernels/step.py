@@ -30,13 +30,12 @@ from .contact import (
 )
 from .freeze import (
     ACTIVE,
-    F_GAP,
+    F_EVERY,
     FROZEN,
     TOUCHED,
     calm_now,
     check_frozen,
     freezing,
-    mark_neighbours,
     wake_and_freeze,
 )
 from .ids import (
@@ -51,7 +50,7 @@ from .ids import (
     WALL_PLANE,
     WALL_REVOLVED,
 )
-from .neighbours import build_pairs, carry_history, reverse_index
+from .neighbours import build_pairs, carry_history, carry_values, reverse_index
 from .walls import plane_distance, revolved_distance
 
 
@@ -89,8 +88,8 @@ def pair_forces(
     ``code`` is the literal specialisation code (:func:`dem.kernels.ids.encode`).
 
     With freezing (:mod:`.freeze`), a pair of two frozen particles keeps its forces and
-    history unless ``full`` (the first step of a call and after a rebuild, when the force
-    arrays are new); a pair with one frozen member flags that member as touched."""
+    history unless ``full`` (when the force arrays do not hold them: a checkpoint written
+    without them); a pair with one frozen member flags that member as touched."""
     npair = pj.shape[0]
     worst = np.zeros(nchunks)
     for c in prange(nchunks):
@@ -226,7 +225,8 @@ def integrate(
 
     With freezing (:mod:`.freeze`) a frozen particle is skipped, or only checked when a
     pair flagged it as touched (:func:`.freeze.check_frozen`); an integrated particle
-    updates its calm count, and one that moves flags its frozen partners within the skin.
+    updates its calm count (the wakes by a moving partner are applied after it, in
+    :func:`.freeze.wake_and_freeze`).
 
     Returns (largest squared displacement since ``x_ref`` [m^2], largest wall overlap /
     radius, whether any value became non-finite, particles integrated).
@@ -371,7 +371,6 @@ def integrate(
                     calm[p] += 1
                 else:
                     calm[p] = 0
-                    mark_neighbours(p, x, r, row, pj, rev_row, rev, pi, frozen, fprm[F_GAP])
         disp[c] = dmax
         worst[c] = omax
         moved[c] = nmoved
@@ -415,11 +414,16 @@ def advance(
     rev,
     hist,
     active,
+    pf,
+    pti,
+    ptj,
+    pm,
     x_ref,
     frozen,
     calm,
     fstate,
     fprm,
+    step0,
     gravity,
     dt,
     reach,
@@ -436,27 +440,38 @@ def advance(
     than sqrt(trigger2) since the last build. Stops early on a stability violation.
 
     ``frozen``, ``calm``, ``fstate`` and ``fprm`` are the state and parameters of freezing
-    (:mod:`.freeze`), used when ``code`` has its bit set.
+    (:mod:`.freeze`), used when ``code`` has its bit set; ``step0`` is the step count at
+    the start (a freeze pass runs on the steps that are multiples of ``F_EVERY``). With
+    freezing the per-pair forces ``pf``, ``pti``, ``ptj``, ``pm`` of the last step are kept
+    between calls and carried over rebuilds (the forces of pairs of two frozen particles
+    are not computed again); without it, or when their length is not the list's, they are
+    recomputed from zero.
 
     Returns (steps done, status, worst value, rebuild count, whether a rebuild is due,
-    particle-steps integrated, and the pair-list arrays).
+    particle-steps integrated, the pair-list arrays and the per-pair force arrays).
     """
     npair = pj.shape[0]
     cap = capped(code)
     freeze = freezing(code)
     integrated = 0
-    pf = np.zeros((npair, 3))
-    pti = np.zeros((npair, 3))
-    ptj = np.zeros((npair, 3))
-    pm = np.zeros((npair if cap else 1, 2))
+    full = True
+    if freeze and pf.shape[0] == npair and (pm.shape[0] == npair or not cap):
+        full = False  # the forces of the last step are known
+    else:
+        pf = np.zeros((npair, 3))
+        pti = np.zeros((npair, 3))
+        ptj = np.zeros((npair, 3))
+        pm = np.zeros((npair if cap else 1, 2))
+    every = int(fprm[F_EVERY])
     rebuilds = 0
     need = force_rebuild
     status = OK
     value = 0.0
     done = 0
     for s in range(n_steps):
-        full = s == 0 or need
         if need:
+            orow = row
+            opj = pj
             row, pj, pi, rev_row, rev, hist, active = rebuild(
                 x, r, reach, lo, cell, dims, row, pj, hist, active
             )
@@ -464,10 +479,20 @@ def advance(
                 for d in range(3):
                     x_ref[q, d] = x[q, d]
             npair = pj.shape[0]
+            opf = pf
+            opti = pti
+            optj = ptj
+            opm = pm
             pf = np.zeros((npair, 3))
             pti = np.zeros((npair, 3))
             ptj = np.zeros((npair, 3))
             pm = np.zeros((npair if cap else 1, 2))
+            if freeze and not full:
+                carry_values(orow, opj, opf, row, pj, pf)
+                carry_values(orow, opj, opti, row, pj, pti)
+                carry_values(orow, opj, optj, row, pj, ptj)
+                if cap:
+                    carry_values(orow, opj, opm, row, pj, pm)
             rebuilds += 1
         over = pair_forces(
             x,
@@ -543,6 +568,7 @@ def advance(
                 fstate,
                 fprm,
                 nchunks,
+                (step0 + s + 1) % every == 0,
             )
         done = s + 1
         if bad:
@@ -554,6 +580,7 @@ def advance(
             value = worst
             break
         need = disp2 > trigger2
+        full = False  # every pair's forces are in the arrays now
     return (
         done,
         status,
@@ -568,6 +595,10 @@ def advance(
         rev,
         hist,
         active,
+        pf,
+        pti,
+        ptj,
+        pm,
     )
 
 
@@ -592,11 +623,16 @@ def advance_specialised(
     rev,
     hist,
     active,
+    pf,
+    pti,
+    ptj,
+    pm,
     x_ref,
     frozen,
     calm,
     fstate,
     fprm,
+    step0,
     gravity,
     dt,
     reach,
@@ -632,11 +668,16 @@ def advance_specialised(
         rev,
         hist,
         active,
+        pf,
+        pti,
+        ptj,
+        pm,
         x_ref,
         frozen,
         calm,
         fstate,
         fprm,
+        step0,
         gravity,
         dt,
         reach,

@@ -140,6 +140,14 @@ class SceneConfig:
     wake_force : float
         A frozen particle wakes when its net force changes by more than this fraction of
         its weight [-].
+    freeze_force : float
+        A particle is calm only while its net force is at most this fraction of its
+        weight [-] (at most ``wake_force``).
+    wake_speed : float or None
+        A particle at least this fast [m/s] wakes the frozen ones within the skin (None:
+        5 ``freeze_speed``).
+    freeze_every : int
+        Steps between two freeze passes.
     """
 
     powder: PowderSpec = field(default_factory=default_powder)
@@ -196,6 +204,19 @@ class SceneConfig:
         "a frozen particle wakes when its net force changes by more than this x its weight",
         "-",
     )
+    freeze_force: float = setting(
+        Freezing.force,
+        "a particle is calm only while its net force is below this x its weight",
+        "-",
+    )
+    wake_speed: float | None = setting(
+        None,
+        "a particle this fast wakes the frozen ones within the skin",
+        "m/s",
+        kind=float,
+        none="5 x freeze_speed",
+    )
+    freeze_every: int = setting(Freezing.every, "steps between two freeze passes", "steps")
 
     #: a scene's own settings that must be > 0 (checked by :meth:`validate`)
     _positive = ()
@@ -223,7 +244,14 @@ class SceneConfig:
         """The freezing thresholds of the scene (None: no freezing)."""
         if self.freeze_speed is None:
             return None
-        return Freezing(self.freeze_speed, int(self.freeze_steps), self.wake_force)
+        return Freezing(
+            self.freeze_speed,
+            int(self.freeze_steps),
+            self.wake_force,
+            self.freeze_force,
+            self.wake_speed,
+            int(self.freeze_every),
+        )
 
     @property
     def psd(self) -> LogNormalPSD:

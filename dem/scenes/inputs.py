@@ -28,7 +28,14 @@ OUTPUT_ONLY = ("checkpoint_every", "vtk_every")
 
 #: the settings of freezing, recorded only when it is on (``freeze_speed`` not None), so
 #: that a run without freezing keeps the key it had before freezing existed
-FREEZE_SETTINGS = ("freeze_speed", "freeze_steps", "wake_force")
+FREEZE_SETTINGS = (
+    "freeze_speed",
+    "freeze_steps",
+    "wake_force",
+    "freeze_force",
+    "wake_speed",
+    "freeze_every",
+)
 
 #: length of the hexadecimal key
 KEY_LENGTH = 12
