@@ -1,10 +1,12 @@
 """Scene speed: the same cup and the same heap (fixed seeds), with freezing on and off.
 
-Prints wall time, particle-steps (and those integrated), the per-phase cost and the
-measured rho_s and alpha_s of each run; with ``--spread-seeds`` also the seed-to-seed spread
-of the unfrozen runs. The last line is JSON with ``speedup_cup``, ``speedup_heap``,
-``delta_rho_s_rel`` and ``delta_alpha_s_deg`` (frozen minus unfrozen). Runs resume from,
-or read, their folders under ``--out``. Example (the issue's sizes)::
+Prints wall time, the process's CPU time [s] (less noisy than the wall time on a loaded
+machine; none for a run read from its folder), particle-steps (and those integrated), the
+per-phase cost and the measured rho_s and alpha_s of each run; with ``--spread-seeds`` also
+the seed-to-seed spread of the unfrozen runs. The last line is JSON with ``speedup_cup``,
+``speedup_heap`` (by wall time; ``*_cpu`` by CPU time), ``delta_rho_s_rel`` and
+``delta_alpha_s_deg`` (frozen minus unfrozen). Runs resume from, or read, their folders
+under ``--out``. Example (the issue's sizes)::
 
     NUMBA_NUM_THREADS=2 python benchmarks/scene_speed.py --cup half --heap quick
 """
@@ -12,6 +14,7 @@ or read, their folders under ``--out``. Example (the issue's sizes)::
 import argparse
 import json
 import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
@@ -55,7 +58,11 @@ def run(scene, size, freeze, seed, args, out=None, chunks=None):
         except Interrupted:
             pass
         return None
-    return scene_cls(cfg).run(Path(args.out) / tag, progress=not args.no_progress)
+    cpu = time.process_time()
+    rec = scene_cls(cfg).run(Path(args.out) / tag, progress=not args.no_progress)
+    cpu = time.process_time() - cpu
+    rec["cpu_s"] = cpu if cpu > 0.05 * rec["wall_time_s"] else None  # None: read, not run
+    return rec
 
 
 def warm_up(scene, size, args):
@@ -76,7 +83,7 @@ def show(name, rec):
     print(
         f"{name:<28} {rec['particles_inserted']:>9} {rec['particle_steps']:>12.4g} "
         f"{rec['integrated_particle_steps']:>12.4g} {rec['wall_time_s']:>9.1f} "
-        f"{value(rec):>9.4f}  {rec['status']}"
+        f"{rec['cpu_s'] or float('nan'):>8.1f} {value(rec):>9.4f}  {rec['status']}"
     )
     for phase, c in rec["phase_cost"].items():
         print(
@@ -115,7 +122,7 @@ def main(argv=None):
     )
     print(
         f"{'run':<28} {'inserted':>9} {'p-steps':>12} {'integrated':>12} {'wall [s]':>9} "
-        f"{'value':>9}"
+        f"{'cpu [s]':>8} {'value':>9}"
     )
     out = {}
     for scene, size, key in (("bulk-density", args.cup, "cup"), ("repose", args.heap, "heap")):
@@ -133,6 +140,9 @@ def main(argv=None):
             spread.append(value(rec))
         out[key] = dict(
             speedup=recs[False]["wall_time_s"] / recs[True]["wall_time_s"],
+            speedup_cpu=recs[False]["cpu_s"]
+            and recs[True]["cpu_s"]
+            and (recs[False]["cpu_s"] / recs[True]["cpu_s"]),
             plain=value(recs[False]),
             frozen=value(recs[True]),
             spread=float(np.ptp(spread)) if len(spread) > 1 else None,
@@ -142,6 +152,8 @@ def main(argv=None):
     summary = dict(
         speedup_cup=cup and cup["speedup"],
         speedup_heap=heap and heap["speedup"],
+        speedup_cup_cpu=cup and cup["speedup_cpu"],
+        speedup_heap_cpu=heap and heap["speedup_cpu"],
         delta_rho_s_rel=cup and (cup["frozen"] - cup["plain"]) / cup["plain"],
         delta_alpha_s_deg=heap and heap["frozen"] - heap["plain"],
         rho_s_seed_spread_rel=cup and cup["spread"] and cup["spread"] / cup["plain"],
