@@ -136,6 +136,35 @@ def check_frozen(p, fx, fy, fz, m, frozen, calm, fstate, fprm, dt):
 
 
 @njit(cache=True, parallel=PARALLEL)
+def carry_frozen_pairs(old_row, old_pj, old_vals, row, pj, vals, frozen):
+    """After a rebuild: copy the per-pair values ``old_vals`` (forces) of every pair of two
+    :data:`FROZEN` particles from the old list to ``vals`` of the new one (found by binary
+    search in the old, sorted row). Every other pair is computed in the next step anyway;
+    its ``vals`` rows stay as they are (zero)."""
+    n = min(row.shape[0], old_row.shape[0]) - 1
+    for i in prange(n):
+        if frozen[i, 0] != FROZEN:
+            continue
+        lo0 = old_row[i]
+        hi0 = old_row[i + 1]
+        for p in range(row[i], row[i + 1]):
+            j = pj[p]
+            if frozen[j, 0] != FROZEN:
+                continue
+            lo = lo0
+            hi = hi0
+            while lo < hi:
+                mid = (lo + hi) // 2
+                if old_pj[mid] < j:
+                    lo = mid + 1
+                else:
+                    hi = mid
+            if lo < hi0 and old_pj[lo] == j:
+                for c in range(vals.shape[1]):
+                    vals[p, c] = old_vals[lo, c]
+
+
+@njit(cache=True, parallel=PARALLEL)
 def wake_and_freeze(
     x,
     v,

@@ -175,30 +175,6 @@ def remap_pairs(row, pj, hist, active, new_index):
     return nrow, npj, nhist, nact
 
 
-@njit(cache=True, parallel=PARALLEL)
-def carry_values(old_row, old_pj, old_vals, row, pj, vals):
-    """Copy each surviving pair's row of ``old_vals`` (per-pair values, e.g. its forces)
-    from the old list to ``vals`` of the new one; new pairs keep what ``vals`` holds."""
-    n = row.shape[0] - 1
-    n_old = old_row.shape[0] - 1
-    for i in prange(min(n, n_old)):
-        lo0 = old_row[i]
-        hi0 = old_row[i + 1]
-        for p in range(row[i], row[i + 1]):
-            j = pj[p]
-            lo = lo0
-            hi = hi0
-            while lo < hi:
-                mid = (lo + hi) // 2
-                if old_pj[mid] < j:
-                    lo = mid + 1
-                else:
-                    hi = mid
-            if lo < hi0 and old_pj[lo] == j:
-                for c in range(vals.shape[1]):
-                    vals[p, c] = old_vals[lo, c]
-
-
 @njit(cache=True)
 def remap_values(row, pj, vals, new_index):
     """The rows of ``vals`` (per-pair values) of the pairs :func:`remap_pairs` keeps, in its

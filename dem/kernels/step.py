@@ -34,6 +34,7 @@ from .freeze import (
     FROZEN,
     TOUCHED,
     calm_now,
+    carry_frozen_pairs,
     check_frozen,
     freezing,
     wake_and_freeze,
@@ -50,7 +51,7 @@ from .ids import (
     WALL_PLANE,
     WALL_REVOLVED,
 )
-from .neighbours import build_pairs, carry_history, carry_values, reverse_index
+from .neighbours import build_pairs, carry_history, reverse_index
 from .walls import plane_distance, revolved_distance
 
 
@@ -488,11 +489,12 @@ def advance(
             ptj = np.zeros((npair, 3))
             pm = np.zeros((npair if cap else 1, 2))
             if freeze and not full:
-                carry_values(orow, opj, opf, row, pj, pf)
-                carry_values(orow, opj, opti, row, pj, pti)
-                carry_values(orow, opj, optj, row, pj, ptj)
+                # only pairs of two frozen particles are not computed in the next step
+                carry_frozen_pairs(orow, opj, opf, row, pj, pf, frozen)
+                carry_frozen_pairs(orow, opj, opti, row, pj, pti, frozen)
+                carry_frozen_pairs(orow, opj, optj, row, pj, ptj, frozen)
                 if cap:
-                    carry_values(orow, opj, opm, row, pj, pm)
+                    carry_frozen_pairs(orow, opj, opm, row, pj, pm, frozen)
             rebuilds += 1
         over = pair_forces(
             x,
