@@ -1,6 +1,7 @@
 """Freezing (docs/dem_engine.md, "Freezing"): a frozen particle never moves, a frozen bed
-hit by a particle gives what an unfrozen one gives, energy across freeze and wake, and
-checkpoints with frozen particles.
+hit by a particle gives what an unfrozen one gives, energy across freeze and wake,
+checkpoints with frozen particles, results independent of the chunk length, and the forces
+of frozen pairs kept across neighbour-list rebuilds.
 
 The bed: 150 spheres of about 50 um (tests.dem_cases' soft material, restitution 0.5,
 mu_s 0.5) poured into a 0.5 mm square box and settled without freezing, once per session.
