@@ -20,7 +20,7 @@ from .errors import DemInputError, InstabilityError
 from .freezing import Freezing
 from .kernels import ids
 from .kernels.energy import potential_and_forces
-from .kernels.freeze import ACTIVE, F_EREMOVED, NFSTATE
+from .kernels.freeze import ACTIVE, F_EREMOVED, F_IMPULSE, NFSTATE
 from .kernels.neighbours import remap_pairs, remap_values
 from .kernels.step import advance, call_specialised
 from .materials import MaterialSet
@@ -586,11 +586,24 @@ class Simulation:
 
     def remove(self, mask: np.ndarray) -> None:
         """Delete the particles where ``mask`` is True, keeping every other contact's
-        history."""
+        history (and, with freezing, the per-pair forces; a frozen partner of a deleted
+        particle wakes)."""
         mask = np.asarray(mask, dtype=bool)
         keep = ~mask
         new_index = np.where(keep, np.cumsum(keep) - 1, -1).astype(np.int64)
         nl = self._nl
+        if self.freeze is not None and mask.any():
+            # a frozen partner of a deleted particle loses a force without being touched:
+            # it wakes (and starts again from rest)
+            pi = np.repeat(np.arange(len(mask)), np.diff(nl["row"]))
+            cut = mask[pi] | mask[nl["pj"]]
+            partners = np.zeros(len(mask), dtype=bool)
+            partners[pi[cut]] = True
+            partners[nl["pj"][cut]] = True
+            wake = partners & keep & (self._frozen[:, 0] != ACTIVE)
+            self._frozen[wake, 0] = ACTIVE
+            self._calm[wake] = 0
+            self._fstate[wake, F_IMPULSE : F_IMPULSE + 3] = 0.0
         if nl["pf"].shape[0] == nl["pj"].shape[0] and nl["pj"].shape[0]:
             for k in self.PAIR_FORCES:
                 if nl[k].shape[0] == nl["pj"].shape[0]:

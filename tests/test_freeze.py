@@ -284,3 +284,36 @@ def test_frozen_pairs_keep_their_forces_across_rebuilds(settled_bed):
     frozen0 = stayed
     after = frozen_pairs(sim)
     assert after and all(before[k] == f for k, f in after.items())
+
+
+def test_deleting_particles_keeps_the_forces_of_the_other_pairs(settled_bed):
+    """Deleting particles of a frozen bed remaps the kept per-pair forces with the pair list
+    (the pairs of the others keep theirs bitwise), wakes the frozen partners of the deleted
+    ones (they lose a force), and the run goes on from them."""
+    sim = loaded(settled_bed)
+    sim.run(400, chunk=100)
+    nl = sim._nl
+
+    def forces(s):
+        n = s._nl
+        pi = np.repeat(np.arange(s.p.n), np.diff(n["row"]))
+        ids = s.p.ids
+        return {(int(ids[i]), int(ids[j])): f.tobytes() for i, j, f in zip(pi, n["pj"], n["pf"])}
+
+    assert nl["pf"].shape[0] == nl["pj"].shape[0]
+    before = forces(sim)
+    gone = np.zeros(sim.p.n, dtype=bool)
+    gone[[3, 70, 141]] = True
+    lost = set(sim.p.ids[gone].tolist())
+    pi = np.repeat(np.arange(sim.p.n), np.diff(nl["row"]))
+    cut = gone[pi] | gone[nl["pj"]]
+    partners = np.zeros(sim.p.n, dtype=bool)
+    partners[pi[cut]] = partners[nl["pj"][cut]] = True
+    partners &= ~gone
+    assert sim.frozen()[partners].any()
+    sim.remove(gone)
+    assert not sim.frozen()[partners[~gone]].any()
+    after = forces(sim)
+    assert after == {k: f for k, f in before.items() if not lost & set(k)}
+    sim.run(200, chunk=100)
+    assert sim.frozen().sum() > 0.5 * sim.p.n
