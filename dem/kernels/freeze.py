@@ -125,6 +125,7 @@ def check_frozen(p, fx, fy, fz, m, frozen, calm, fstate, fprm, dt):
     jlim = m[p] * fprm[F_WAKE_SPEED]
     if dfx * dfx + dfy * dfy + dfz * dfz > lim * lim or jx * jx + jy * jy + jz * jz > jlim * jlim:
         frozen[p, 0] = ACTIVE
+        frozen[p, TOUCHED] = 0  # only frozen particles carry the flag
         calm[p] = 0
         for d in range(3):
             fstate[p, F_IMPULSE + d] = 0.0

@@ -230,7 +230,8 @@ def integrate(
     :func:`.freeze.wake_and_freeze`).
 
     Returns (largest squared displacement since ``x_ref`` [m^2], largest wall overlap /
-    radius, whether any value became non-finite, particles integrated).
+    radius, whether any value became non-finite, particles integrated, particles frozen
+    after the step).
     """
     n = x.shape[0]
     nwall = walls.shape[0]
@@ -238,6 +239,7 @@ def integrate(
     worst = np.zeros(nchunks)
     bad = np.zeros(nchunks, dtype=np.uint8)
     moved = np.zeros(nchunks, dtype=np.int64)
+    still = np.zeros(nchunks, dtype=np.int64)
     for c in prange(nchunks):
         cap = capped(code)
         wall_mask = wall_kinds(code)
@@ -245,8 +247,10 @@ def integrate(
         dmax = 0.0
         omax = 0.0
         nmoved = 0
+        nstill = 0
         for p in range(c * n // nchunks, (c + 1) * n // nchunks):
             if freeze and frozen[p, 0] == FROZEN and not frozen[p, TOUCHED]:
+                nstill += 1
                 continue  # nothing acting on it changed
             fx = m[p] * gravity[0]
             fy = m[p] * gravity[1]
@@ -336,6 +340,7 @@ def integrate(
                         omax = o
             if freeze and frozen[p, 0] != ACTIVE:
                 if check_frozen(p, fx, fy, fz, m, frozen, calm, fstate, fprm, dt):
+                    nstill += 1
                     continue
             nmoved += 1
             # --- leapfrog update
@@ -375,7 +380,8 @@ def integrate(
         disp[c] = dmax
         worst[c] = omax
         moved[c] = nmoved
-    return disp.max(), worst.max(), bad.max() > 0, moved.sum()
+        still[c] = nstill
+    return disp.max(), worst.max(), bad.max() > 0, moved.sum(), still.sum()
 
 
 @njit(cache=True)
@@ -519,7 +525,7 @@ def advance(
             nchunks,
             code,
         )
-        disp2, wover, bad, moved = integrate(
+        disp2, wover, bad, moved, nfrozen = integrate(
             x,
             v,
             w,
@@ -552,7 +558,9 @@ def advance(
             code,
         )
         integrated += moved
-        if freeze:
+        freeze_now = (step0 + s + 1) % every == 0
+        # with nothing frozen the wake pass has nothing to do: skip its parallel region
+        if freeze and (nfrozen > 0 or freeze_now):
             wake_and_freeze(
                 x,
                 v,
@@ -570,7 +578,7 @@ def advance(
                 fstate,
                 fprm,
                 nchunks,
-                (step0 + s + 1) % every == 0,
+                freeze_now,
             )
         done = s + 1
         if bad:
