@@ -1,10 +1,12 @@
 """Scene speed: the same cup and the same heap (fixed seeds), with freezing on and off.
 
-Prints wall time, particle-steps (and those integrated), the per-phase cost and the
-measured rho_s and alpha_s of each run; with ``--spread-seeds`` also the seed-to-seed spread
-of the unfrozen runs. The last line is JSON with ``speedup_cup``, ``speedup_heap``,
-``delta_rho_s_rel`` and ``delta_alpha_s_deg`` (frozen minus unfrozen). Runs resume from,
-or read, their folders under ``--out``. Example (the issue's sizes)::
+Prints wall time, the process's CPU time [s] (less noisy than the wall time on a loaded
+machine; none for a run read from its folder), particle-steps (and those integrated), the
+per-phase cost and the measured rho_s and alpha_s of each run; with ``--spread-seeds`` also
+the seed-to-seed spread of the unfrozen runs. The last line is JSON with ``speedup_cup``,
+``speedup_heap`` (by wall time; ``*_cpu`` by CPU time), ``delta_rho_s_rel`` and
+``delta_alpha_s_deg`` (frozen minus unfrozen). Runs resume from, or read, their folders
+under ``--out``. Example (the issue's sizes)::
 
     NUMBA_NUM_THREADS=2 python benchmarks/scene_speed.py --cup half --heap quick
 """
@@ -12,6 +14,7 @@ or read, their folders under ``--out``. Example (the issue's sizes)::
 import argparse
 import json
 import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
@@ -39,6 +42,9 @@ def run(scene, size, freeze, seed, args, out=None, chunks=None):
             freeze_speed=args.freeze_speed,
             freeze_steps=args.freeze_steps,
             wake_force=args.wake_force,
+            freeze_force=args.freeze_force,
+            wake_speed=args.wake_speed,
+            freeze_every=args.freeze_every,
         )
     cfg = config_cls(
         powder=powder_spec(args.material), mu_r=args.mu_r, w_jkr=args.w_jkr, seed=seed, **opts
@@ -52,7 +58,11 @@ def run(scene, size, freeze, seed, args, out=None, chunks=None):
         except Interrupted:
             pass
         return None
-    return scene_cls(cfg).run(Path(args.out) / tag, progress=not args.no_progress)
+    cpu = time.process_time()
+    rec = scene_cls(cfg).run(Path(args.out) / tag, progress=not args.no_progress)
+    cpu = time.process_time() - cpu
+    rec["cpu_s"] = cpu if cpu > 0.05 * rec["wall_time_s"] else None  # None: read, not run
+    return rec
 
 
 def warm_up(scene, size, args):
@@ -73,7 +83,7 @@ def show(name, rec):
     print(
         f"{name:<28} {rec['particles_inserted']:>9} {rec['particle_steps']:>12.4g} "
         f"{rec['integrated_particle_steps']:>12.4g} {rec['wall_time_s']:>9.1f} "
-        f"{value(rec):>9.4f}  {rec['status']}"
+        f"{rec['cpu_s'] or float('nan'):>8.1f} {value(rec):>9.4f}  {rec['status']}"
     )
     for phase, c in rec["phase_cost"].items():
         print(
@@ -95,6 +105,9 @@ def main(argv=None):
     ap.add_argument("--freeze-speed", type=float, default=Freezing.speed)
     ap.add_argument("--freeze-steps", type=int, default=Freezing.steps)
     ap.add_argument("--wake-force", type=float, default=Freezing.wake_force)
+    ap.add_argument("--freeze-force", type=float, default=Freezing.force)
+    ap.add_argument("--wake-speed", type=float, default=None, help="default 5 x freeze speed")
+    ap.add_argument("--freeze-every", type=int, default=Freezing.every)
     ap.add_argument("--out", default=str(Path.home() / "pidim-runs" / "scene-speed"))
     ap.add_argument("--no-progress", action="store_true")
     ap.add_argument(
@@ -103,12 +116,13 @@ def main(argv=None):
     args = ap.parse_args(argv)
     print(
         f"{args.material}, mu_r {args.mu_r:g}, w_jkr {args.w_jkr:g} J/m^2, seed {args.seed}, "
-        f"freeze speed {args.freeze_speed:g} m/s, {args.freeze_steps} steps, wake force "
-        f"{args.wake_force:g} x weight"
+        f"freeze speed {args.freeze_speed:g} m/s, {args.freeze_steps} steps, force "
+        f"{args.freeze_force:g} x weight, every {args.freeze_every} steps; wake force "
+        f"{args.wake_force:g} x weight, wake speed {args.wake_speed or 5 * args.freeze_speed:g} m/s"
     )
     print(
         f"{'run':<28} {'inserted':>9} {'p-steps':>12} {'integrated':>12} {'wall [s]':>9} "
-        f"{'value':>9}"
+        f"{'cpu [s]':>8} {'value':>9}"
     )
     out = {}
     for scene, size, key in (("bulk-density", args.cup, "cup"), ("repose", args.heap, "heap")):
@@ -126,6 +140,9 @@ def main(argv=None):
             spread.append(value(rec))
         out[key] = dict(
             speedup=recs[False]["wall_time_s"] / recs[True]["wall_time_s"],
+            speedup_cpu=recs[False]["cpu_s"]
+            and recs[True]["cpu_s"]
+            and (recs[False]["cpu_s"] / recs[True]["cpu_s"]),
             plain=value(recs[False]),
             frozen=value(recs[True]),
             spread=float(np.ptp(spread)) if len(spread) > 1 else None,
@@ -135,6 +152,8 @@ def main(argv=None):
     summary = dict(
         speedup_cup=cup and cup["speedup"],
         speedup_heap=heap and heap["speedup"],
+        speedup_cup_cpu=cup and cup["speedup_cpu"],
+        speedup_heap_cpu=heap and heap["speedup_cpu"],
         delta_rho_s_rel=cup and (cup["frozen"] - cup["plain"]) / cup["plain"],
         delta_alpha_s_deg=heap and heap["frozen"] - heap["plain"],
         rho_s_seed_spread_rel=cup and cup["spread"] and cup["spread"] / cup["plain"],

@@ -173,3 +173,27 @@ def remap_pairs(row, pj, hist, active, new_index):
                 q += 1
         nrow[ni + 1] = q
     return nrow, npj, nhist, nact
+
+
+@njit(cache=True)
+def remap_values(row, pj, vals, new_index):
+    """The rows of ``vals`` (per-pair values) of the pairs :func:`remap_pairs` keeps, in its
+    order."""
+    n_old = row.shape[0] - 1
+    keep = 0
+    for i in range(n_old):
+        if new_index[i] >= 0:
+            for p in range(row[i], row[i + 1]):
+                if new_index[pj[p]] >= 0:
+                    keep += 1
+    out = np.zeros((keep, vals.shape[1]))
+    q = 0
+    for i in range(n_old):
+        if new_index[i] < 0:
+            continue
+        for p in range(row[i], row[i + 1]):
+            if new_index[pj[p]] >= 0:
+                for c in range(vals.shape[1]):
+                    out[q, c] = vals[p, c]
+                q += 1
+    return out

@@ -30,13 +30,13 @@ from .contact import (
 )
 from .freeze import (
     ACTIVE,
-    F_GAP,
+    F_EVERY,
     FROZEN,
     TOUCHED,
     calm_now,
+    carry_frozen_pairs,
     check_frozen,
     freezing,
-    mark_neighbours,
     wake_and_freeze,
 )
 from .ids import (
@@ -89,8 +89,8 @@ def pair_forces(
     ``code`` is the literal specialisation code (:func:`dem.kernels.ids.encode`).
 
     With freezing (:mod:`.freeze`), a pair of two frozen particles keeps its forces and
-    history unless ``full`` (the first step of a call and after a rebuild, when the force
-    arrays are new); a pair with one frozen member flags that member as touched."""
+    history unless ``full`` (when the force arrays do not hold them: a checkpoint written
+    without them); a pair with one frozen member flags that member as touched."""
     npair = pj.shape[0]
     worst = np.zeros(nchunks)
     for c in prange(nchunks):
@@ -226,10 +226,12 @@ def integrate(
 
     With freezing (:mod:`.freeze`) a frozen particle is skipped, or only checked when a
     pair flagged it as touched (:func:`.freeze.check_frozen`); an integrated particle
-    updates its calm count, and one that moves flags its frozen partners within the skin.
+    updates its calm count (the wakes by a moving partner are applied after it, in
+    :func:`.freeze.wake_and_freeze`).
 
     Returns (largest squared displacement since ``x_ref`` [m^2], largest wall overlap /
-    radius, whether any value became non-finite, particles integrated).
+    radius, whether any value became non-finite, particles integrated, particles frozen
+    after the step).
     """
     n = x.shape[0]
     nwall = walls.shape[0]
@@ -237,6 +239,7 @@ def integrate(
     worst = np.zeros(nchunks)
     bad = np.zeros(nchunks, dtype=np.uint8)
     moved = np.zeros(nchunks, dtype=np.int64)
+    still = np.zeros(nchunks, dtype=np.int64)
     for c in prange(nchunks):
         cap = capped(code)
         wall_mask = wall_kinds(code)
@@ -244,8 +247,10 @@ def integrate(
         dmax = 0.0
         omax = 0.0
         nmoved = 0
+        nstill = 0
         for p in range(c * n // nchunks, (c + 1) * n // nchunks):
             if freeze and frozen[p, 0] == FROZEN and not frozen[p, TOUCHED]:
+                nstill += 1
                 continue  # nothing acting on it changed
             fx = m[p] * gravity[0]
             fy = m[p] * gravity[1]
@@ -335,6 +340,7 @@ def integrate(
                         omax = o
             if freeze and frozen[p, 0] != ACTIVE:
                 if check_frozen(p, fx, fy, fz, m, frozen, calm, fstate, fprm, dt):
+                    nstill += 1
                     continue
             nmoved += 1
             # --- leapfrog update
@@ -371,11 +377,11 @@ def integrate(
                     calm[p] += 1
                 else:
                     calm[p] = 0
-                    mark_neighbours(p, x, r, row, pj, rev_row, rev, pi, frozen, fprm[F_GAP])
         disp[c] = dmax
         worst[c] = omax
         moved[c] = nmoved
-    return disp.max(), worst.max(), bad.max() > 0, moved.sum()
+        still[c] = nstill
+    return disp.max(), worst.max(), bad.max() > 0, moved.sum(), still.sum()
 
 
 @njit(cache=True)
@@ -415,11 +421,16 @@ def advance(
     rev,
     hist,
     active,
+    pf,
+    pti,
+    ptj,
+    pm,
     x_ref,
     frozen,
     calm,
     fstate,
     fprm,
+    step0,
     gravity,
     dt,
     reach,
@@ -436,27 +447,38 @@ def advance(
     than sqrt(trigger2) since the last build. Stops early on a stability violation.
 
     ``frozen``, ``calm``, ``fstate`` and ``fprm`` are the state and parameters of freezing
-    (:mod:`.freeze`), used when ``code`` has its bit set.
+    (:mod:`.freeze`), used when ``code`` has its bit set; ``step0`` is the step count at
+    the start (a freeze pass runs on the steps that are multiples of ``F_EVERY``). With
+    freezing the per-pair forces ``pf``, ``pti``, ``ptj``, ``pm`` of the last step are kept
+    between calls and carried over rebuilds (the forces of pairs of two frozen particles
+    are not computed again); without it, or when their length is not the list's, they are
+    recomputed from zero.
 
     Returns (steps done, status, worst value, rebuild count, whether a rebuild is due,
-    particle-steps integrated, and the pair-list arrays).
+    particle-steps integrated, the pair-list arrays and the per-pair force arrays).
     """
     npair = pj.shape[0]
     cap = capped(code)
     freeze = freezing(code)
     integrated = 0
-    pf = np.zeros((npair, 3))
-    pti = np.zeros((npair, 3))
-    ptj = np.zeros((npair, 3))
-    pm = np.zeros((npair if cap else 1, 2))
+    full = True
+    if freeze and pf.shape[0] == npair and (pm.shape[0] == npair or not cap):
+        full = False  # the forces of the last step are known
+    else:
+        pf = np.zeros((npair, 3))
+        pti = np.zeros((npair, 3))
+        ptj = np.zeros((npair, 3))
+        pm = np.zeros((npair if cap else 1, 2))
+    every = int(fprm[F_EVERY])
     rebuilds = 0
     need = force_rebuild
     status = OK
     value = 0.0
     done = 0
     for s in range(n_steps):
-        full = s == 0 or need
         if need:
+            orow = row
+            opj = pj
             row, pj, pi, rev_row, rev, hist, active = rebuild(
                 x, r, reach, lo, cell, dims, row, pj, hist, active
             )
@@ -464,10 +486,21 @@ def advance(
                 for d in range(3):
                     x_ref[q, d] = x[q, d]
             npair = pj.shape[0]
+            opf = pf
+            opti = pti
+            optj = ptj
+            opm = pm
             pf = np.zeros((npair, 3))
             pti = np.zeros((npair, 3))
             ptj = np.zeros((npair, 3))
             pm = np.zeros((npair if cap else 1, 2))
+            if freeze and not full:
+                # only pairs of two frozen particles are not computed in the next step
+                carry_frozen_pairs(orow, opj, opf, row, pj, pf, frozen)
+                carry_frozen_pairs(orow, opj, opti, row, pj, pti, frozen)
+                carry_frozen_pairs(orow, opj, optj, row, pj, ptj, frozen)
+                if cap:
+                    carry_frozen_pairs(orow, opj, opm, row, pj, pm, frozen)
             rebuilds += 1
         over = pair_forces(
             x,
@@ -492,7 +525,7 @@ def advance(
             nchunks,
             code,
         )
-        disp2, wover, bad, moved = integrate(
+        disp2, wover, bad, moved, nfrozen = integrate(
             x,
             v,
             w,
@@ -525,7 +558,9 @@ def advance(
             code,
         )
         integrated += moved
-        if freeze:
+        freeze_now = (step0 + s + 1) % every == 0
+        # with nothing frozen the wake pass has nothing to do: skip its parallel region
+        if freeze and (nfrozen > 0 or freeze_now):
             wake_and_freeze(
                 x,
                 v,
@@ -543,6 +578,7 @@ def advance(
                 fstate,
                 fprm,
                 nchunks,
+                freeze_now,
             )
         done = s + 1
         if bad:
@@ -554,6 +590,7 @@ def advance(
             value = worst
             break
         need = disp2 > trigger2
+        full = False  # every pair's forces are in the arrays now
     return (
         done,
         status,
@@ -568,6 +605,10 @@ def advance(
         rev,
         hist,
         active,
+        pf,
+        pti,
+        ptj,
+        pm,
     )
 
 
@@ -592,11 +633,16 @@ def advance_specialised(
     rev,
     hist,
     active,
+    pf,
+    pti,
+    ptj,
+    pm,
     x_ref,
     frozen,
     calm,
     fstate,
     fprm,
+    step0,
     gravity,
     dt,
     reach,
@@ -632,11 +678,16 @@ def advance_specialised(
         rev,
         hist,
         active,
+        pf,
+        pti,
+        ptj,
+        pm,
         x_ref,
         frozen,
         calm,
         fstate,
         fprm,
+        step0,
         gravity,
         dt,
         reach,
