@@ -536,6 +536,13 @@ class Simulation:
                         f"dt (dt = {self.dt:.3e} s)"
                     ),
                 )
+                if peak > 0.8 * self.max_overlap:
+                    # near the limit even when exactly integrated: a smaller step may not do
+                    advice += (
+                        f"; but a Hertz impact at the top speed {speed:.3g} m/s already "
+                        f"overlaps {peak:.2g} of the radius at this stiffness, so raising E "
+                        "(youngs_modulus) or lowering the impact speeds may be what helps"
+                    )
             else:
                 knob, advice = (
                     "youngs_modulus",

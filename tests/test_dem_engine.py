@@ -146,6 +146,19 @@ def test_overlap_guard_names_the_time_step():
     assert e.value.knob == "dt"
 
 
+def test_overlap_guard_near_the_stiffness_limit_names_both_knobs(monkeypatch):
+    """Too few steps per contact, and an impact that would overlap nearly max_overlap even
+    when exactly integrated (PEEK's quick cups): the advice names the step and the
+    stiffness."""
+    sim = gas(n=200, f=2.0)
+    peak = 0.9 * sim.max_overlap  # near the limit, below it
+    monkeypatch.setattr(sim, "_impact_overlap", lambda v: (0.5, peak))
+    with pytest.raises(
+        dem.InstabilityError, match=r"lower dt .*already overlaps .* of the radius.*raising E"
+    ):
+        sim.run(10000)
+
+
 def test_energy_guard_fires_on_unstable_integration():
     sim = gas(n=200, f=1.0)
     with pytest.raises(dem.InstabilityError, match=r"total energy grew .* lower dt \(dt = ") as e:
