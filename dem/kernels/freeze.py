@@ -23,6 +23,7 @@ import math
 from numba import njit, prange
 
 from .ids import PARALLEL, SHIFT_FREEZE
+from .neighbours import find_in_row
 
 #: particle states (column 0 of ``frozen``)
 ACTIVE = 0
@@ -152,17 +153,10 @@ def carry_frozen_pairs(old_row, old_pj, old_vals, row, pj, vals, frozen):
             j = pj[p]
             if frozen[j, 0] != FROZEN:
                 continue
-            lo = lo0
-            hi = hi0
-            while lo < hi:
-                mid = (lo + hi) // 2
-                if old_pj[mid] < j:
-                    lo = mid + 1
-                else:
-                    hi = mid
-            if lo < hi0 and old_pj[lo] == j:
+            k = find_in_row(old_pj, lo0, hi0, j)
+            if k >= 0:
                 for c in range(vals.shape[1]):
-                    vals[p, c] = old_vals[lo, c]
+                    vals[p, c] = old_vals[k, c]
 
 
 @njit(cache=True, parallel=PARALLEL)

@@ -114,6 +114,32 @@ def reverse_index(row, pj, n):
     return rev_row, rev
 
 
+@njit(cache=True, inline="always")
+def find_in_row(pj, lo, hi, j):
+    """The index of ``j`` in the sorted slice ``pj[lo:hi]`` of a pair row (binary search),
+    or -1 when it is not there."""
+    end = hi
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if pj[mid] < j:
+            lo = mid + 1
+        else:
+            hi = mid
+    return lo if lo < end and pj[lo] == j else -1
+
+
+@njit(cache=True)
+def kept_pairs(row, pj, new_index):
+    """The number of pairs whose two particles both survive (new_index >= 0)."""
+    keep = 0
+    for i in range(row.shape[0] - 1):
+        if new_index[i] >= 0:
+            for p in range(row[i], row[i + 1]):
+                if new_index[pj[p]] >= 0:
+                    keep += 1
+    return keep
+
+
 @njit(cache=True, parallel=PARALLEL)
 def carry_history(old_row, old_pj, old_hist, old_active, row, pj, hist, active):
     """Copy each surviving pair's history and contact flag from the old list to the new one."""
@@ -123,20 +149,11 @@ def carry_history(old_row, old_pj, old_hist, old_active, row, pj, hist, active):
         lo0 = old_row[i]
         hi0 = old_row[i + 1]
         for p in range(row[i], row[i + 1]):
-            j = pj[p]
-            # binary search of j in the old, sorted row of i
-            lo = lo0
-            hi = hi0
-            while lo < hi:
-                mid = (lo + hi) // 2
-                if old_pj[mid] < j:
-                    lo = mid + 1
-                else:
-                    hi = mid
-            if lo < hi0 and old_pj[lo] == j:
-                active[p] = old_active[lo]
+            k = find_in_row(old_pj, lo0, hi0, pj[p])
+            if k >= 0:
+                active[p] = old_active[k]
                 for c in range(hist.shape[1]):
-                    hist[p, c] = old_hist[lo, c]
+                    hist[p, c] = old_hist[k, c]
 
 
 @njit(cache=True)
@@ -148,12 +165,7 @@ def remap_pairs(row, pj, hist, active, new_index):
     for i in range(n_old):
         if new_index[i] >= 0:
             n_new += 1
-    keep = 0
-    for i in range(n_old):
-        if new_index[i] >= 0:
-            for p in range(row[i], row[i + 1]):
-                if new_index[pj[p]] >= 0:
-                    keep += 1
+    keep = kept_pairs(row, pj, new_index)
     nrow = np.zeros(n_new + 1, dtype=np.int64)
     npj = np.empty(keep, dtype=np.int64)
     nhist = np.zeros((keep, hist.shape[1]))
@@ -180,12 +192,7 @@ def remap_values(row, pj, vals, new_index):
     """The rows of ``vals`` (per-pair values) of the pairs :func:`remap_pairs` keeps, in its
     order."""
     n_old = row.shape[0] - 1
-    keep = 0
-    for i in range(n_old):
-        if new_index[i] >= 0:
-            for p in range(row[i], row[i + 1]):
-                if new_index[pj[p]] >= 0:
-                    keep += 1
+    keep = kept_pairs(row, pj, new_index)
     out = np.zeros((keep, vals.shape[1]))
     q = 0
     for i in range(n_old):
