@@ -106,8 +106,8 @@ def test_plan_shares_the_reference_and_runs_seed_rounds():
 
 
 def test_plan_refuses_unknown_knobs_and_bad_ladders():
-    with pytest.raises(ValueError, match="resting_threshold.*does not pay yet"):
-        fidelity.plan("AlSi10Mg", "repose", ("resting_threshold",))
+    with pytest.raises(ValueError, match="--knob 'nope' is unknown"):
+        fidelity.plan("AlSi10Mg", "repose", ("nope",))
     with pytest.raises(ValueError, match="every rung > 0"):
         fidelity.parse_ladder("dt_fraction=0,0.2")
     assert fidelity.parse_ladder("e-scale=1e-3,3e-3") == ("e_scale", (1e-3, 3e-3))
@@ -135,7 +135,7 @@ def test_tiny_study_runs_resumes_and_reports(tmp_path, capsys):
     assert main(argv) == 0
     first = pd.read_csv(out)
     assert len(first) == 2 and set(first["dt_fraction"]) == {0.4, 0.7}
-    assert "settle_speed" in first.columns
+    assert "settle_speed" in first.columns and set(first["freeze_speed"]) == {0.0}
     assert main(argv) == 0  # resumes: nothing to run, same rows
     assert "'skipped': 2" in capsys.readouterr().out
     assert pd.read_csv(out)["key"].tolist() == first["key"].tolist()
@@ -187,6 +187,36 @@ def test_report_errors_pareto_and_recommendation():
         report.rung_table(dominated, "bulk-density", ref, ["dt_fraction"]), "bulk-density"
     )
     assert report.pareto(t2).tolist() == [True, False, True]
+
+
+def test_resting_threshold_ladder_freezes_and_keeps_the_reference_off():
+    """The resting-particle threshold (issue 10's name for freeze_speed): its rungs turn
+    freezing on; the reference, shared with every other ladder, keeps it off and its key."""
+    rungs = fidelity.plan("AlSi10Mg", "bulk-density", ("resting_threshold",), (0,))
+    assert [r.knob for r in rungs] == ["freeze_speed"] * 4
+    assert sorted(r.spec.settings["freeze_speed"] for r in rungs) == [1e-4, 3e-4, 1e-3, 3e-3]
+    assert all(r.spec.build().config.freezing() is not None for r in rungs)
+    ref_rung = fidelity.plan("AlSi10Mg", "bulk-density", ("dt_fraction",), (0,), ladders={})
+    ref_spec = next(r.spec for r in ref_rung if r.value == 0.4)
+    assert ref_spec.build().config.freezing() is None
+    keys = {fidelity.make_sweep(rungs, "u.csv").keys[i] for i in range(4)}
+    assert fidelity.make_sweep([*ref_rung], "u.csv").keys[0] not in keys
+
+
+def test_report_reads_rows_without_a_freeze_column_as_off():
+    """Rows written before the freeze_speed column existed ran without freezing: they are
+    the off rung (0) of the freeze ladder and stay at the reference of every other one."""
+    ref = fidelity.reference_settings("bulk-density")
+    old = _synthetic([0.4], [1000.0], [4.0], [100])  # no freeze_speed column: off
+    frozen = _synthetic([0.4, 0.4], [990.0, 960.0], [4.0, 4.0], [80, 60])
+    frozen["freeze_speed"] = [1e-3] * 2 + [3e-3] * 2
+    frame = pd.concat([old, frozen], ignore_index=True)
+    t = report.add_errors(report.rung_table(frame, "bulk-density", ref), "bulk-density")
+    fz = t[t["knob"] == "freeze_speed"].set_index("value")
+    assert fz.index.tolist() == [0.0, 1e-3, 3e-3] and bool(fz.loc[0.0, "reference"])
+    assert fz.loc[0.0, "error"] == 0.0 and fz.loc[3e-3, "error"] == pytest.approx(-4.0)
+    dt = t[t["knob"] == "dt_fraction"]
+    assert dt["n"].tolist() == [2]  # the frozen rows are not at the reference of dt
 
 
 @pytest.mark.parametrize("study", ["stability", "fidelity"])

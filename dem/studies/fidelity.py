@@ -14,10 +14,10 @@ Ladders (:data:`LADDERS`), and which rung is the most faithful (:data:`BEST`):
 * ``scale`` (scene size, so particle count ~ scale^3): larger is better;
 * ``coarse_graining`` k (radii x k, w_jkr x k^2): 1 is best;
 * ``feed_rate`` [kg/s at scale 1]: slower is better;
-* ``settle_speed`` [m/s]: lower is better.
-
-The resting-particle threshold is not a ladder yet: freezing of resting particles
-(``freeze_speed``) exists but is off by default, and does not yet make the scenes cheaper.
+* ``settle_speed`` [m/s]: lower is better;
+* ``freeze_speed`` [m/s], the resting-particle threshold (freezing, :mod:`dem.freezing`): a
+  particle calmer than this for ``freeze_steps`` is frozen. Lower is better; the reference
+  is off (``None`` in the config, ``0`` in the study's rows and reports).
 """
 
 from __future__ import annotations
@@ -36,18 +36,34 @@ LADDERS = {
     "coarse_graining": (1.0, 1.5, 2.0, 3.0),
     "feed_rate": (0.25, 0.5, 1.0, 2.0, 4.0),
     "settle_speed": (0.02, 0.01, 5e-3, 2e-3, 1e-3),
+    "freeze_speed": (1e-4, 3e-4, 1e-3, 3e-3),
 }
 
 #: +1: the largest rung is the most faithful; -1: the smallest
-BEST = dict(e_scale=1, dt_fraction=-1, scale=1, coarse_graining=-1, feed_rate=-1, settle_speed=-1)
+BEST = dict(
+    e_scale=1, dt_fraction=-1, scale=1, coarse_graining=-1, feed_rate=-1, settle_speed=-1,
+    freeze_speed=-1,
+)  # fmt: skip
 
 #: knobs whose rungs multiply the reference value instead of replacing it
 RELATIVE = ("feed_rate",)
 
-#: knobs the issue names that the engine cannot vary yet, with the reason
-NOT_AVAILABLE = {
-    "resting_threshold": "freezing (freeze_speed) is off by default and does not pay yet"
-}
+#: knobs whose reference may be off (None in the config): the value that stands for off in
+#: the study's rows and reports (a run without the column ran with it off)
+OFF = {"freeze_speed": 0.0}
+
+#: knobs the issue names under another name
+ALIASES = {"resting_threshold": "freeze_speed"}
+
+
+def ladder_value(knob: str, setting) -> float:
+    """A setting of ``knob`` as its ladder reads it: ``OFF[knob]`` for None."""
+    return OFF[knob] if setting is None and knob in OFF else float(setting)
+
+
+def reference_value(knob: str, ref: dict) -> float:
+    """The reference's rung of ``knob``'s ladder (1 for a relative knob)."""
+    return 1.0 if knob in RELATIVE else ladder_value(knob, ref[knob])
 
 
 @dataclass(frozen=True)
@@ -78,7 +94,7 @@ def reference_settings(scene: str, base: str = "quick", extra: dict | None = Non
 def parse_ladder(text: str) -> tuple[str, tuple]:
     """``"dt_fraction=0.1,0.2,0.4"`` -> ``("dt_fraction", (0.1, 0.2, 0.4))``."""
     name, sep, values = str(text).partition("=")
-    name = name.strip().replace("-", "_")
+    name = ALIASES.get(name.strip().replace("-", "_"), name.strip().replace("-", "_"))
     if not sep or name not in LADDERS:
         raise DemInputError(
             f"--ladder {text!r}: expected KNOB=V1,V2,... with KNOB one of {sorted(LADDERS)}"
@@ -103,16 +119,10 @@ def plan(
 ) -> list[Rung]:
     """The rungs of a study, in the order they run: seed round by seed round (so a study
     stopped early has every rung once before it repeats one), cheapest first in a round."""
+    knobs = [ALIASES.get(k, k) for k in knobs]
     unknown = [k for k in knobs if k not in LADDERS]
     if unknown:
-        raise DemInputError(
-            f"--knob {unknown[0]!r} is unknown; allowed: {sorted(LADDERS)}"
-            + (
-                f" ({unknown[0]}: {NOT_AVAILABLE[unknown[0]]})"
-                if unknown[0] in NOT_AVAILABLE
-                else ""
-            )
-        )
+        raise DemInputError(f"--knob {unknown[0]!r} is unknown; allowed: {sorted(LADDERS)}")
     ref = reference_settings(scene, base, extra)
     ladders = {**LADDERS, **(ladders or {})}
     rungs = []
@@ -146,14 +156,19 @@ def study_path(material: str, scene: str, folder: str | Path = "datasets/studies
     return Path(folder) / f"fidelity-{material}-{scene}.csv"
 
 
+#: knobs that are not dataset columns, written into a study's rows from the run's config
+EXTRA_COLUMNS = ("settle_speed", "freeze_speed")
+
+
 class StudySweep(Sweep):
-    """A :class:`dem.sweep.Sweep` whose rows also hold ``settle_speed`` (not a dataset
-    column, but a knob here)."""
+    """A :class:`dem.sweep.Sweep` whose rows also hold :data:`EXTRA_COLUMNS` (not dataset
+    columns, but knobs here; ``freeze_speed`` 0 when freezing is off)."""
 
     def _append(self, row):
         spec = self._specs.get(row["key"])
         if spec is not None:
-            row = dict(row, settle_speed=spec.build().config.settle_speed)
+            config = spec.build().config
+            row = dict(row, **{k: ladder_value(k, getattr(config, k)) for k in EXTRA_COLUMNS})
         super()._append(row)
 
 

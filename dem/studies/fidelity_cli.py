@@ -17,7 +17,7 @@ from ..errors import DemInputError
 
 
 def add_fidelity_parser(group):
-    from .fidelity import LADDERS, NOT_AVAILABLE
+    from .fidelity import ALIASES, LADDERS
 
     p = group.add_parser(
         "fidelity",
@@ -29,8 +29,8 @@ def add_fidelity_parser(group):
         "recommendation table.",
         epilog="ladders: "
         + "; ".join(f"{k} {','.join(f'{v:g}' for v in r)}" for k, r in LADDERS.items())
-        + " (feed_rate: multiples of the reference). Not available: "
-        + "; ".join(f"{k} ({v})" for k, v in NOT_AVAILABLE.items()),
+        + " (feed_rate: multiples of the reference; freeze_speed [m/s], the resting-particle "
+        "threshold, against freezing off, also called " + ", ".join(ALIASES) + ")",
     )
     p.add_argument("--material", default="AlSi10Mg", help="powder (default: %(default)s)")
     p.add_argument("--scene", required=True, choices=["repose", "bulk-density"])

@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from .fidelity import BEST, LADDERS, RELATIVE
+from .fidelity import BEST, LADDERS, OFF, RELATIVE, reference_value
 
 #: the scene's measured output, its unit, and whether its error is relative (per cent)
 OUTPUT = {"repose": ("alpha_s_deg", "deg", False), "bulk-density": ("rho_s", "%", True)}
@@ -29,6 +29,8 @@ def _knob_values(frame, ref: dict) -> dict:
         if knob not in frame.columns:
             continue
         values = frame[knob].astype(float)
+        if knob in OFF:  # rows written before the column existed ran with it off
+            values = values.fillna(OFF[knob])
         out[knob] = values / ref[knob] if knob in RELATIVE else values
     return out
 
@@ -56,8 +58,7 @@ def rung_table(frame, scene: str, ref: dict, knobs=None):
         others = [k for k in values if k != knob]
         at_ref = np.ones(len(frame), dtype=bool)
         for k in others:
-            r = 1.0 if k in RELATIVE else ref[k]
-            at_ref &= np.isclose(values[k].to_numpy(), r, rtol=1e-9)
+            at_ref &= np.isclose(values[k].to_numpy(), reference_value(k, ref), rtol=1e-9)
         sub = frame[at_ref]
         for value in sorted(set(values[knob][at_ref])):
             rows.append(
@@ -69,7 +70,7 @@ def rung_table(frame, scene: str, ref: dict, knobs=None):
 def _rung_row(runs, knob, value, col, ref):
     ok = runs[runs["status"] == "ok"]
     y = ok[col].astype(float).to_numpy()
-    is_ref = _same(value, 1.0 if knob in RELATIVE else ref[knob])
+    is_ref = _same(value, reference_value(knob, ref))
     failed = runs[runs["status"] != "ok"]
     reasons = sorted(
         set(f"{s}: {str(r)[:80]}" for s, r in zip(failed["status"], failed["status_reason"]))
