@@ -226,12 +226,22 @@ def test_study_help(study, capsys):
     assert e.value.code == 0 and "usage: dem study " + study in capsys.readouterr().out
 
 
-def test_size_trend_recovers_a_linear_law_in_inverse_scale():
-    """rho = 1400 - 30 / scale, exactly: the fit gives 1370 at full size."""
-    scales = [0.3, 0.4, 0.5, 0.7]
+def test_size_trend_extrapolates_both_size_ladders_to_the_reference():
+    """rho = 1500 - 300 / size_ratio, exactly, over scale rungs (k = 2) and coarse-graining
+    rungs (scale 0.3), the reference in both: the fit reads 1495 at the full-size, k = 1
+    ratio (60), counting the reference once, and each rung's error is against it."""
+    rungs = [("scale", s, 60 * s / 2, s == 0.3) for s in (0.3, 0.4, 0.5, 0.7)]
+    rungs += [("coarse_graining", k, 60 * 0.3 / k, k == 2) for k in (1.5, 2.0, 3.0)]
     t = pd.DataFrame(
-        dict(knob="scale", value=scales, n=3, mean=[1400 - 30 / s for s in scales], sd=5.0)
+        [
+            dict(knob=kn, value=v, size_ratio=r, reference=ref, n=3, mean=1500 - 300 / r, sd=5.0)
+            for kn, v, r, ref in rungs
+        ]
     )
-    est, se, n = report.size_trend(t)
-    assert est == pytest.approx(1370.0) and n == 4 and se > 0
-    assert report.size_trend(t.iloc[:2]) is None
+    frame = pd.DataFrame(dict(size_ratio=[9.0, 12.0], scale=[0.3, 0.4], coarse_graining=2.0))
+    trend = report.size_trend(t, frame)
+    assert trend["estimate"] == pytest.approx(1495.0) and trend["target"] == pytest.approx(60)
+    assert trend["rungs"] == 6 and trend["se"] > 0 and trend["chi2"] == pytest.approx(0, abs=1e-9)
+    rel = report.against_reference(t, "bulk-density", trend).set_index("size_ratio")
+    assert rel.loc[9.0, "error"] == pytest.approx((1500 - 300 / 9 - 1495) / 14.95)
+    assert report.size_trend(t.iloc[:2], frame) is None

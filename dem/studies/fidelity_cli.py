@@ -112,7 +112,8 @@ def report(out: Path, scene: str, ref: dict, knobs, cost: str = "wall_s") -> int
     if not out.exists():
         print(f"{out}: no rows yet")
         return 0
-    table = add_errors(rung_table(read_dataset(out, check=False), scene, ref, knobs), scene)
+    frame = read_dataset(out, check=False)
+    table = add_errors(rung_table(frame, scene, ref, knobs), scene)
     print(markdown(table, scene))
     print(f"{scene}: mu_r = {ref['mu_r']:g}, w_jkr = {ref['w_jkr']:g} J/m^2, cost {cost}")
     for r in recommend(table, cost=cost):
@@ -123,17 +124,35 @@ def report(out: Path, scene: str, ref: dict, knobs, cost: str = "wall_s") -> int
                 f"within {r['tolerance']:g}: {r['knob']} = {r['value']:g} "
                 f"(error {r['error']:+.2f} ± {r['error_se']:.2g}, {r['wall_s']:.0f} s)"
             )
-    trend = size_trend(table)
+    trend = size_trend(table, frame)
     if trend is not None:
-        print(
-            f"size trend (linear in 1/scale, {trend[2]} rungs): "
-            f"{trend[0]:.4g} ± {trend[1]:.2g} at scale 1"
-        )
+        _print_reference(table, scene, trend, cost)
     png = png_path(out, ref)
     title = f"{scene}, mu_r {ref['mu_r']:g}, w_jkr {ref['w_jkr']:g} J/m^2\n(ref: {_ref_text(ref)})"
     plot(table, scene, png, cost, title)
     print(f"plot: {png}")
     return 0
+
+
+def _print_reference(table, scene, trend, cost) -> None:
+    """The extrapolated full-size, k = 1 reference and the size rungs measured against it."""
+    from .report import OUTPUT, against_reference, recommend
+
+    unit = OUTPUT[scene][1]
+    print(
+        f"reference (full size, k = 1: size ratio {trend['target']:.3g}), linear in "
+        f"1/size_ratio over {trend['rungs']} rungs of scale and coarse_graining: "
+        f"{trend['estimate']:.4g} ± {trend['se']:.2g} (chi2/dof {trend['chi2']:.2g})"
+    )
+    rel = against_reference(table, scene, trend)
+    for _, r in rel.sort_values("size_ratio").iterrows():
+        print(
+            f"  {r['knob']} = {r['value']:g} (size ratio {r['size_ratio']:.3g}): "
+            f"{r['error']:+.2f} ± {r['error_se']:.2g} {unit} against it, {r[cost]:.3g} {cost}"
+        )
+    for r in recommend(rel, cost=cost):
+        what = "no size rung" if r["knob"] is None else f"{r['knob']} = {r['value']:g}"
+        print(f"  within {r['tolerance']:g} {unit} of it: {what}")
 
 
 def _ref_text(ref: dict) -> str:

@@ -72,6 +72,7 @@ def _rung_row(runs, knob, value, col, ref):
     y = ok[col].astype(float).to_numpy()
     is_ref = _same(value, reference_value(knob, ref))
     failed = runs[runs["status"] != "ok"]
+    ratio = runs["size_ratio"].astype(float).mean() if "size_ratio" in runs else math.nan
     reasons = sorted(
         set(f"{s}: {str(r)[:80]}" for s, r in zip(failed["status"], failed["status_reason"]))
     )
@@ -85,6 +86,7 @@ def _rung_row(runs, knob, value, col, ref):
         sd=float(np.std(y, ddof=1)) if len(y) > 1 else math.nan,
         wall_s=float(ok["wall_s"].mean()) if len(ok) else math.nan,
         particle_steps=float(ok["particle_steps"].mean()) if len(ok) else math.nan,
+        size_ratio=float(ratio),
         failed="; ".join(reasons),
     )
 
@@ -204,18 +206,58 @@ def _pm(x, s, fmt=".4g") -> str:
     return f"{x:{fmt}}" + (f" ± {s:.2g}" if np.isfinite(s) else "")
 
 
-def size_trend(table, at: float = 1.0):
-    """Fit the scale ladder's means linearly against 1/scale (weighted by the seed spread
-    where every rung has one) and return (estimate at ``scale = at``, its standard error,
-    the number of rungs); None with fewer than three rungs that ran. The estimate of the
-    full-size value when the full-size run does not fit."""
-    sub = table[(table["knob"] == "scale") & (table["n"] > 0)]
-    if len(sub) < 3:
+#: the ladders that change the scene's size ratio (scene diameter / coarse-grained d_ref)
+SIZE_KNOBS = ("scale", "coarse_graining")
+
+
+def _size_rungs(table):
+    """The rungs of the size ladders that ran, the reference (in both) once."""
+    sub = table[table["knob"].isin(SIZE_KNOBS) & (table["n"] > 0)]
+    sub = sub[np.isfinite(sub["size_ratio"])]
+    return sub[~sub["reference"].astype(bool) | ~sub.duplicated("reference")]
+
+
+def size_trend(table, frame):
+    """The issue's reference (full size, k = 1) where it does not fit: the means of the
+    scale and coarse-graining rungs fitted linearly against 1 / size_ratio (a wall layer
+    of its own packing, ~ d/D of the volume; weighted by the seed spread where every rung
+    has one) and read at the full-size, k = 1 size ratio.
+
+    Both ladders enter because both change the one group size_ratio = D / (k d_ref); the
+    reference rung, in both ladders, counts once. The target ratio is the median over the
+    study's rows ``frame`` of ``size_ratio * coarse_graining / scale``. Returns a dict
+    (estimate, se, rungs, target, chi2 per degree of freedom, NaN without seed spreads),
+    or None with fewer than three distinct ratios."""
+    sub = _size_rungs(table)
+    if sub["size_ratio"].nunique() < 3:
         return None
-    x = 1.0 / sub["value"].to_numpy(float)
+    x = 1.0 / sub["size_ratio"].to_numpy(float)
     y = sub["mean"].to_numpy(float)
     se = sub["sd"].to_numpy(float) / np.sqrt(sub["n"].to_numpy(float))
-    w = 1.0 / se if np.all(np.isfinite(se) & (se > 0)) else None
-    coef, cov = np.polyfit(x, y, 1, w=w, cov="unscaled" if w is not None else True)
-    g = np.array([1.0 / at, 1.0])
-    return float(g @ coef), float(np.sqrt(g @ cov @ g)), len(sub)
+    weighted = bool(np.all(np.isfinite(se) & (se > 0)))
+    w = 1.0 / se if weighted else None
+    coef, cov = np.polyfit(x, y, 1, w=w, cov="unscaled" if weighted else True)
+    chi2 = float(np.sum(((np.polyval(coef, x) - y) / se) ** 2)) / (len(sub) - 2)
+    f = frame["size_ratio"] * frame["coarse_graining"] / frame["scale"]
+    target = float(np.median(f.astype(float)))
+    g = np.array([1.0 / target, 1.0])
+    return dict(
+        estimate=float(g @ coef),
+        se=float(np.sqrt(g @ cov @ g)),
+        rungs=len(sub),
+        target=target,
+        chi2=chi2 if weighted else math.nan,
+    )
+
+
+def against_reference(table, scene: str, trend: dict):
+    """The size rungs' errors against the extrapolated reference ``trend`` (deg or %),
+    with standard errors from the rung's seed spread and the extrapolation's se."""
+    relative = OUTPUT[scene][2]
+    sub = _size_rungs(table).copy()
+    scale = 100.0 / trend["estimate"] if relative else 1.0
+    sub["error"] = (sub["mean"] - trend["estimate"]) * scale
+    own = (sub["sd"] ** 2 / sub["n"]).fillna(0.0)
+    sub["error_se"] = np.sqrt(own + trend["se"] ** 2) * abs(scale)
+    sub["abs_error"] = sub["error"].abs()
+    return sub
