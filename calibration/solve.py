@@ -63,6 +63,8 @@ class Calibration:
     draws: dict = field(default_factory=dict)
     #: remarks on the fit (hyperparameters at a bound), for the reader
     notes: list = field(default_factory=list)
+    #: scene -> the fidelity studies' size biases of this level (:mod:`.size_bias`)
+    size_bias: dict = field(default_factory=dict)
     plots: list = field(default_factory=list)
     verify: dict = None
     adaptive: dict = None
@@ -473,6 +475,7 @@ def calibrate(
         + _gp_notes(sur),
         internals=dict(data=cd, surrogates=sur, problem=problem, result=res),
     )
+    _add_size_bias(cal, cd)
     if plots:
         from .plots import write_plots
 
@@ -481,6 +484,21 @@ def calibrate(
         cal.plots = write_plots(out, cd, sur, coll, region, cal)
     cal.wall_s = time.perf_counter() - t0
     return cal
+
+
+def _add_size_bias(cal, cd):
+    """State how far this level's scenes lie from the full-size ones, where a fidelity
+    study measured it (:mod:`.size_bias`); nothing is corrected."""
+    from .size_bias import note, size_biases
+
+    for scene in cd.scenes:
+        rows = cd.rows[(cd.rows["scene"] == scene) & (cd.rows["fidelity"] == cd.fidelity)]
+        if rows.empty:
+            continue
+        biases = size_biases(cd.material, scene, float(rows["size_ratio"].median()))
+        if biases:
+            cal.size_bias[scene] = biases
+            cal.notes += [note(b, scene) for b in biases]
 
 
 def to_json(cal):

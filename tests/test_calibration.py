@@ -436,3 +436,39 @@ def test_adaptive_with_one_valid_scene_runs_only_that_scene(tmp_path, monkeypatc
     assert np.allclose(rows["mu_r"], TRUE[0])
     assert abs(cal.rho_s_pred - target.rho_s) <= target.rho_s_pm
     assert abs(math.log(cal.w_jkr / TRUE[1])) < abs(math.log(first.w_jkr / TRUE[1])) + 0.05
+
+
+def _size_study(path, law, mu_r=0.15, w=2.5e-4):
+    """A fidelity study's size rungs (scale at k = 2, k at scale 0.3) obeying ``law(size
+    ratio)`` exactly, two seeds each, the other knobs at the quick reference."""
+    from dem.studies.fidelity import reference_settings
+
+    ref = reference_settings("bulk-density", "quick", dict(mu_r=mu_r, w_jkr=w))
+    rows = []
+    for scale, k in [(0.2, 2), (0.3, 2), (0.4, 2), (0.5, 2), (0.3, 1.5), (0.3, 3)]:
+        ratio = 60.0 * scale / k
+        for seed, dy in ((0, -3.0), (1, 3.0)):
+            rows.append(
+                {
+                    **{n: ref[n] for n in ("e_scale", "dt_fraction", "feed_rate")},
+                    **dict(mu_r=mu_r, w_jkr=w, scale=scale, coarse_graining=k, seed=seed),
+                    **dict(settle_speed=ref["settle_speed"], size_ratio=ratio),
+                    **dict(rho_s=law(ratio) + dy, status="ok", status_reason="", wall_s=1.0),
+                    "particle_steps": 1e6,
+                }
+            )
+    pd.DataFrame(rows).to_csv(path, index=False)
+
+
+def test_size_bias_is_read_from_the_fidelity_study(tmp_path):
+    """rho_s = 1500 - 300 / size_ratio: a level at size ratio 9 lies (1466.7 - 1495) / 1495
+    = -1.90 % from the full-size, k = 1 value (ratio 60), and the note says so."""
+    from calibration.size_bias import note, size_biases
+
+    _size_study(tmp_path / "fidelity-AlSi10Mg-bulk-density.csv", lambda r: 1500 - 300 / r)
+    (b,) = size_biases("AlSi10Mg", "bulk-density", 9.0, folder=tmp_path)
+    assert b["bias"] == pytest.approx(100 * (1500 - 300 / 9 - 1495) / 1495, rel=1e-6)
+    assert b["reference"] == pytest.approx(1495) and b["reference_ratio"] == pytest.approx(60)
+    assert b["rungs"] == 6 and b["se"] > 0 and b["unit"] == "%"
+    assert "-1.9 ± " in note(b, "bulk-density") and "not the paper's" in note(b, "bulk-density")
+    assert size_biases("PEEK", "bulk-density", 9.0, folder=tmp_path) == []

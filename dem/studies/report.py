@@ -228,8 +228,8 @@ def size_trend(table, frame):
     study's rows ``frame`` of ``size_ratio * coarse_graining / scale``. Returns a dict
     (estimate, se, rungs, target, chi2 per degree of freedom, NaN without seed spreads),
     or None with fewer than three distinct ratios."""
-    sub = _size_rungs(table)
-    if sub["size_ratio"].nunique() < 3:
+    sub = _size_rungs(table) if len(table) else table
+    if len(sub) == 0 or sub["size_ratio"].nunique() < 3:
         return None
     x = 1.0 / sub["size_ratio"].to_numpy(float)
     y = sub["mean"].to_numpy(float)
@@ -247,7 +247,17 @@ def size_trend(table, frame):
         rungs=len(sub),
         target=target,
         chi2=chi2 if weighted else math.nan,
+        slope=float(coef[0]),
+        slope_se=float(np.sqrt(cov[0, 0])),
     )
+
+
+def size_bias(trend: dict, size_ratio: float) -> tuple[float, float]:
+    """(bias, se) of a scene of ``size_ratio`` against the trend's reference, relative
+    (a fraction): the fitted line's difference between the two ratios over the reference's
+    value, its se from the slope's alone (the intercept cancels)."""
+    d = 1.0 / size_ratio - 1.0 / trend["target"]
+    return trend["slope"] * d / trend["estimate"], abs(d) * trend["slope_se"] / trend["estimate"]
 
 
 def against_reference(table, scene: str, trend: dict):
