@@ -27,7 +27,7 @@ def size_biases(material: str, scene: str, size_ratio: float, folder=STUDIES) ->
     the reference's value and the study's file. Empty when no study has a size trend."""
     from dem.dataset import read_dataset
     from dem.studies.fidelity import reference_settings, study_path
-    from dem.studies.report import SIZE_KNOBS, rung_table, size_bias, size_trend
+    from dem.studies.report import size_bias, size_table, size_trend
 
     path = Path(study_path(material, scene, folder))
     if not path.exists():
@@ -36,7 +36,7 @@ def size_biases(material: str, scene: str, size_ratio: float, folder=STUDIES) ->
     out = []
     for (mu_r, w), rows in frame.groupby(["mu_r", "w_jkr"]):
         ref = reference_settings(scene, "quick", dict(mu_r=float(mu_r), w_jkr=float(w)))
-        trend = size_trend(rung_table(rows, scene, ref, SIZE_KNOBS), rows)
+        trend = size_trend(size_table(rows, scene, ref), rows)
         if trend is None:
             continue
         bias, se = size_bias(trend, size_ratio)
@@ -69,7 +69,7 @@ def note(b: dict, scene: str) -> str:
         f"fidelity: at (mu_r {b['mu_r']:g}, w_jkr {b['w_jkr']:g}) this level's {what} (size "
         f"ratio {b['size_ratio']:.3g}) lies {b['bias']:+.1f} ± {b['se']:.1f} {b['unit']} from "
         f"the full-size, k = 1 value ({b['reference']:.4g} ± {b['reference_se']:.2g} at size "
-        f"ratio {b['reference_ratio']:.3g}, extrapolated over {b['rungs']} size rungs; "
+        f"ratio {b['reference_ratio']:.3g}, extrapolated over {b['rungs']} sizes; "
         f"datasets/studies/{b['study']}): the calibrated w_jkr belongs to this level's scene "
         "size, not the paper's"
     )

@@ -226,22 +226,31 @@ def test_study_help(study, capsys):
     assert e.value.code == 0 and "usage: dem study " + study in capsys.readouterr().out
 
 
-def test_size_trend_extrapolates_both_size_ladders_to_the_reference():
-    """rho = 1500 - 300 / size_ratio, exactly, over scale rungs (k = 2) and coarse-graining
-    rungs (scale 0.3), the reference in both: the fit reads 1495 at the full-size, k = 1
-    ratio (60), counting the reference once, and each rung's error is against it."""
-    rungs = [("scale", s, 60 * s / 2, s == 0.3) for s in (0.3, 0.4, 0.5, 0.7)]
-    rungs += [("coarse_graining", k, 60 * 0.3 / k, k == 2) for k in (1.5, 2.0, 3.0)]
-    t = pd.DataFrame(
-        [
-            dict(knob=kn, value=v, size_ratio=r, reference=ref, n=3, mean=1500 - 300 / r, sd=5.0)
-            for kn, v, r, ref in rungs
-        ]
-    )
-    frame = pd.DataFrame(dict(size_ratio=[9.0, 12.0], scale=[0.3, 0.4], coarse_graining=2.0))
-    trend = report.size_trend(t, frame)
+def test_size_trend_extrapolates_every_size_to_the_reference():
+    """rho = 1500 - 300 / size_ratio, exactly, over scale rungs (k = 2), coarse-graining
+    rungs (scale 0.3) and a half-size k = 1 pair, two seeds each, other knobs at the
+    reference: the fit reads 1495 at the full-size, k = 1 ratio (60), and each pair's error
+    is against it; a row with another knob off the reference is left out."""
+    ref = fidelity.reference_settings("bulk-density")
+    pairs = [(s, 2.0) for s in (0.3, 0.4, 0.5, 0.7)] + [(0.3, 1.5), (0.3, 3.0), (0.5, 1.0)]
+    rows = []
+    for scale, k in pairs:
+        r = 60 * scale / k
+        for dy in (-2.0, 2.0):
+            rows.append(
+                {**{n: ref[n] for n in fidelity.LADDERS if ref[n] is not None}, "mu_r": ref["mu_r"],
+                 "w_jkr": ref["w_jkr"], "scale": scale, "coarse_graining": k, "size_ratio": r,
+                 "rho_s": 1500 - 300 / r + dy, "status": "ok", "status_reason": "",
+                 "wall_s": 1.0, "particle_steps": 1e6 * r**3}
+            )  # fmt: skip
+    frame = pd.DataFrame(rows)
+    off = frame.iloc[[0]].assign(dt_fraction=0.1, rho_s=0.0)  # not at the reference
+    sizes = report.size_table(pd.concat([frame, off], ignore_index=True), "bulk-density", ref)
+    assert len(sizes) == 7 and sizes["n"].tolist() == [2] * 7
+    assert sizes["reference"].sum() == 1
+    trend = report.size_trend(sizes, frame)
     assert trend["estimate"] == pytest.approx(1495.0) and trend["target"] == pytest.approx(60)
-    assert trend["rungs"] == 6 and trend["se"] > 0 and trend["chi2"] == pytest.approx(0, abs=1e-9)
-    rel = report.against_reference(t, "bulk-density", trend).set_index("size_ratio")
+    assert trend["rungs"] == 7 and trend["se"] > 0 and trend["chi2"] == pytest.approx(0, abs=1e-9)
+    rel = report.against_reference(sizes, "bulk-density", trend).set_index("size_ratio")
     assert rel.loc[9.0, "error"] == pytest.approx((1500 - 300 / 9 - 1495) / 14.95)
-    assert report.size_trend(t.iloc[:2], frame) is None
+    assert report.size_trend(sizes.iloc[:2], frame) is None

@@ -107,7 +107,7 @@ def png_path(out: Path, ref: dict) -> Path:
 def report(out: Path, scene: str, ref: dict, knobs, cost: str = "wall_s") -> int:
     """Print the rung table and the recommendation; write the plot beside the CSV."""
     from ..dataset import read_dataset
-    from .report import add_errors, markdown, plot, recommend, rung_table, size_trend
+    from .report import add_errors, markdown, plot, recommend, rung_table, size_table, size_trend
 
     if not out.exists():
         print(f"{out}: no rows yet")
@@ -124,9 +124,10 @@ def report(out: Path, scene: str, ref: dict, knobs, cost: str = "wall_s") -> int
                 f"within {r['tolerance']:g}: {r['knob']} = {r['value']:g} "
                 f"(error {r['error']:+.2f} ± {r['error_se']:.2g}, {r['wall_s']:.0f} s)"
             )
-    trend = size_trend(table, frame)
+    sizes = size_table(frame, scene, ref)
+    trend = size_trend(sizes, frame)
     if trend is not None:
-        _print_reference(table, scene, trend, cost)
+        _print_reference(sizes, scene, trend, cost)
     png = png_path(out, ref)
     title = f"{scene}, mu_r {ref['mu_r']:g}, w_jkr {ref['w_jkr']:g} J/m^2\n(ref: {_ref_text(ref)})"
     plot(table, scene, png, cost, title)
@@ -134,24 +135,31 @@ def report(out: Path, scene: str, ref: dict, knobs, cost: str = "wall_s") -> int
     return 0
 
 
-def _print_reference(table, scene, trend, cost) -> None:
-    """The extrapolated full-size, k = 1 reference and the size rungs measured against it."""
+def _print_reference(sizes, scene, trend, cost) -> None:
+    """The extrapolated full-size, k = 1 reference and every size measured against it."""
     from .report import OUTPUT, against_reference, recommend
 
     unit = OUTPUT[scene][1]
     print(
         f"reference (full size, k = 1: size ratio {trend['target']:.3g}), linear in "
-        f"1/size_ratio over {trend['rungs']} rungs of scale and coarse_graining: "
+        f"1/size_ratio over {trend['rungs']} (scale, k) pairs: "
         f"{trend['estimate']:.4g} ± {trend['se']:.2g} (chi2/dof {trend['chi2']:.2g})"
     )
-    rel = against_reference(table, scene, trend)
-    for _, r in rel.sort_values("size_ratio").iterrows():
+    rel = against_reference(sizes, scene, trend)
+    print(f"| scale | k | size ratio | seeds | mean ± sd | error [{unit}] ± se | {cost} |")
+    print("|---|---|---|---|---|---|---|")
+    for _, r in rel.iterrows():
+        sd = f" ± {r['sd']:.2g}" if r["n"] > 1 else ""
         print(
-            f"  {r['knob']} = {r['value']:g} (size ratio {r['size_ratio']:.3g}): "
-            f"{r['error']:+.2f} ± {r['error_se']:.2g} {unit} against it, {r[cost]:.3g} {cost}"
+            f"| {r['scale']:g} | {r['coarse_graining']:g} | {r['size_ratio']:.3g} | {r['n']} "
+            f"| {r['mean']:.4g}{sd} | {r['error']:+.2f} ± {r['error_se']:.2g} | {r[cost]:.3g} |"
         )
     for r in recommend(rel, cost=cost):
-        what = "no size rung" if r["knob"] is None else f"{r['knob']} = {r['value']:g}"
+        what = (
+            "no size"
+            if r["knob"] is None
+            else f"size ratio {r['value']:.3g} ({r['error']:+.2f} ± {r['error_se']:.2g})"
+        )
         print(f"  within {r['tolerance']:g} {unit} of it: {what}")
 
 

@@ -39,6 +39,24 @@ def _same(a, b) -> bool:
     return bool(np.isclose(a, b, rtol=1e-9, atol=0.0))
 
 
+def _at_point(frame, ref: dict):
+    """The rows at the study's (mu_r, w_jkr) point."""
+    point = np.ones(len(frame), dtype=bool)
+    for name in ("mu_r", "w_jkr"):
+        if name in ref and name in frame.columns:
+            point &= np.isclose(frame[name].to_numpy(float), ref[name], rtol=1e-9, atol=0.0)
+    return frame[point]
+
+
+def _others_at_reference(values: dict, ref: dict, knobs) -> np.ndarray:
+    """Rows whose every knob but ``knobs`` is at the reference."""
+    at_ref = np.ones(len(next(iter(values.values()))) if values else 0, dtype=bool)
+    for k, v in values.items():
+        if k not in knobs:
+            at_ref &= np.isclose(v.to_numpy(), reference_value(k, ref), rtol=1e-9)
+    return at_ref
+
+
 def rung_table(frame, scene: str, ref: dict, knobs=None):
     """One row per (knob, rung) of the ladders: n ok seeds, mean and sd of the output, mean
     wall time [s] and particle-steps, and the failed runs' reasons. Only the runs at the
@@ -47,18 +65,11 @@ def rung_table(frame, scene: str, ref: dict, knobs=None):
     import pandas as pd
 
     col = OUTPUT[scene][0]
-    point = np.ones(len(frame), dtype=bool)
-    for name in ("mu_r", "w_jkr"):  # the study's (mu_r, w_jkr) point only
-        if name in ref and name in frame.columns:
-            point &= np.isclose(frame[name].to_numpy(float), ref[name], rtol=1e-9, atol=0.0)
-    frame = frame[point]
+    frame = _at_point(frame, ref)
     values = _knob_values(frame, ref)
     rows = []
     for knob in knobs or [k for k in LADDERS if k in values]:
-        others = [k for k in values if k != knob]
-        at_ref = np.ones(len(frame), dtype=bool)
-        for k in others:
-            at_ref &= np.isclose(values[k].to_numpy(), reference_value(k, ref), rtol=1e-9)
+        at_ref = _others_at_reference(values, ref, (knob,))
         sub = frame[at_ref]
         for value in sorted(set(values[knob][at_ref])):
             rows.append(
@@ -210,25 +221,39 @@ def _pm(x, s, fmt=".4g") -> str:
 SIZE_KNOBS = ("scale", "coarse_graining")
 
 
-def _size_rungs(table):
-    """The rungs of the size ladders that ran, the reference (in both) once."""
-    sub = table[table["knob"].isin(SIZE_KNOBS) & (table["n"] > 0)]
-    sub = sub[np.isfinite(sub["size_ratio"])]
-    return sub[~sub["reference"].astype(bool) | ~sub.duplicated("reference")]
+def size_table(frame, scene: str, ref: dict):
+    """One row per (scale, coarse_graining) pair that ran with every other knob at the
+    reference, the two ladders' rungs and any other pair alike (e.g. a half-size k = 1
+    cup): n ok seeds, mean and sd of the output, cost, and its ``size_ratio``."""
+    import pandas as pd
+
+    col = OUTPUT[scene][0]
+    frame = _at_point(frame, ref)
+    if frame.empty or "size_ratio" not in frame.columns:
+        return pd.DataFrame()
+    sub = frame[_others_at_reference(_knob_values(frame, ref), ref, SIZE_KNOBS)]
+    rows = []
+    for (scale, k), runs in sub.groupby(["scale", "coarse_graining"]):
+        row = _rung_row(runs, "scale", scale, col, ref)
+        is_ref = _same(scale, ref["scale"]) and _same(k, ref["coarse_graining"])
+        rows.append(dict(row, knob="size", value=row["size_ratio"], scale=scale,
+                         coarse_graining=k, reference=is_ref))  # fmt: skip
+    t = pd.DataFrame(rows)
+    return t[t["n"] > 0].sort_values("size_ratio", ignore_index=True) if len(t) else t
 
 
-def size_trend(table, frame):
+def size_trend(sizes, frame):
     """The issue's reference (full size, k = 1) where it does not fit: the means of the
-    scale and coarse-graining rungs fitted linearly against 1 / size_ratio (a wall layer
-    of its own packing, ~ d/D of the volume; weighted by the seed spread where every rung
-    has one) and read at the full-size, k = 1 size ratio.
+    :func:`size_table` rows fitted linearly against 1 / size_ratio (a wall layer of its own
+    packing, ~ d/D of the volume; weighted by the seed spread where every row has one) and
+    read at the full-size, k = 1 size ratio.
 
-    Both ladders enter because both change the one group size_ratio = D / (k d_ref); the
-    reference rung, in both ladders, counts once. The target ratio is the median over the
+    Scale and coarse graining both enter because both change the one group size_ratio =
+    D / (k d_ref). The target ratio is the median over the
     study's rows ``frame`` of ``size_ratio * coarse_graining / scale``. Returns a dict
     (estimate, se, rungs, target, chi2 per degree of freedom, NaN without seed spreads),
     or None with fewer than three distinct ratios."""
-    sub = _size_rungs(table) if len(table) else table
+    sub = sizes
     if len(sub) == 0 or sub["size_ratio"].nunique() < 3:
         return None
     x = 1.0 / sub["size_ratio"].to_numpy(float)
@@ -260,11 +285,11 @@ def size_bias(trend: dict, size_ratio: float) -> tuple[float, float]:
     return trend["slope"] * d / trend["estimate"], abs(d) * trend["slope_se"] / trend["estimate"]
 
 
-def against_reference(table, scene: str, trend: dict):
-    """The size rungs' errors against the extrapolated reference ``trend`` (deg or %),
-    with standard errors from the rung's seed spread and the extrapolation's se."""
+def against_reference(sizes, scene: str, trend: dict):
+    """The :func:`size_table` rows' errors against the extrapolated reference ``trend``
+    (deg or %), with standard errors from the row's seed spread and the extrapolation's."""
     relative = OUTPUT[scene][2]
-    sub = _size_rungs(table).copy()
+    sub = sizes.copy()
     scale = 100.0 / trend["estimate"] if relative else 1.0
     sub["error"] = (sub["mean"] - trend["estimate"]) * scale
     own = (sub["sd"] ** 2 / sub["n"]).fillna(0.0)
