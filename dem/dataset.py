@@ -15,6 +15,7 @@ name of a failed validity check (``column``, ``mesa``, ``feeder_blocked``, ...) 
 import math
 import os
 import tempfile
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -213,6 +214,41 @@ def write_dataset(frame, path):
     finally:
         if os.path.exists(tmp):
             os.remove(tmp)
+
+
+@contextmanager
+def locked(path):
+    """Hold an exclusive lock on ``<path>.lock`` (POSIX ``flock``) for the block, so that two
+    processes appending to one dataset (two sweeps, a sweep and a study) never lose each
+    other's rows. Where there is no ``fcntl`` (Windows) it only runs the block."""
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - not POSIX
+        yield
+        return
+    lock = Path(f"{path}.lock")
+    lock.parent.mkdir(parents=True, exist_ok=True)
+    with open(lock, "a") as f:
+        fcntl.flock(f, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(f, fcntl.LOCK_UN)
+
+
+def append_row(path, row: dict) -> None:
+    """Add one run's row to the dataset at ``path`` (replacing a row of the same ``key``),
+    under :func:`locked` and written atomically by :func:`write_dataset`."""
+    import pandas as pd
+
+    path = Path(path)
+    with locked(path):
+        t = read_dataset(path, check=False) if path.exists() else None
+        if t is not None and len(t):
+            t = pd.concat([t[t["key"] != row["key"]], pd.DataFrame([row])], ignore_index=True)
+        else:
+            t = pd.DataFrame([row])
+        write_dataset(t, path)
 
 
 def summary(frame, target=None):

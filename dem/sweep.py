@@ -34,7 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__
-from .dataset import COLUMNS, read_dataset, write_dataset
+from .dataset import COLUMNS, append_row, read_dataset
 from .errors import DemInputError, InstabilityError
 
 #: named fidelity levels: scene settings per scene. ``quick`` is the smoke size of
@@ -436,16 +436,7 @@ class Sweep:
         return [(k, s) for k, s in zip(self.keys, self.runs) if k not in done]
 
     def _append(self, row):
-        import pandas as pd
-
-        t = self.table()
-        t = t[t["key"] != row["key"]]
-        t = (
-            pd.concat([t, pd.DataFrame([row])], ignore_index=True)
-            if len(t)
-            else pd.DataFrame([row])
-        )
-        write_dataset(t, self.out)
+        append_row(self.out, row)
 
     def run(self, scheduler=None, workers=None, retry_failed=False, progress=True, serial=False):
         """Run what is pending; returns a summary dict (done, failed, lost, skipped).
