@@ -72,6 +72,7 @@ def scene_options(scene: str, quick: bool = False, given: dict | None = None, se
     ``quick``, then what the user gave (flags in ``given``, ``--set`` items in
     ``settings``), which always win. A field given twice is refused."""
     from .scenes import QUICK, SCENES
+    from .scenes.config import flag_of
 
     config_cls = SCENES[scene][1]
     opts = dict(QUICK[scene]) if quick else {}
@@ -79,9 +80,8 @@ def scene_options(scene: str, quick: bool = False, given: dict | None = None, se
     extra = _settings(config_cls, settings)
     both = sorted(set(given) & set(extra))
     if both:
-        raise DemInputError(
-            f"--set {both[0]}: also given as --{both[0].replace('_', '-')}; give it once"
-        )
+        flag = flag_of(config_cls.__dataclass_fields__[both[0]])
+        raise DemInputError(f"--set {both[0]}: also given as {flag}; give it once")
     opts.update(given)
     opts.update(extra)
     return opts
@@ -108,7 +108,8 @@ def _run(args):
     )
     print(f"  folder: {out}", flush=True)
     if c.backend != "dem":
-        print(f"  backend: {c.backend} (the dynamics between chunks; the scene is ours)")
+        ranks = f" on {c.ranks} MPI ranks" if c.ranks > 1 else ""
+        print(f"  backend: {c.backend}{ranks} (the dynamics between chunks; the scene is ours)")
     record = scene.run(out, resume=not args.fresh, progress=not args.no_progress)
     if record.get("backend_info", {}).get("version"):
         print(f"  {record['backend']} version: {record['backend_info']['version']}")
@@ -199,7 +200,7 @@ def _flag_help(f, quick: dict) -> str:
 
 def _add_scene_parser(scenes, name, scene_cls, config_cls, quick):
     """``dem run <name>``: one flag per config field, from the fields' metadata."""
-    from .scenes.config import field_kind, settings_of
+    from .scenes.config import field_kind, flag_of, settings_of
     from .scenes.powder import DEFAULT_POWDER
 
     doc = (scene_cls.__doc__ or name).strip().splitlines()[0]
@@ -220,15 +221,18 @@ def _add_scene_parser(scenes, name, scene_cls, config_cls, quick):
         help="powder from datasets/powders (default: %(default)s)",
     )
     for f in settings_of(config_cls):
-        flag = "--" + f.name.replace("_", "-")
+        flag = flag_of(f)
         slot = f.metadata.get("slot")
         choices = keywords(slot) if slot is not None else f.metadata.get("choices")
         if choices is not None:
-            p.add_argument(flag, default=None, choices=list(choices), help=_flag_help(f, quick))
+            p.add_argument(
+                flag, dest=f.name, default=None, choices=list(choices), help=_flag_help(f, quick)
+            )
         else:
             kind = field_kind(f)
             p.add_argument(
                 flag,
+                dest=f.name,
                 type=_finite(kind) if kind in (int, float) else kind,
                 default=None,
                 metavar=kind.__name__.upper(),
@@ -347,9 +351,9 @@ def build_parser():
 
 def main(argv=None):
     """Run the ``dem`` command; returns the exit status. Every failure is one line on stderr:
-    2 for bad input, 3 for an unstable run, 130/143 for SIGINT/SIGTERM (checkpoint
-    written)."""
-    from .errors import InstabilityError
+    2 for bad input, 3 for an unstable run, 4 when an external engine (LAMMPS, its MPI
+    launcher) is missing or failed, 130/143 for SIGINT/SIGTERM (checkpoint written)."""
+    from .errors import BackendError, InstabilityError
     from .scenes.signals import Interrupted
 
     try:
@@ -364,6 +368,9 @@ def main(argv=None):
     except InstabilityError as exc:
         print(f"dem: unstable: {_one_line(exc)}", file=sys.stderr)
         return 3
+    except BackendError as exc:
+        print(f"dem: backend: {_one_line(exc)}", file=sys.stderr)
+        return 4
     except Interrupted as exc:
         print(f"dem: interrupted: {_one_line(exc)}", file=sys.stderr)
         return 143 if exc.signal == "SIGTERM" else 130

@@ -6,6 +6,15 @@ wheel installs into ``<env>/lib``, a folder not on the loader's path: a bare
 object file``. :func:`load_lammps` preloads the library found by :func:`find_mpi_library`, so
 no ``LD_LIBRARY_PATH`` is needed.
 
+The few MPI calls a scene on N ranks needs beyond LAMMPS's own (:mod:`dem_lammps.scene_ranks`:
+initialise, rank and size, one agreement per chunk, finalise, abort) go through ``ctypes``
+to the same library (:func:`mpi_init`, :func:`world_rank`, :func:`world_size`,
+:func:`agree_max`, :func:`mpi_finalize`, :func:`mpi_abort`), so that no ``mpi4py`` is
+needed. They take MPICH's ABI (``libmpi.so.12``: the mpich wheel, which the lammps wheel
+links against; Intel MPI and Cray MPICH share it), whose handles are ints
+(``MPICH_COMM_WORLD`` and the rest, from MPICH 5.0.2's ``mpi.h``); another MPI is refused
+(:func:`mpi_library`).
+
 This module imports only the standard library: it runs in every MPI rank
 (:mod:`dem_lammps.worker`), which must not import the engine.
 """
@@ -65,6 +74,12 @@ def find_mpi_library() -> str | None:
 
 
 _LAMMPS_MODULE: ModuleType | None = None
+_MPI_LIB: ctypes.CDLL | None = None
+
+#: MPICH's handles (``mpi.h`` of MPICH 5.0.2: ``MPI_Comm``, ``MPI_Datatype``, ``MPI_Op`` are int)
+MPICH_COMM_WORLD = 0x44000000
+MPICH_INT = 0x4C000405
+MPICH_MAX = 0x58000001
 
 
 def load_lammps() -> ModuleType:
@@ -89,6 +104,85 @@ def load_lammps() -> ModuleType:
 
     _LAMMPS_MODULE = lammps
     return lammps
+
+
+def mpi_library() -> ctypes.CDLL:
+    """The MPI library as a ``ctypes`` handle (:func:`find_mpi_library`, else the loader's
+    ``libmpi.so.12``), checked to be an MPICH-ABI one by its version string; raises
+    :class:`dem_lammps.errors.LammpsRunError` otherwise."""
+    global _MPI_LIB
+    if _MPI_LIB is not None:
+        return _MPI_LIB
+    lib = ctypes.CDLL(find_mpi_library() or MPI_SONAME, mode=ctypes.RTLD_GLOBAL)
+    buf, n = ctypes.create_string_buffer(8192), ctypes.c_int(0)
+    lib.MPI_Get_library_version(buf, ctypes.byref(n))
+    text = buf.value.decode(errors="replace")
+    if not any(k in text for k in ("MPICH", "Intel(R) MPI", "CRAY MPICH")):
+        from .errors import LammpsRunError  # noqa: PLC0415
+
+        raise LammpsRunError(
+            f"a scene on several ranks needs an MPI of MPICH's ABI (libmpi.so.12: the mpich "
+            f"wheel); this one is {text.splitlines()[0] if text else 'unknown'!r}"
+        )
+    _MPI_LIB = lib
+    return lib
+
+
+def _check(rc: int, call: str) -> None:
+    if rc != 0:
+        from .errors import LammpsRunError  # noqa: PLC0415
+
+        raise LammpsRunError(f"{call} failed (MPI error code {rc})")
+
+
+def mpi_init() -> None:
+    """Initialise MPI in this process unless it is already (LAMMPS then uses it as is)."""
+    lib = mpi_library()
+    flag = ctypes.c_int(0)
+    lib.MPI_Initialized(ctypes.byref(flag))
+    if not flag.value:
+        _check(lib.MPI_Init(None, None), "MPI_Init")
+
+
+def mpi_finalize() -> None:
+    """Finalise MPI (after the last LAMMPS instance of this process is closed)."""
+    lib = mpi_library()
+    flag = ctypes.c_int(0)
+    lib.MPI_Finalized(ctypes.byref(flag))
+    if not flag.value:
+        lib.MPI_Finalize()
+
+
+def mpi_abort(code: int) -> None:
+    """End every rank of the job at once with exit status ``code`` (a failure one rank
+    alone met: the others would wait for it in their next collective call)."""
+    mpi_library().MPI_Abort(MPICH_COMM_WORLD, int(code))
+
+
+def _world(call: str) -> int:
+    out = ctypes.c_int(0)
+    _check(getattr(mpi_library(), call)(MPICH_COMM_WORLD, ctypes.byref(out)), call)
+    return out.value
+
+
+def world_rank() -> int:
+    """This process's rank in ``MPI_COMM_WORLD`` (MPI initialised)."""
+    return _world("MPI_Comm_rank")
+
+
+def world_size() -> int:
+    """The number of ranks of ``MPI_COMM_WORLD`` (MPI initialised)."""
+    return _world("MPI_Comm_size")
+
+
+def agree_max(values: list[int]) -> list[int]:
+    """The element-wise largest of ``values`` over all ranks (``MPI_Allreduce`` with
+    ``MPI_MAX``; collective: every rank calls it with as many values)."""
+    n = len(values)
+    send, recv = (ctypes.c_int * n)(*values), (ctypes.c_int * n)()
+    rc = mpi_library().MPI_Allreduce(send, recv, n, MPICH_INT, MPICH_MAX, MPICH_COMM_WORLD)
+    _check(rc, "MPI_Allreduce")
+    return list(recv)
 
 
 def find_mpiexec() -> str:

@@ -1,5 +1,6 @@
 """The scenes on LAMMPS: a backend of :mod:`dem.scenes.backend` that runs each chunk's
-dynamics in LAMMPS (serial, one process, through the ``lammps`` Python module).
+dynamics in LAMMPS through the ``lammps`` Python module, in this process or decomposed over
+N MPI ranks (``config.ranks``, ``dem run ... --np N``: :mod:`dem_lammps.scene_ranks`).
 
 Everything at a chunk boundary stays the scene's own code: the feeder, the stop rules, the
 spill removal, the settle test, the checkpoints and the measurement act on the
@@ -16,9 +17,20 @@ spill removal, the settle test, the checkpoints and the measurement act on the
    deletions (a set-up: neighbour lists rebuilt and forces recomputed; the contact history
    is kept, LAMMPS does not advance it during a set-up). :meth:`info` reports what the
    set-ups cost.
-3. **pull**: positions, velocities and spins back into ``sim.p`` by atom ID; ``sim.steps``,
-   ``sim.time`` and ``sim.integrated`` advance; particles that left the simulation's domain
-   (or LAMMPS's box, slightly larger) are deleted, as :meth:`dem.Simulation.run` does.
+3. **pull**: positions, velocities and spins back into ``sim.p`` by atom ID (gathered from
+   every rank to every rank, ``lammps_gather_concat`` with the IDs, which are not
+   contiguous after deletions); ``sim.steps``, ``sim.time`` and ``sim.integrated``
+   advance; particles that left the simulation's domain (or LAMMPS's box, slightly larger)
+   are deleted, as :meth:`dem.Simulation.run` does.
+
+**On N ranks** every rank holds the same ``sim`` and runs the same scene code on it, so
+each push is the same on every rank: the deletions are commands (collective), the
+insertions one ``lammps_create_atoms`` with the same list everywhere (each rank keeps the
+atoms in its subdomain), and each rank writes radius, mass, velocity and spin into the
+atoms it owns. The processor grid is ``processors * * 1``: both scenes are axisymmetric
+about z, and cuts through the axis give every rank an equal wedge of the cup or heap and of
+the stream falling into it all run long, where cuts in z would leave the lower ranks with
+the whole bed at the end.
 
 **The mapping** (:func:`granular_args`, :func:`region_command`, :func:`refusals`):
 
@@ -73,6 +85,7 @@ Units: SI throughout.
 
 from __future__ import annotations
 
+import ctypes
 import math
 import os
 import time
@@ -85,7 +98,13 @@ from dem.errors import InstabilityError
 from dem.walls import Cone, Cylinder, Disc, Plane
 
 from .errors import LammpsInputError, LammpsRunError
-from .mpi import load_lammps, version_string
+from .mpi import agree_max, load_lammps, version_string
+
+#: set in the environment of the ranks :mod:`dem_lammps.scene_ranks` launches: the ranks
+RANKS_ENV = "PIDIM_SCENE_RANKS"
+
+#: the stop signals as numbers, for :meth:`LammpsBackend.agree` (the larger wins)
+SIGNAL_CODES = {None: 0, "SIGINT": 1, "SIGTERM": 2}
 
 if TYPE_CHECKING:
     from dem import ContactModel, Interaction, Material, Simulation
@@ -298,7 +317,8 @@ def _companions(checkpoint) -> tuple[Path, Path]:
 
 
 class LammpsBackend:
-    """A scene's dynamics in a serial LAMMPS instance (see the module's docstring).
+    """A scene's dynamics in a LAMMPS instance, on one process or on the MPI ranks of a
+    launch (see the module's docstring).
 
     Parameters
     ----------
@@ -321,6 +341,35 @@ class LammpsBackend:
             deleted=0, lost=0, velocities_set=0, restored=0,
         )  # fmt: skip
         self._version = None
+        self.rank, self.size = 0, 1
+
+    @property
+    def root(self) -> bool:
+        """Whether this process writes the run's files: rank 0 (after :meth:`attach`)."""
+        return self.rank == 0
+
+    # ------------------------------------------------------------------ ranks
+    def spawns(self, scene: Scene) -> bool:
+        """Whether this process launches the ranks of ``scene`` (``ranks`` > 1, and this
+        process is not one of them)."""
+        return scene.config.ranks > 1 and RANKS_ENV not in os.environ
+
+    def spawn(self, scene: Scene, out, progress: bool, stop_after_chunks: int | None) -> dict:
+        """Run ``scene`` on ``config.ranks`` MPI ranks in the claimed folder ``out``;
+        returns the record rank 0 wrote (:func:`dem_lammps.scene_ranks.run_on_ranks`)."""
+        from .scene_ranks import run_on_ranks  # noqa: PLC0415
+
+        return run_on_ranks(scene, out, progress, stop_after_chunks)
+
+    def agree(self, due: bool, signal: str | None) -> tuple[bool, str | None]:
+        """The checkpoint decision and stop signal of every rank alike: a checkpoint when
+        any rank's clock says one is due, the signal any rank received (SIGTERM before
+        SIGINT). Collective on several ranks; one process: its own."""
+        if self.size == 1:
+            return due, signal
+        d, code = agree_max([int(bool(due)), SIGNAL_CODES[signal]])
+        names = {v: k for k, v in SIGNAL_CODES.items()}
+        return bool(d), names[code]
 
     # ------------------------------------------------------------------ set-up
     def check(self, scene: Scene) -> None:
@@ -339,6 +388,10 @@ class LammpsBackend:
                     why.append(str(exc))
         if why:
             raise LammpsInputError("--backend lammps cannot run this scene: " + "; ".join(why))
+        if self.spawns(scene):
+            from .mpi import find_mpiexec  # noqa: PLC0415
+
+            find_mpiexec()  # MpiNotFoundError before anything is written
 
     def attach(self, scene: Scene, sim: Simulation, checkpoint=None) -> None:
         """Start LAMMPS with ``sim``'s box, walls, materials, time step and gravity, and its
@@ -362,6 +415,8 @@ class LammpsBackend:
         lo, hi = sim.lo - pad, sim.hi + pad
         g = np.asarray(sim.gravity, float)
         gm = float(np.linalg.norm(g))
+        # the grid must precede the box (create_box or read_restart): cuts through the axis
+        grid = ["processors * * 1"]
         box = [
             "units si",
             "atom_style sphere",
@@ -401,10 +456,11 @@ class LammpsBackend:
         snapshot = self._snapshot_of(checkpoint, sim)
         if snapshot is not None:
             box = [f'read_restart "{_companions(checkpoint)[0]}"']
-        cmds = box + rest
+        cmds = grid + box + rest
         args = ["-log", self.log or "none", "-screen", "none", "-nocite"]
         self.lmp = self._module.lammps(cmdargs=args)
         self._version = version_string(self.lmp)
+        self._join_ranks(c.ranks)
         try:
             for cmd in cmds:
                 self.lmp.command(cmd)
@@ -424,6 +480,20 @@ class LammpsBackend:
                 setattr(self, f"_{k}", snapshot[k])
             self._next_tag = int(snapshot["next_tag"])
             self._cost["restored"] += 1
+
+    def _join_ranks(self, ranks: int) -> None:
+        """This process's rank and the ranks' number, from LAMMPS; refuses a launch on
+        another number of ranks than the config's ``ranks`` (e.g. ``mpiexec -n 2 dem run``
+        without ``--np 2``, where every rank would write the files)."""
+        self.rank = int(self.lmp.extract_setting("world_rank"))
+        self.size = int(self.lmp.extract_setting("world_size"))
+        if self.size != ranks:
+            self.close()
+            raise LammpsRunError(
+                f"LAMMPS runs on {self.size} MPI ranks but the scene asks for {ranks} "
+                f"(--np {ranks}); run it with --np N and no mpiexec of your own: the run "
+                "launches its ranks itself"
+            )
 
     @staticmethod
     def _snapshot_of(checkpoint, sim: Simulation) -> dict | None:
@@ -447,12 +517,16 @@ class LammpsBackend:
         """Write LAMMPS's restart file (atoms, contact and wall history) and the map of our
         particles to its atoms beside the checkpoint file ``checkpoint``
         (``checkpoint.npz.lammps``, ``checkpoint.npz.lammps.npz``), each atomically; the map
-        carries ``sim``'s step, so that a restart file of another step is never used."""
+        carries ``sim``'s step, so that a restart file of another step is never used. On
+        several ranks every rank calls it (``write_restart`` is collective) and rank 0
+        writes the files."""
         if self.lmp is None:
             return
         restart, npz = _companions(checkpoint)
         tmp = restart.with_name(restart.name + ".tmp")
-        self.lmp.command(f'write_restart "{tmp}"')
+        self.lmp.command(f'write_restart "{tmp}"')  # collective; rank 0 writes the file
+        if not self.root:
+            return
         os.replace(tmp, restart)
         tmpz = npz.with_name(npz.name + ".tmp.npz")
         np.savez(
@@ -551,6 +625,7 @@ class LammpsBackend:
             self._cost["deleted"] += int(gone.size)
         if new.any():
             m = int(new.sum())
+            self._clear_ghosts()
             made = lmp.create_atoms(
                 m, tags[new].tolist(), [1] * m, p.x[new].ravel().tolist(), p.v[new].ravel().tolist()
             )
@@ -567,20 +642,52 @@ class LammpsBackend:
                 & np.all(self._w[cand[match]] == p.w[match], axis=1)
             )
         if new.any() or vel.any():
-            ltag, _, lv, lw, lr, lm = self._local()
-            lorder = np.argsort(ltag)
-            at = lorder[np.searchsorted(ltag[lorder], tags)]
-            for sel in (new, vel):
-                if sel.any():
-                    i = at[sel]
-                    lv[i] = p.v[sel]
-                    lw[i] = p.w[sel]
-                    lr[i] = p.r[sel]
-                    lm[i] = p.m[sel]
+            self._set_owned(p, tags, new | vel)
             self._cost["velocities_set"] += int(vel.sum())
         self._ids, self._tags = p.ids.copy(), tags
         self._x, self._v, self._w, self._r = p.x.copy(), p.v.copy(), p.w.copy(), p.r.copy()
         return bool(gone.size or new.any())
+
+    def _clear_ghosts(self) -> None:
+        """Forget the ghost atoms before ``lammps_create_atoms``, as LAMMPS's
+        ``create_atoms`` and ``delete_atoms`` commands do (``atom->nghost = 0``): the
+        library call appends the new atoms over the ghosts' slots and then maps
+        nlocal + nghost atoms, past the arrays' end (a segfault on several ranks; one
+        process in our box has no ghosts). The ``run ... pre yes`` after an insertion
+        builds the ghosts again."""
+        if self.size == 1:
+            return
+        lib = self.lmp.lib
+        lib.lammps_extract_global.restype = ctypes.c_void_p
+        ptr = lib.lammps_extract_global(self.lmp.lmp, b"nghost")
+        ctypes.c_int.from_address(ptr).value = 0
+
+    def _set_owned(self, p, tags: np.ndarray, sel: np.ndarray) -> None:
+        """Write velocity, spin, radius and mass of our particles ``sel`` (their LAMMPS
+        atoms ``tags``) into the atoms this rank owns (on one process: all of them)."""
+        ltag, _, lv, lw, lr, lm = self._local()
+        if not len(ltag):
+            return
+        lorder = np.argsort(ltag)
+        k = np.clip(np.searchsorted(ltag[lorder], tags), 0, len(ltag) - 1)
+        mine = sel & (ltag[lorder][k] == tags)
+        i = lorder[k[mine]]
+        lv[i] = p.v[mine]
+        lw[i] = p.w[mine]
+        lr[i] = p.r[mine]
+        lm[i] = p.m[mine]
+
+    def _gathered(self):
+        """Every rank's atoms on every rank: (tags, x, v, omega), in the ranks' order
+        (``lammps_gather_concat``, collective; the atom IDs need not be contiguous)."""
+        n = int(self.lmp.get_natoms())
+        lmp = self.lmp
+        tags = np.ctypeslib.as_array(lmp.gather_concat("id", 0, 1)).astype(np.int64)
+        arrays = [
+            np.ctypeslib.as_array(lmp.gather_concat(k, 1, 3)).reshape(n, 3)
+            for k in ("x", "v", "omega")
+        ]
+        return (tags, *arrays)
 
     def _pull(self, sim: Simulation) -> None:
         """LAMMPS's state into ``sim.p`` by atom ID; then delete the particles LAMMPS lost or
@@ -588,7 +695,7 @@ class LammpsBackend:
         p = sim.p
         if p.n == 0:
             return
-        ltag, lx, lv, lw, _, _ = self._local()
+        ltag, lx, lv, lw = self._gathered()
         found = np.zeros(p.n, dtype=bool)
         at = np.zeros(0, dtype=np.int64)
         if len(ltag):
@@ -625,10 +732,17 @@ class LammpsBackend:
         and what the chunks cost: runs, set-ups (``pre yes``), steps, the wall time of the
         ``run`` commands and LAMMPS's loop time in them [s] (their difference is the
         set-ups' cost, ``restart_s``), the time spent pushing and pulling the arrays
-        (``sync_s``), atoms created, deleted, lost."""
+        (``sync_s``), atoms created, deleted, lost; and the MPI ``ranks`` (the times are
+        rank 0's)."""
         c = dict(self._cost)
         c["restart_s"] = max(0.0, c["run_wall_s"] - c["loop_s"])
-        return dict(name=self.name, version=self._version, cost=c, commands=list(self.commands))
+        return dict(
+            name=self.name,
+            version=self._version,
+            ranks=self.size,
+            cost=c,
+            commands=list(self.commands),
+        )
 
     def close(self) -> None:
         """Close the LAMMPS instance (a later :meth:`attach` opens a new one)."""

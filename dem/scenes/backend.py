@@ -14,7 +14,18 @@ only advances those arrays by ``n`` steps. The narrow interface:
 - ``save(checkpoint, sim)``: after the runner wrote the checkpoint file ``checkpoint``, save
   beside it what the backend needs to resume from it (LAMMPS: its restart file);
 - ``info()``: what the run record says about the backend (name, version, cost);
-- ``close()``.
+- ``close()``;
+
+and for a run on several processes (LAMMPS on MPI ranks, ``config.ranks``: every rank runs
+the runner on the same gathered arrays, :mod:`dem_lammps.scene_ranks`):
+
+- ``spawns(scene)``, ``spawn(scene, out, progress, stop_after_chunks)``: whether this
+  process launches the ranks instead of running the scene, and the launch (returns the
+  record rank 0 wrote);
+- ``root``: whether this process writes the run's files (after ``attach``; one process:
+  True);
+- ``agree(due, signal)``: the checkpoint decision and the stop signal every process takes
+  at a chunk boundary (any rank's clock or signal counts).
 
 :data:`BACKENDS` names them: ``"dem"`` is this engine (:class:`EngineBackend`), ``"lammps"``
 LAMMPS through its Python module (:class:`dem_lammps.scene_backend.LammpsBackend`, imported
@@ -50,6 +61,20 @@ class EngineBackend:
     """This engine: :meth:`dem.Simulation.run` for one chunk."""
 
     name = DEFAULT_BACKEND
+    #: one process: it writes the run's files
+    root = True
+
+    def spawns(self, scene: Scene) -> bool:
+        """Never: this engine runs in the calling process."""
+        return False
+
+    def spawn(self, scene: Scene, out, progress: bool, stop_after_chunks: int | None) -> dict:
+        """Not used (:meth:`spawns` is False)."""
+        raise DemInputError("the dem engine runs in one process; ranks > 1 needs lammps")
+
+    def agree(self, due: bool, signal: str | None) -> tuple[bool, str | None]:
+        """One process: its own checkpoint decision and signal."""
+        return due, signal
 
     def check(self, scene: Scene) -> None:
         """Every scene runs on this engine."""

@@ -31,6 +31,7 @@ def setting(
     kind: type | None = None,
     none: str | None = None,
     choices: tuple | None = None,
+    flag: str | None = None,
 ) -> Field:
     """A config field with the metadata of its command-line flag.
 
@@ -38,11 +39,18 @@ def setting(
     ``slot`` names the :data:`dem.models.REGISTRY` slot whose model names are the allowed
     values; ``kind`` is the value's type where the default does not show it (a None
     default); ``none`` says what a None default means; ``choices`` are the allowed values
-    of a setting that is not a registry slot."""
-    return field(
-        default=default,
-        metadata=dict(help=help, unit=unit, slot=slot, kind=kind, none=none, choices=choices),
-    )
+    of a setting that is not a registry slot; ``flag`` is its command-line flag where that
+    is not the field's name (:func:`flag_of`)."""
+    meta = dict(help=help, unit=unit, slot=slot, kind=kind, none=none, choices=choices)
+    if flag is not None:
+        meta["flag"] = flag
+    return field(default=default, metadata=meta)
+
+
+def flag_of(f: Field) -> str:
+    """The command-line flag of a setting: ``--np`` for ``ranks``, else its name with
+    dashes (``--mu-r``)."""
+    return f.metadata.get("flag") or "--" + f.name.replace("_", "-")
 
 
 def redefault(config_cls: type, name: str, default) -> Field:
@@ -81,7 +89,7 @@ def in_record(f: Field) -> bool:
 
 #: settings recorded only when they differ from their default, so that the records and
 #: keys of the runs made before they existed are unchanged
-RECORDED_WHEN_SET = ("backend",)
+RECORDED_WHEN_SET = ("backend", "ranks")
 
 
 def recorded(config, f: Field) -> bool:
@@ -148,6 +156,11 @@ class SceneConfig:
         (:mod:`dem.scenes.backend`): ``"dem"``, this engine, or ``"lammps"``, LAMMPS through
         its Python module (:mod:`dem_lammps.scene_backend`). Recorded only when not
         ``"dem"`` (:data:`RECORDED_WHEN_SET`), so that the keys of this engine's runs stay.
+    ranks : int
+        MPI ranks of LAMMPS (``--np``; ``backend="lammps"`` only): the run launches itself
+        on that many ranks (:mod:`dem_lammps.scene_ranks`). Recorded only when not 1: the
+        ranks change the order of LAMMPS's force sums, so a run on 2 ranks is another run
+        (the same physics, another trajectory to rounding).
     growth_window, growth_tol : float
         Feeding stops once the scene's measured mass (the heap; the cup below its rim) grew
         by less than ``growth_tol`` (relative) over the last ``growth_window`` [s] of
@@ -209,6 +222,12 @@ class SceneConfig:
         "(LAMMPS through its Python module; the feeder, stop rules and measurement stay ours)",
         choices=("dem", "lammps"),
     )
+    ranks: int = setting(
+        1,
+        "MPI ranks of LAMMPS with --backend lammps: the run relaunches itself under mpiexec "
+        "-n N (PIDIM_MPIEXEC: another launcher, e.g. srun)",
+        flag="--np",
+    )
     growth_window: float = setting(
         0.02,
         "feeding stops once the measured mass grew by less "
@@ -267,8 +286,21 @@ class SceneConfig:
         allowed = self.__dataclass_fields__["backend"].metadata["choices"]
         if self.backend not in allowed:
             raise DemInputError(f"backend = {self.backend!r} is unknown; allowed: {list(allowed)}")
+        self._check_ranks()
         self.freezing()
         return self
+
+    def _check_ranks(self) -> None:
+        """``ranks`` (``--np``) is a whole number >= 1, and above 1 only with LAMMPS."""
+        if isinstance(self.ranks, bool) or int(self.ranks) != self.ranks or self.ranks < 1:
+            raise DemInputError(
+                f"--np {self.ranks!r} (ranks): give a whole number of MPI ranks >= 1"
+            )
+        if self.ranks > 1 and self.backend != "lammps":
+            raise DemInputError(
+                f"--np {self.ranks} needs --backend lammps (ranks > 1 with backend "
+                f"{self.backend!r}): only LAMMPS runs a scene on several MPI ranks"
+            )
 
     def freezing(self) -> Freezing | None:
         """The freezing thresholds of the scene (None: no freezing)."""

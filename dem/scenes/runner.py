@@ -58,7 +58,13 @@ def run_scene(
     so does ``stop_after_chunks`` chunks of this call (tests). A run whose phases are not
     done after ``max_time`` of simulated time stops with :class:`dem.DemInputError` (and a
     checkpoint to inspect or resume). A backend that cannot run the scene
-    (``config.backend``, :meth:`check`) refuses it before anything is written."""
+    (``config.backend``, :meth:`check`) refuses it before anything is written.
+
+    On several processes (``config.ranks`` > 1: LAMMPS on MPI ranks) this call claims the
+    folder and launches the ranks (``backend.spawn``), each of which runs this function on
+    the same arrays; only rank 0 writes files (``backend.root``), the others return an empty
+    dict, and the checkpoint decisions and signals are agreed at every chunk boundary
+    (``backend.agree``)."""
     cfg = scene.config
     phases = scene.phases
     backend = make_backend(cfg.backend)
@@ -70,6 +76,9 @@ def run_scene(
     if resumable and (out / "result.json").exists():
         backend.close()
         return read_result(out / "result.json")
+    if backend.spawns(scene):  # the folder is claimed: the ranks resume or start in it
+        backend.close()
+        return backend.spawn(scene, out, progress, stop_after_chunks)
     rng = np.random.default_rng(cfg.seed)
     wall0 = time.perf_counter()
     try:
@@ -92,17 +101,21 @@ def run_scene(
             shutil.rmtree(out, ignore_errors=True)
         raise
 
+    root = backend.root  # the process that writes the files (one of several ranks: rank 0)
+
     def checkpoint(wall_start):
         s = dict(state)
         if wall_start is not None:
             s["wall_s"] = state["wall_s"] + time.perf_counter() - wall_start
-        save_checkpoint(ckpt, sim, s, rng, scene.name)
-        backend.save(ckpt, sim)
+        if root:
+            save_checkpoint(ckpt, sim, s, rng, scene.name)
+        backend.save(ckpt, sim)  # collective on several ranks
 
-    series = _vtk_series(out, scene.name, resume=resumable and ckpt.exists())
-    # snapshots written after the checkpoint are written again by the resumed run
-    series.entries = [e for e in series.entries if e[0] <= sim.time]
-    bar = ProgressBar(sim, state, scene.estimate_end_time) if progress else None
+    series = _vtk_series(out, scene.name, resume=resumable and ckpt.exists()) if root else None
+    if series is not None:
+        # snapshots written after the checkpoint are written again by the resumed run
+        series.entries = [e for e in series.entries if e[0] <= sim.time]
+    bar = ProgressBar(sim, state, scene.estimate_end_time) if progress and root else None
     last_ckpt = time.perf_counter()
     chunks_now = 0
     with StopSignals() as signals:
@@ -116,7 +129,8 @@ def run_scene(
                 chunks_now += 1
                 phases.advance(sim, state, rng)
                 if cfg.vtk_every and sim.time >= state["vtk_next"]:
-                    series.write(sim)
+                    if series is not None:
+                        series.write(sim)
                     state["vtk_next"] = sim.time + cfg.vtk_every
                 if bar is not None:
                     bar.update(sim, state)
@@ -131,17 +145,17 @@ def run_scene(
                     )
                 now = time.perf_counter()
                 stop = stop_after_chunks is not None and chunks_now >= stop_after_chunks
-                if (
-                    now - last_ckpt >= cfg.checkpoint_every or stop or signals.received
-                ) and running:
+                due = now - last_ckpt >= cfg.checkpoint_every
+                due, received = backend.agree(due, signals.received)
+                if (due or stop or received) and running:
                     checkpoint(wall0)
                     last_ckpt = now
-                if signals.received and running:
+                if received and running:
                     raise Interrupted(
-                        f"{signals.received} at t = {sim.time:.4g} s (simulated), phase "
+                        f"{received} at t = {sim.time:.4g} s (simulated), phase "
                         f"{state['phase']!r}: checkpoint written to {ckpt}; run the same "
                         "command again to resume",
-                        signal=signals.received,
+                        signal=received,
                     )
                 if stop and running:
                     raise Interrupted(f"stopped after {chunks_now} chunks; resume from {ckpt}")
@@ -153,6 +167,8 @@ def run_scene(
             backend_info = backend.info()
             backend.close()
     state["wall_s"] += time.perf_counter() - wall0
+    if not root:
+        return {}
     result = scene.measure(sim, state, out)
     record = result_record(scene, sim, state, result, backend_info)
     series.write(sim)
@@ -203,8 +219,9 @@ def result_record(
     scene: Scene, sim: Simulation, state: dict, result: dict, backend_info: dict | None = None
 ) -> dict:
     """The record of a finished run: its key, status, inputs, the measurement, what the run
-    cost, and the backend that ran the dynamics (``backend``; with ``backend_info``, what
-    the backend says of itself, e.g. LAMMPS's version and the cost of its restarts)."""
+    cost, and the backend that ran the dynamics (``backend``, on ``ranks`` MPI ranks; with
+    ``backend_info``, what the backend says of itself, e.g. LAMMPS's version and the cost
+    of its restarts)."""
     extra, engine = {}, f"dem {__version__}"
     if backend_info:
         extra = dict(backend_info=backend_info)
@@ -214,6 +231,7 @@ def result_record(
             engine += f", dynamics {scene.config.backend} {backend_info['version']}"
     return dict(
         backend=scene.config.backend,
+        ranks=int(scene.config.ranks),
         **extra,
         scene=scene.name,
         key=scene.key(),
