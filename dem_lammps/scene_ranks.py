@@ -78,7 +78,9 @@ def run_on_ranks(scene, out, progress: bool = True, stop_after_chunks: int | Non
     finally:
         job.unlink(missing_ok=True)
     if err.exists():
-        raise _error_of(json.loads(err.read_text()))
+        info = json.loads(err.read_text())
+        err.unlink()
+        raise _error_of(info)
     result = out / "result.json"
     if rc != 0 or not result.exists():
         from .errors import LammpsRunError  # noqa: PLC0415

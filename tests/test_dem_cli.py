@@ -12,7 +12,7 @@ from dem.cli import build_parser, main, scene_options
 from dem.errors import DemInputError
 from dem.models import keywords
 from dem.scenes import QUICK, SCENES, powder_spec
-from dem.scenes.config import settings_of
+from dem.scenes.config import flag_of, settings_of
 
 # the paper's AlSi10Mg (Table 5; docs/physics.md): E_real, nu, solid density, c_low, and the
 # Rayleigh
@@ -81,7 +81,9 @@ def test_every_config_field_is_a_flag_with_its_default_and_unit(scene):
     actions = {a.dest: a for a in parser._actions}
     for f in settings_of(config_cls):
         a = actions[f.name]
-        assert a.option_strings == ["--" + f.name.replace("_", "-")]
+        # the field's name with dashes, but --np for ranks (mpiexec's word)
+        dashed = "--" + f.name.replace("_", "-")
+        assert a.option_strings == [flag_of(f)] == ["--np" if f.name == "ranks" else dashed]
         assert a.default is None  # so that an explicit flag is told from the default
         shown = (
             f.metadata.get("none")
