@@ -66,6 +66,8 @@ differences.
 - :mod:`~dem_lammps.scene_backend`: the scenes on LAMMPS, the backend of ``dem run ...
   --backend lammps`` (:class:`~dem_lammps.scene_backend.LammpsBackend`): our scene code at
   the chunk boundaries, LAMMPS's dynamics between them;
+- :mod:`~dem_lammps.scene_ranks`: a scene on N MPI ranks (``dem run ... --backend lammps
+  --np N``): the launch and what each rank runs;
 - :mod:`~dem_lammps.cli`: ``python -m dem_lammps bench`` and ``python -m dem_lammps twobody``.
 
 The names below are importable from ``dem_lammps`` itself; they are loaded on first use, so
