@@ -646,7 +646,13 @@ class LammpsBackend:
             self._cost["velocities_set"] += int(vel.sum())
         self._ids, self._tags = p.ids.copy(), tags
         self._x, self._v, self._w, self._r = p.x.copy(), p.v.copy(), p.w.copy(), p.r.copy()
-        return bool(gone.size or new.any())
+        changed = bool(gone.size or new.any())
+        if changed:
+            # the next run sets up, also when this push was not advance's own: a run with
+            # `pre no` after new atoms decides its neighbour-list rebuilds on their
+            # positions at the last build, which LAMMPS never set (uninitialised memory)
+            self._set_up = False
+        return changed
 
     def _clear_ghosts(self) -> None:
         """Forget the ghost atoms before ``lammps_create_atoms``, as LAMMPS's

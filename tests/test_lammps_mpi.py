@@ -93,25 +93,55 @@ def test_missing_mpiexec_is_refused_before_anything_is_written(tmp_path, monkeyp
     assert not out.exists()
 
 
+#: run on 2 ranks by the next test: the ctypes MPI calls, the backend's agreement, and a
+#: launch on 2 ranks of a scene that asks for 1
+ON_TWO_RANKS = """
+import sys
+from dem_lammps import mpi
+mpi.mpi_init()
+r = mpi.world_rank()
+from dem.scenes import QUICK, BulkDensity, BulkDensityConfig
+from dem_lammps.errors import LammpsRunError
+from dem_lammps.scene_backend import LammpsBackend
+be = LammpsBackend()
+be.size = 2
+agreed = be.agree(r == 0, "SIGTERM" if r == 1 else None)
+scene = BulkDensity(BulkDensityConfig(**CUP, backend="lammps"))
+try:
+    LammpsBackend().attach(scene, scene.build())
+    refused = "attached"
+except LammpsRunError as exc:
+    refused = str(exc)
+line = f"{r} {mpi.world_size()} {mpi.agree_max([r, 7 - r])} {agreed} {refused}"
+open(f"{sys.argv[1]}/rank{r}.txt", "w").write(line)  # the ranks' stdout interleaves
+mpi.mpi_finalize()
+"""
+
+
 @needs_mpi
-def test_agree_max_takes_the_largest_over_the_ranks():
-    """The ctypes MPI calls (MPICH's handles) on 2 ranks: rank, size, element-wise max."""
+def test_two_ranks_agree_and_a_launch_of_another_count_is_refused(tmp_path):
+    """On 2 ranks: rank, size and the element-wise max (MPICH's handles through ctypes);
+    a checkpoint due on rank 0 and SIGTERM on rank 1 are both ranks' decision; LAMMPS on 2
+    ranks for a scene of ranks = 1 (``mpiexec -n 2 dem run`` without ``--np``) is refused
+    on every rank, naming --np."""
     from dem_lammps.mpi import mpi_environment
 
-    code = (
-        "from dem_lammps import mpi; mpi.mpi_init(); r = mpi.world_rank(); "
-        "print(r, mpi.world_size(), mpi.agree_max([r, 7 - r]), flush=True); mpi.mpi_finalize()"
-    )
-    env = dict(mpi_environment(), PYTHONPATH=str(ROOT))
+    code = f"CUP = {CUP!r}\n" + ON_TWO_RANKS
+    env = dict(mpi_environment(), PYTHONPATH=str(ROOT), NUMBA_NUM_THREADS="1")
+    env.pop("PIDIM_SCENE_RANKS", None)
     proc = subprocess.run(
-        [_mpiexec(), "-n", "2", sys.executable, "-c", code],
+        [_mpiexec(), "-n", "2", sys.executable, "-c", code, str(tmp_path)],
         env=env,
         capture_output=True,
         text=True,
-        timeout=120,
+        timeout=240,
     )
-    assert proc.returncode == 0, proc.stderr
-    assert sorted(proc.stdout.split("\n")[:2]) == ["0 2 [1, 7]", "1 2 [1, 7]"]
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    lines = [(tmp_path / f"rank{r}.txt").read_text() for r in (0, 1)]
+    assert [ln.split(" (True")[0] for ln in lines] == ["0 2 [1, 7]", "1 2 [1, 7]"], lines
+    for ln in lines:
+        assert "(True, 'SIGTERM')" in ln
+        assert "runs on 2 MPI ranks but the scene asks for 1" in ln and "--np" in ln
 
 
 @needs_mpi

@@ -96,7 +96,7 @@ def test_lammps_holds_exactly_our_particles_through_feeding_and_deletions():
     be.attach(scene, sim)
     state, rng = new_state(scene.phases.first), np.random.default_rng(scene.config.seed)
     try:
-        forced = 0
+        forced, changes = 0, []
         for k in range(400):  # to the end of the pour and the settling
             if state["phase"] == DONE or (forced and sim.removed > forced):
                 break  # spilled particles deleted as well
@@ -107,7 +107,7 @@ def test_lammps_holds_exactly_our_particles_through_feeding_and_deletions():
                 mask[sim.p.n // 3 : sim.p.n // 3 + 5] = True
                 forced = int(mask.sum())
                 sim.remove(mask)
-            be._push(sim)
+            changes.append(be._push(sim))
             tags, x = _lammps_atoms(be)
             assert len(tags) == sim.p.n
             # the same particles: each of ours at its LAMMPS atom's position
@@ -119,6 +119,8 @@ def test_lammps_holds_exactly_our_particles_through_feeding_and_deletions():
         assert forced == 5 and cost["deleted"] == sim.removed > forced  # spills too
         assert sim.p.n == state["inserted"] - sim.removed
         assert cost["setups"] < cost["runs"]  # unchanged chunks run on without a set-up
+        # the test pushes itself: the run after each push that changed atoms still sets up
+        assert cost["setups"] >= sum(changes[:-1]) > 0
     finally:
         be.close()
 

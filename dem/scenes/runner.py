@@ -118,7 +118,7 @@ def run_scene(
     bar = ProgressBar(sim, state, scene.estimate_end_time) if progress and root else None
     last_ckpt = time.perf_counter()
     chunks_now = 0
-    with StopSignals() as signals:
+    with StopSignals(announce=root) as signals:
         try:
             while state["phase"] != DONE:
                 t_chunk, before = time.perf_counter(), (sim.integrated, sim.rebuilds)

@@ -21,12 +21,14 @@ class Interrupted(Exception):
 class StopSignals:
     """While active (main thread only), SIGINT and SIGTERM set :attr:`received` to the
     signal's name instead of stopping the process, so that the runner can checkpoint at the
-    next chunk boundary. A second SIGINT aborts at once (KeyboardInterrupt)."""
+    next chunk boundary. A second SIGINT aborts at once (KeyboardInterrupt). ``announce``:
+    say so on stderr (one of several MPI ranks leaves it to rank 0)."""
 
     SIGNALS = ("SIGINT", "SIGTERM")
 
-    def __init__(self):
+    def __init__(self, announce: bool = True):
         self.received: str | None = None
+        self.announce = announce
         self._old = {}
 
     def _handle(self, signum, frame):
@@ -34,6 +36,8 @@ class StopSignals:
         if self.received == "SIGINT" and name == "SIGINT":
             raise KeyboardInterrupt
         self.received = name
+        if not self.announce:
+            return
         print(
             f"\n{name}: stopping at the next chunk boundary with a checkpoint "
             "(Ctrl-C again aborts without one)",
