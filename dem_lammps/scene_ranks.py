@@ -55,19 +55,7 @@ def run_on_ranks(scene, out, progress: bool = True, stop_after_chunks: int | Non
     (:class:`dem.scenes.Interrupted`, :class:`dem.DemInputError`, ...), and
     :class:`dem_lammps.errors.LammpsRunError` when the ranks failed without saying why."""
     out = Path(out).resolve()
-    job, err = out / JOB, out / ERROR
-    err.unlink(missing_ok=True)
-    with open(job, "wb") as f:
-        pickle.dump(
-            dict(
-                scene=type(scene),
-                config=scene.config,
-                out=str(out),
-                progress=bool(progress),
-                stop_after_chunks=stop_after_chunks,
-            ),
-            f,
-        )
+    job, err = _write_job(scene, out, progress, stop_after_chunks), out / ERROR
     n = int(scene.config.ranks)
     argv = [find_mpiexec(), "-n", str(n), sys.executable, "-c", _RANK_BOOT, _PACKAGE_ROOT, str(job)]
     env = mpi_environment()
@@ -92,6 +80,17 @@ def run_on_ranks(scene, out, progress: bool = True, stop_after_chunks: int | Non
     from dem.scenes.storage import read_result  # noqa: PLC0415
 
     return read_result(result)
+
+
+def _write_job(scene, out: Path, progress: bool, stop_after_chunks: int | None) -> Path:
+    """Write the ranks' job into the run folder ``out`` (the scene's class, by reference,
+    and its config; the run's options) and clear an old error report; returns its path."""
+    (out / ERROR).unlink(missing_ok=True)
+    job = out / JOB
+    options = dict(progress=bool(progress), stop_after_chunks=stop_after_chunks)
+    with open(job, "wb") as f:
+        pickle.dump(dict(scene=type(scene), config=scene.config, out=str(out), **options), f)
+    return job
 
 
 def _wait(proc: subprocess.Popen) -> int:
