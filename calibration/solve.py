@@ -63,8 +63,8 @@ class Calibration:
     draws: dict = field(default_factory=dict)
     #: remarks on the fit (hyperparameters at a bound), for the reader
     notes: list = field(default_factory=list)
-    #: scene -> the fidelity studies' size biases of this level (:mod:`.size_bias`)
-    size_bias: dict = field(default_factory=dict)
+    #: scene -> the fidelity studies' biases of this level (:mod:`.fidelity_bias`)
+    fidelity_bias: dict = field(default_factory=dict)
     plots: list = field(default_factory=list)
     verify: dict = None
     adaptive: dict = None
@@ -475,7 +475,7 @@ def calibrate(
         + _gp_notes(sur),
         internals=dict(data=cd, surrogates=sur, problem=problem, result=res),
     )
-    _add_size_bias(cal, cd)
+    _add_fidelity_bias(cal, cd)
     if plots:
         from .plots import write_plots
 
@@ -486,18 +486,18 @@ def calibrate(
     return cal
 
 
-def _add_size_bias(cal, cd):
-    """State how far this level's scenes lie from the full-size ones, where a fidelity
-    study measured it (:mod:`.size_bias`); nothing is corrected."""
-    from .size_bias import note, size_biases
+def _add_fidelity_bias(cal, cd):
+    """State how far this level's scenes lie from more faithful ones, where a fidelity
+    study measured it (:mod:`.fidelity_bias`); nothing is corrected."""
+    from .fidelity_bias import fidelity_biases, note
 
     for scene in cd.scenes:
         rows = cd.rows[(cd.rows["scene"] == scene) & (cd.rows["fidelity"] == cd.fidelity)]
         if rows.empty:
             continue
-        biases = size_biases(cd.material, scene, float(rows["size_ratio"].median()))
+        biases = fidelity_biases(cd.material, scene, rows)
         if biases:
-            cal.size_bias[scene] = biases
+            cal.fidelity_bias[scene] = biases
             cal.notes += [note(b, scene) for b in biases]
 
 

@@ -460,15 +460,21 @@ def _size_study(path, law, mu_r=0.15, w=2.5e-4):
     pd.DataFrame(rows).to_csv(path, index=False)
 
 
-def test_size_bias_is_read_from_the_fidelity_study(tmp_path):
+def test_fidelity_bias_is_read_from_the_fidelity_study(tmp_path):
     """rho_s = 1500 - 300 / size_ratio: a level at size ratio 9 lies (1466.7 - 1495) / 1495
-    = -1.90 % from the full-size, k = 1 value (ratio 60), and the note says so."""
-    from calibration.size_bias import note, size_biases
+    = -1.90 % from the full-size, k = 1 value (ratio 60), and the note says so; a level
+    off the study's reference knobs gets the size bias alone."""
+    from calibration.fidelity_bias import fidelity_biases, note
+    from dem.studies.fidelity import reference_settings
 
     _size_study(tmp_path / "fidelity-AlSi10Mg-bulk-density.csv", lambda r: 1500 - 300 / r)
-    (b,) = size_biases("AlSi10Mg", "bulk-density", 9.0, folder=tmp_path)
-    assert b["bias"] == pytest.approx(100 * (1500 - 300 / 9 - 1495) / 1495, rel=1e-6)
-    assert b["reference"] == pytest.approx(1495) and b["reference_ratio"] == pytest.approx(60)
-    assert b["rungs"] == 6 and b["se"] > 0 and b["unit"] == "%"
-    assert "-1.9 ± " in note(b, "bulk-density") and "not the paper's" in note(b, "bulk-density")
-    assert size_biases("PEEK", "bulk-density", 9.0, folder=tmp_path) == []
+    ref = reference_settings("bulk-density")
+    level = pd.DataFrame([{**{k: ref[k] for k in ("scale", "coarse_graining", "e_scale",
+                                                  "dt_fraction")}, "size_ratio": 9.0}])  # fmt: skip
+    (b,) = fidelity_biases("AlSi10Mg", "bulk-density", level, folder=tmp_path)
+    (item,) = b["items"]
+    assert item["bias"] == pytest.approx(100 * (1500 - 300 / 9 - 1495) / 1495, rel=1e-6)
+    assert item["se"] > 0 and "1495 ± " in item["against"] and "6 sizes" in item["against"]
+    text = note(b, "bulk-density")
+    assert "-1.9 ± " in text and "belong to this level's scenes" in text
+    assert fidelity_biases("PEEK", "bulk-density", level, folder=tmp_path) == []
