@@ -107,7 +107,16 @@ def png_path(out: Path, ref: dict) -> Path:
 def report(out: Path, scene: str, ref: dict, knobs, cost: str = "wall_s") -> int:
     """Print the rung table and the recommendation; write the plot beside the CSV."""
     from ..dataset import read_dataset
-    from .report import add_errors, markdown, plot, recommend, rung_table, size_table, size_trend
+    from .report import (
+        SIZE_KNOBS,
+        add_errors,
+        markdown,
+        plot,
+        recommend,
+        rung_table,
+        size_table,
+        size_trend,
+    )
 
     if not out.exists():
         print(f"{out}: no rows yet")
@@ -124,10 +133,11 @@ def report(out: Path, scene: str, ref: dict, knobs, cost: str = "wall_s") -> int
                 f"within {r['tolerance']:g}: {r['knob']} = {r['value']:g} "
                 f"(error {r['error']:+.2f} ± {r['error_se']:.2g}, {r['wall_s']:.0f} s)"
             )
-    sizes = size_table(frame, scene, ref)
-    trend = size_trend(sizes, frame)
-    if trend is not None:
-        _print_reference(sizes, scene, trend, cost)
+    if any(k in SIZE_KNOBS for k in knobs or ()):
+        sizes = size_table(frame, scene, ref)
+        trend = size_trend(sizes, frame)
+        if trend is not None:
+            _print_reference(sizes, scene, trend, cost)
     png = png_path(out, ref)
     title = f"{scene}, mu_r {ref['mu_r']:g}, w_jkr {ref['w_jkr']:g} J/m^2\n(ref: {_ref_text(ref)})"
     plot(table, scene, png, cost, title)
