@@ -70,6 +70,8 @@ def part_times(sim, reps=20):
             calm,
             fs,
             sim._fprm,
+            np.arange(p.n),  # every particle listed: the pass's cost at its largest
+            p.n,
             4,
             True,
         )

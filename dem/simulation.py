@@ -208,6 +208,9 @@ class Simulation:
         self.rebuilds = 0
         #: particle-steps integrated (frozen particles are not)
         self.integrated = 0
+        #: pair-steps the pair loop visited: every listed pair each step without freezing,
+        #: with it only the compacted list (pairs with a member not frozen)
+        self.pair_visits = 0
         #: kinetic energy [J] set to zero by freezing, in all
         self.freeze_energy = 0.0
         #: numba threads the last chunk ran on
@@ -490,13 +493,14 @@ class Simulation:
                 ids.encode(*self.model.ids, self.wall_mask, freeze=self.freeze is not None),
                 self._need_rebuild,
             )
-        done, status, value, rebuilds, need, integrated = out[:6]
+        done, status, value, rebuilds, need, integrated, visits = out[:7]
         keys = ("row", "pj", "pi", "rev_row", "rev", "hist", "active") + self.PAIR_FORCES
-        for key, arr in zip(keys, out[6:]):
+        for key, arr in zip(keys, out[7:]):
             nl[key] = arr
         if self.freeze is None:
             self._forget_forces()
         self.integrated += int(integrated)
+        self.pair_visits += int(visits)
         if self.freeze is not None:
             self.freeze_energy += float(self._fstate[:, F_EREMOVED].sum())
             self._fstate[:, F_EREMOVED] = 0.0
@@ -770,6 +774,7 @@ class Simulation:
             removed=self.removed,
             rebuilds=self.rebuilds,
             integrated=self.integrated,
+            pair_visits=self.pair_visits,
             freeze=None if self.freeze is None else self.freeze.to_dict(),
             freeze_energy=self.freeze_energy,
             need_rebuild=bool(self._need_rebuild),
@@ -835,6 +840,7 @@ class Simulation:
         for k in ("time", "steps", "removed", "rebuilds"):
             setattr(sim, k, config[k])
         sim.integrated = config.get("integrated", 0)
+        sim.pair_visits = config.get("pair_visits", 0)
         sim.freeze_energy = config.get("freeze_energy", 0.0)
         if "frozen" in z:  # files written before freezing existed hold none
             sim._frozen, sim._calm, sim._fstate = z["frozen"], z["calm"], z["fstate"]

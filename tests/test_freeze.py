@@ -1,7 +1,8 @@
 """Freezing (docs/dem_engine.md, "Freezing"): a frozen particle never moves, a frozen bed
 hit by a particle gives what an unfrozen one gives, energy across freeze and wake,
-checkpoints with frozen particles, results independent of the chunk length, and the forces
-of frozen pairs kept across neighbour-list rebuilds.
+checkpoints with frozen particles, results independent of the chunk length, the forces
+of frozen pairs kept across neighbour-list rebuilds, and the compacted lists of the step
+(against their plain twin, and followed through wakes).
 
 The bed: 150 spheres of about 50 um (tests.dem_cases' soft material, restitution 0.5,
 mu_s 0.5) poured into a 0.5 mm square box and settled without freezing, once per session.
@@ -13,6 +14,8 @@ import pytest
 
 import dem
 from dem.freezing import Freezing
+from dem.kernels.freeze import FROZEN, compact, list_woken
+from dem.kernels.neighbours import build_pairs, reverse_index
 from tests.dem_cases import R, material
 
 L = 0.5e-3  # [m] box width
@@ -317,3 +320,103 @@ def test_deleting_particles_keeps_the_forces_of_the_other_pairs(settled_bed):
     assert after == {k: f for k, f in before.items() if not lost & set(k)}
     sim.run(200, chunk=100)
     assert sim.frozen().sum() > 0.5 * sim.p.n
+
+
+def lattice_pairs(seed):
+    """A jittered 6 x 6 x 6 lattice of spheres of radius R at gaps of ~0.1 R: its pair
+    list (row, pj, pi, rev_row, rev) and a seeded random freeze state (85 % frozen)."""
+    rng = np.random.default_rng(seed)
+    g = np.arange(6) * 2.1 * R
+    x = np.array([[a, b, c] for a in g for b in g for c in g])
+    x += rng.uniform(-0.02 * R, 0.02 * R, x.shape)
+    n = len(x)
+    r = np.full(n, R)
+    cell = 2.5 * R
+    dims = np.array([6, 6, 6], dtype=np.int64)
+    row, pj = build_pairs(x, r, 0.3 * R, np.full(3, -R), cell, dims)
+    rev_row, rev = reverse_index(row, pj, n)
+    pi = np.repeat(np.arange(n), np.diff(row))
+    frozen = np.zeros((n, 3), dtype=np.uint8)
+    frozen[rng.random(n) < 0.85, 0] = FROZEN
+    return (row, pj, pi, rev_row, rev), frozen
+
+
+def needed(row, pj, frozen, full=False):
+    """The plain-NumPy twin of the compaction: the pairs with a member not frozen (all with
+    ``full``) and the particles not frozen or frozen in such a pair with one that is not."""
+    pi = np.repeat(np.arange(row.shape[0] - 1), np.diff(row))
+    fr = frozen[:, 0] == FROZEN
+    pairs = ~(fr[pi] & fr[pj]) | full
+    parts = ~fr
+    mixed = fr[pi] != fr[pj]
+    parts[pi[mixed]] = parts[pj[mixed]] = True
+    return np.flatnonzero(pairs), np.flatnonzero(parts)
+
+
+def compacted(row, pj, frozen, full=False):
+    n, npair = row.shape[0] - 1, pj.shape[0]
+    lists = (np.empty(npair, np.int64), np.zeros(npair, np.uint8))
+    lists += (np.empty(n, np.int64), np.zeros(n, np.uint8))
+    nk, npart = compact(row, pj, frozen, full, *lists)
+    return lists, nk, npart
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_compacted_lists_are_what_a_step_can_touch(seed):
+    """The compacted lists equal their plain twin: every pair with a member not frozen, in
+    pair order, and every particle not frozen or frozen in such a pair; with ``full`` every
+    pair. They are short when most is frozen."""
+    (row, pj, *_), frozen = lattice_pairs(seed)
+    for full in (True, False):
+        (klist, _, plist, _), nk, npart = compacted(row, pj, frozen, full)
+        pairs, parts = needed(row, pj, frozen, full)
+        assert np.array_equal(klist[:nk], pairs) and np.array_equal(plist[:npart], parts)
+    assert 0 < nk < 0.5 * pj.shape[0] and 0 < npart < row.shape[0] - 1
+    frozen[:, 0] = FROZEN
+    assert compacted(row, pj, frozen)[1:] == (0, 0)
+
+
+def test_a_wake_lists_the_woken_particles_pairs_and_partners():
+    """After frozen particles of the lists wake (and others freeze), the lists grown by
+    ``list_woken`` hold every pair and particle the next step needs, each once; with no
+    wake they stay as they were."""
+    (row, pj, pi, rev_row, rev), frozen = lattice_pairs(2)
+    (klist, kin, plist, pin), nk, npart = compacted(row, pj, frozen)
+    pairs0, parts0 = klist[:nk].copy(), plist[:npart].copy()
+    same = list_woken(row, pj, pi, rev_row, rev, frozen, klist, kin, nk, plist, pin, npart)
+    assert same == (nk, npart)
+    border = [p for p in parts0 if frozen[p, 0] == FROZEN]
+    frozen[border[::3], 0] = 0  # woken
+    active = [p for p in parts0 if frozen[p, 0] != FROZEN]
+    frozen[active[::5], 0] = FROZEN  # frozen since: listed still, which is harmless
+    nk, npart = list_woken(row, pj, pi, rev_row, rev, frozen, klist, kin, nk, plist, pin, npart)
+    pairs, parts = needed(row, pj, frozen)
+    assert set(pairs) <= set(klist[:nk]) and set(parts) <= set(plist[:npart])
+    assert len(set(klist[:nk])) == nk and len(set(plist[:npart])) == npart
+    assert not set(pairs) <= set(pairs0) and not set(parts) <= set(parts0)  # it grew
+    assert np.array_equal(klist[: len(pairs0)], pairs0)
+
+
+def test_a_step_visits_only_the_compacted_pairs_and_follows_wakes(settled_bed):
+    """With most of the bed frozen the pair loop visits a small part of the pair list each
+    step (all of it without freezing). An impact wakes part of the bed: one long chunk,
+    whose lists grow at each wake and shrink after each freeze, gives the run of chunks of
+    one step, whose lists are compacted afresh every step, bitwise."""
+    plain = loaded(settled_bed, None)
+    plain.run(1, chunk=1)
+    v0, r0 = plain.pair_visits, plain.rebuilds
+    plain.run(10, chunk=10)
+    assert plain.rebuilds == r0 and plain.pair_visits - v0 == 10 * plain._nl["pj"].shape[0]
+    out = []
+    for chunk in (1, 600):
+        sim = loaded(settled_bed)
+        sim.run(400, chunk=100)
+        v0, npair, frozen0 = sim.pair_visits, sim._nl["pj"].shape[0], sim.frozen().sum()
+        sim.run(10, chunk=10)
+        assert sim.pair_visits - v0 < 0.2 * 10 * npair
+        impactor(sim, 1)
+        sim.run(600, chunk=chunk)
+        assert sim.frozen().sum() < frozen0 - 5  # it woke some (in this small bed: all)
+        out.append((sim.p.x.tobytes(), sim.p.v.tobytes(), sim.p.w.tobytes(), sim.frozen()))
+    (xa, va, wa, fa), (xb, vb, wb, fb) = out
+    assert xa == xb and va == vb and wa == wb and np.array_equal(fa, fb)

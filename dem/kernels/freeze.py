@@ -13,13 +13,20 @@ freezing [J] (6). The parameters ``fprm`` are :data:`F_SPEED` [m/s], :data:`F_WA
 :data:`F_EVERY` [steps].
 
 The step calls :func:`wake_and_freeze` after the integration; the pair loop and the
-integrator of :mod:`.step` skip what is frozen. Every write another thread could read in
-the same parallel region is either of one value (the flags) or not read there, so results
-stay bitwise identical for any number of threads.
+integrator of :mod:`.step` skip what is frozen. They run over compacted lists only
+(:func:`compact`): the pairs with a member not frozen, and the particles not frozen or
+frozen with such a pair (the only ones a step can touch). The lists are a superset of what
+the step computes (the frozen checks stay in the loops), so they change no result; a
+freeze only shrinks what is needed (the lists are compacted again once it holds), a wake
+grows it (:func:`list_woken` adds the woken particles' pairs and partners at once).
+
+Every write another thread could read in the same parallel region is either of one value
+(the flags) or not read there, so results stay bitwise identical for any number of threads.
 """
 
 import math
 
+import numpy as np
 from numba import njit, prange
 
 from .ids import PARALLEL, SHIFT_FREEZE
@@ -31,6 +38,12 @@ JUST = 1  # frozen this step: v = w = 0, its pairs still computed once, F0 taken
 FROZEN = 2
 #: columns of ``frozen``
 TOUCHED = 1
+#: the compacted particle list's marks (``pin``): not listed (frozen, every partner frozen),
+#: listed while not frozen (all its pairs and partners are listed), listed while frozen
+#: (it has a listed pair; if it wakes, its other pairs and partners are added)
+UNLISTED = 0
+LISTED = 1
+BORDER = 2
 #: columns of ``fstate``
 F_IMPULSE = 3
 F_EREMOVED = 6
@@ -137,6 +150,73 @@ def check_frozen(p, fx, fy, fz, m, frozen, calm, fstate, fprm, dt):
     return True
 
 
+@njit(cache=True)
+def compact(row, pj, frozen, full, klist, kin, plist, pin):
+    """The compacted lists of a step with freezing: into ``klist`` (flags ``kin``) the
+    pairs the pair loop computes, those with a member not :data:`FROZEN` (every pair if
+    ``full``), in pair order; into ``plist`` (marks ``pin``: :data:`LISTED`,
+    :data:`BORDER`) the particles the integrator visits, those not frozen and the frozen
+    members of such pairs, in particle order. Returns (pairs listed, particles listed)."""
+    n = row.shape[0] - 1
+    for i in range(n):
+        pin[i] = LISTED if frozen[i, 0] != FROZEN else UNLISTED
+    nk = 0
+    for i in range(n):
+        fi = frozen[i, 0] == FROZEN
+        for k in range(row[i], row[i + 1]):
+            j = pj[k]
+            fj = frozen[j, 0] == FROZEN
+            kin[k] = 0
+            if fi and fj and not full:
+                continue
+            if fi and not fj:
+                pin[i] = BORDER
+            elif fj and not fi:
+                pin[j] = BORDER
+            kin[k] = 1
+            klist[nk] = k
+            nk += 1
+    npart = 0
+    for i in range(n):
+        if pin[i] != UNLISTED:
+            plist[npart] = i
+            npart += 1
+    return nk, npart
+
+
+@njit(cache=True)
+def list_woken(row, pj, pi, rev_row, rev, frozen, klist, kin, nk, plist, pin, npart):
+    """After a step in which frozen particles woke: every :data:`BORDER` particle of the
+    lists that is no longer frozen has its pairs added to ``klist`` and its unlisted
+    partners to ``plist`` (as :data:`BORDER`), so the lists again hold every pair with a
+    member not frozen. A woken particle is listed already (only a listed one can wake).
+    Returns (pairs listed, particles listed)."""
+    for idx in range(npart):
+        p = plist[idx]
+        if pin[p] != BORDER or frozen[p, 0] == FROZEN:
+            continue
+        pin[p] = LISTED
+        for k in range(row[p], row[p + 1]):
+            nk, npart = _list_pair(k, pj[k], klist, kin, nk, plist, pin, npart)
+        for q in range(rev_row[p], rev_row[p + 1]):
+            nk, npart = _list_pair(rev[q], pi[rev[q]], klist, kin, nk, plist, pin, npart)
+    return nk, npart
+
+
+@njit(cache=True, inline="always")
+def _list_pair(k, j, klist, kin, nk, plist, pin, npart):
+    """Add pair k to ``klist`` and its member j to ``plist`` unless they are listed."""
+    if not kin[k]:
+        kin[k] = 1
+        klist[nk] = k
+        nk += 1
+    if pin[j] == UNLISTED:
+        pin[j] = BORDER
+        plist[npart] = j
+        npart += 1
+    return nk, npart
+
+
 @njit(cache=True, parallel=PARALLEL)
 def carry_frozen_pairs(old_row, old_pj, old_vals, row, pj, vals, frozen):
     """After a rebuild: copy the per-pair values ``old_vals`` (forces) of every pair of two
@@ -176,10 +256,14 @@ def wake_and_freeze(
     calm,
     fstate,
     fprm,
+    plist,
+    npart,
     nchunks,
     freeze_now,
 ):
-    """After the integration: wake every touched frozen particle that has a clearly
+    """Over the listed particles ``plist[:npart]`` (:func:`compact`: every particle not
+    frozen or touched is listed) after the integration: wake every touched frozen particle
+    that has a clearly
     moving partner within the skin (:func:`near_mover`), then (if ``freeze_now``, every
     ``F_EVERY`` steps) freeze every active particle that has been calm (:func:`calm_now`)
     for ``F_STEPS`` steps and has no partner within ``F_GAP`` that is not calm (calm count
@@ -189,10 +273,14 @@ def wake_and_freeze(
     Two parallel loops: the first reads velocities and writes only its particle's state
     and ``calm``; the second reads ``calm`` and writes only its particle's state and
     velocities. The first costs a pair scan only for frozen particles with an active
-    partner, so a step with nothing frozen pays no pair work for freezing."""
-    n = x.shape[0]
+    partner, so a step with nothing frozen pays no pair work for freezing.
+
+    Returns (particles woken, particles frozen)."""
+    woke = np.zeros(nchunks, dtype=np.int64)
+    froze = np.zeros(nchunks, dtype=np.int64)
     for c in prange(nchunks):
-        for p in range(c * n // nchunks, (c + 1) * n // nchunks):
+        for idx in range(c * npart // nchunks, (c + 1) * npart // nchunks):
+            p = plist[idx]
             if frozen[p, TOUCHED]:
                 frozen[p, TOUCHED] = 0
                 if frozen[p, 0] != ACTIVE and near_mover(
@@ -202,12 +290,14 @@ def wake_and_freeze(
                     calm[p] = 0
                     for d in range(3):
                         fstate[p, F_IMPULSE + d] = 0.0
+                    woke[c] += 1
     if not freeze_now:
-        return
+        return woke.sum(), 0
     steps = fprm[F_STEPS]
     skin = fprm[F_GAP]
     for c in prange(nchunks):
-        for p in range(c * n // nchunks, (c + 1) * n // nchunks):
+        for idx in range(c * npart // nchunks, (c + 1) * npart // nchunks):
+            p = plist[idx]
             if frozen[p, 0] != ACTIVE or calm[p] < steps:
                 continue
             ok = True
@@ -229,3 +319,5 @@ def wake_and_freeze(
                     w[p, d] = 0.0
                 fstate[p, F_EREMOVED] += e
                 frozen[p, 0] = JUST
+                froze[c] += 1
+    return woke.sum(), froze.sum()

@@ -32,11 +32,14 @@ from .freeze import (
     ACTIVE,
     F_EVERY,
     FROZEN,
+    JUST,
     TOUCHED,
     calm_now,
     carry_frozen_pairs,
     check_frozen,
+    compact,
     freezing,
+    list_woken,
     wake_and_freeze,
 )
 from .ids import (
@@ -81,6 +84,8 @@ def pair_forces(
     pm,
     frozen,
     full,
+    klist,
+    nk,
     dt,
     nchunks,
     code,
@@ -88,16 +93,19 @@ def pair_forces(
     """Contact forces of every listed pair; returns the largest overlap / smaller radius.
     ``code`` is the literal specialisation code (:func:`dem.kernels.ids.encode`).
 
-    With freezing (:mod:`.freeze`), a pair of two frozen particles keeps its forces and
-    history unless ``full`` (when the force arrays do not hold them: a checkpoint written
-    without them); a pair with one frozen member flags that member as touched."""
-    npair = pj.shape[0]
+    With freezing (:mod:`.freeze`), only the pairs ``klist[:nk]`` are visited (every pair
+    with a member not frozen, or all with ``full``: :func:`.freeze.compact`); a pair of two
+    frozen particles keeps its forces and history unless ``full`` (when the force arrays do
+    not hold them: a checkpoint written without them); a pair with one frozen member flags
+    that member as touched."""
+    freeze = freezing(code)
+    npair = nk if freeze else pj.shape[0]
     worst = np.zeros(nchunks)
     for c in prange(nchunks):
         cap = capped(code)
-        freeze = freezing(code)
         omax = 0.0
-        for k in range(c * npair // nchunks, (c + 1) * npair // nchunks):
+        for kk in range(c * npair // nchunks, (c + 1) * npair // nchunks):
+            k = klist[kk] if freeze else kk
             i = pi[k]
             j = pj[k]
             if freeze:
@@ -216,6 +224,8 @@ def integrate(
     calm,
     fstate,
     fprm,
+    plist,
+    npart,
     gravity,
     dt,
     x_ref,
@@ -224,31 +234,35 @@ def integrate(
 ):
     """Sum forces per particle, add gravity and walls, advance one leapfrog step.
 
-    With freezing (:mod:`.freeze`) a frozen particle is skipped, or only checked when a
-    pair flagged it as touched (:func:`.freeze.check_frozen`); an integrated particle
-    updates its calm count (the wakes by a moving partner are applied after it, in
-    :func:`.freeze.wake_and_freeze`).
+    With freezing (:mod:`.freeze`) only the particles ``plist[:npart]`` are visited (the
+    others are frozen and untouched: :func:`.freeze.compact`); a frozen particle is
+    skipped, or only checked when a pair flagged it as touched
+    (:func:`.freeze.check_frozen`); an integrated particle updates its calm count (the
+    wakes by a moving partner are applied after it, in :func:`.freeze.wake_and_freeze`).
 
     Returns (largest squared displacement since ``x_ref`` [m^2], largest wall overlap /
     radius, whether any value became non-finite, particles integrated, particles frozen
-    after the step).
+    after the step, particles woken, particles that were just frozen and are now frozen).
     """
-    n = x.shape[0]
+    freeze = freezing(code)
+    n = npart if freeze else x.shape[0]
     nwall = walls.shape[0]
     disp = np.zeros(nchunks)
     worst = np.zeros(nchunks)
     bad = np.zeros(nchunks, dtype=np.uint8)
     moved = np.zeros(nchunks, dtype=np.int64)
     still = np.zeros(nchunks, dtype=np.int64)
+    woke = np.zeros(nchunks, dtype=np.int64)
+    settled = np.zeros(nchunks, dtype=np.int64)
     for c in prange(nchunks):
         cap = capped(code)
         wall_mask = wall_kinds(code)
-        freeze = freezing(code)
         dmax = 0.0
         omax = 0.0
         nmoved = 0
         nstill = 0
-        for p in range(c * n // nchunks, (c + 1) * n // nchunks):
+        for pp in range(c * n // nchunks, (c + 1) * n // nchunks):
+            p = plist[pp] if freeze else pp
             if freeze and frozen[p, 0] == FROZEN and not frozen[p, TOUCHED]:
                 nstill += 1
                 continue  # nothing acting on it changed
@@ -339,9 +353,13 @@ def integrate(
                     if o > omax:
                         omax = o
             if freeze and frozen[p, 0] != ACTIVE:
+                just = frozen[p, 0] == JUST
                 if check_frozen(p, fx, fy, fz, m, frozen, calm, fstate, fprm, dt):
                     nstill += 1
+                    if just:
+                        settled[c] += 1
                     continue
+                woke[c] += 1
             nmoved += 1
             # --- leapfrog update
             h = dt / m[p]
@@ -381,7 +399,31 @@ def integrate(
         worst[c] = omax
         moved[c] = nmoved
         still[c] = nstill
-    return disp.max(), worst.max(), bad.max() > 0, moved.sum(), still.sum()
+    unlisted = x.shape[0] - n  # all frozen (none without freezing)
+    return (
+        disp.max(),
+        worst.max(),
+        bad.max() > 0,
+        moved.sum(),
+        still.sum() + unlisted,
+        woke.sum(),
+        settled.sum(),
+    )
+
+
+@njit(cache=True)
+def new_lists(npair, n, freeze):
+    """The arrays of the compacted lists (:func:`.freeze.compact`) for ``npair`` pairs and
+    ``n`` particles: pair indices and flags, particle indices and marks (empty without
+    freezing)."""
+    npair = npair if freeze else 0
+    n = n if freeze else 0
+    return (
+        np.empty(npair, dtype=np.int64),
+        np.zeros(npair, dtype=np.uint8),
+        np.empty(n, dtype=np.int64),
+        np.zeros(n, dtype=np.uint8),
+    )
 
 
 @njit(cache=True)
@@ -455,12 +497,14 @@ def advance(
     recomputed from zero.
 
     Returns (steps done, status, worst value, rebuild count, whether a rebuild is due,
-    particle-steps integrated, the pair-list arrays and the per-pair force arrays).
+    particle-steps integrated, pair-steps visited, the pair-list arrays and the per-pair
+    force arrays).
     """
     npair = pj.shape[0]
     cap = capped(code)
     freeze = freezing(code)
     integrated = 0
+    visits = 0
     full = True
     if freeze and pf.shape[0] == npair and (pm.shape[0] == npair or not cap):
         full = False  # the forces of the last step are known
@@ -469,6 +513,11 @@ def advance(
         pti = np.zeros((npair, 3))
         ptj = np.zeros((npair, 3))
         pm = np.zeros((npair if cap else 1, 2))
+    # with freezing the pair loop and the integrator visit compacted lists only
+    klist, kin, plist, pin = new_lists(npair, x.shape[0], freeze)
+    nk, npart = 0, 0
+    if freeze:
+        nk, npart = compact(row, pj, frozen, full, klist, kin, plist, pin)
     every = int(fprm[F_EVERY])
     rebuilds = 0
     need = force_rebuild
@@ -501,6 +550,9 @@ def advance(
                 carry_frozen_pairs(orow, opj, optj, row, pj, ptj, frozen)
                 if cap:
                     carry_frozen_pairs(orow, opj, opm, row, pj, pm, frozen)
+            if freeze:
+                klist, kin, plist, pin = new_lists(npair, x.shape[0], freeze)
+                nk, npart = compact(row, pj, frozen, full, klist, kin, plist, pin)
             rebuilds += 1
         over = pair_forces(
             x,
@@ -521,11 +573,13 @@ def advance(
             pm,
             frozen,
             full,
+            klist,
+            nk,
             dt,
             nchunks,
             code,
         )
-        disp2, wover, bad, moved, nfrozen = integrate(
+        disp2, wover, bad, moved, nfrozen, woke, settled = integrate(
             x,
             v,
             w,
@@ -551,6 +605,8 @@ def advance(
             calm,
             fstate,
             fprm,
+            plist,
+            npart,
             gravity,
             dt,
             x_ref,
@@ -558,10 +614,11 @@ def advance(
             code,
         )
         integrated += moved
+        visits += nk if freeze else npair
         freeze_now = (step0 + s + 1) % every == 0
         # with nothing frozen the wake pass has nothing to do: skip its parallel region
         if freeze and (nfrozen > 0 or freeze_now):
-            wake_and_freeze(
+            passed = wake_and_freeze(
                 x,
                 v,
                 w,
@@ -577,9 +634,21 @@ def advance(
                 calm,
                 fstate,
                 fprm,
+                plist,
+                npart,
                 nchunks,
                 freeze_now,
             )
+            woke += passed[0]
+        if freeze:
+            # a freeze shrinks what the next step computes once it holds (just frozen ->
+            # frozen), as does the end of a full step; a wake grows it at once
+            if settled > 0 or full:
+                nk, npart = compact(row, pj, frozen, False, klist, kin, plist, pin)
+            elif woke > 0:
+                nk, npart = list_woken(
+                    row, pj, pi, rev_row, rev, frozen, klist, kin, nk, plist, pin, npart
+                )
         done = s + 1
         if bad:
             status = NONFINITE
@@ -598,6 +667,7 @@ def advance(
         rebuilds,
         need,
         integrated,
+        visits,
         row,
         pj,
         pi,
