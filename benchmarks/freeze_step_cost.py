@@ -75,17 +75,20 @@ def cpu_seconds(sim: Simulation, steps: int) -> tuple[float, Simulation]:
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("cases", nargs="*", default=list(CASES), choices=list(CASES) + [[]])
+    ap.add_argument("cases", nargs="*", help=f"of {', '.join(CASES)} (default all)")
     ap.add_argument("--dir", default="/tmp/freeze-step-cost")
     ap.add_argument("--make", action="store_true", help="make the two states first")
     ap.add_argument("--warm", type=int, default=1000)
     ap.add_argument("--steps", type=int, help="steps timed (default 4000, pour 2000)")
     ap.add_argument("--repeats", type=int, default=4)
     args = ap.parse_args(argv)
+    bad = set(args.cases) - set(CASES)
+    if bad:
+        ap.error(f"unknown cases {sorted(bad)}: choose from {', '.join(CASES)}")
     folder = Path(args.dir)
     if args.make:
         make_states(folder)
-    for case in args.cases:
+    for case in args.cases or CASES:
         name, steps = CASES[case]
         steps = args.steps or steps
         for freeze in (False, True):

@@ -490,6 +490,7 @@ class Simulation:
                 self.dims,
                 self.max_overlap,
                 4 * use,
+                use,
                 ids.encode(*self.model.ids, self.wall_mask, freeze=self.freeze is not None),
                 self._need_rebuild,
             )

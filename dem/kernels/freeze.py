@@ -25,6 +25,7 @@ Every write another thread could read in the same parallel region is either of o
 """
 
 import math
+import types
 
 import numpy as np
 from numba import njit, prange
@@ -321,3 +322,89 @@ def wake_and_freeze(
                 frozen[p, 0] = JUST
                 froze[c] += 1
     return woke.sum(), froze.sum()
+
+
+def _serial_twin(kernel, name):
+    """``kernel`` compiled again as ``name`` without parallel regions (its ``prange`` loops
+    run as plain loops, chunk after chunk, so its results are bitwise those of the parallel
+    kernel). On one thread a parallel region's launch costs several microseconds (~6.5 us
+    for :func:`wake_and_freeze` on the quick cup's 452 particles, against ~0.3 us for the
+    whole loop over a compacted list): a frozen-heavy step then costs mostly launches."""
+    f = kernel.py_func
+    twin = types.FunctionType(f.__code__, f.__globals__, name, f.__defaults__, f.__closure__)
+    twin.__qualname__ = name  # its own entry in numba's disk cache
+    twin.__doc__ = f.__doc__
+    return njit(cache=True)(twin)
+
+
+#: :func:`wake_and_freeze` for a step on one thread
+wake_and_freeze_serial = _serial_twin(wake_and_freeze, "wake_and_freeze_serial")
+
+
+@njit(cache=True)
+def wake_pass(
+    one_thread,
+    x,
+    v,
+    w,
+    r,
+    m,
+    inertia,
+    row,
+    pj,
+    pi,
+    rev_row,
+    rev,
+    frozen,
+    calm,
+    fstate,
+    fprm,
+    plist,
+    npart,
+    nchunks,
+    freeze_now,
+):
+    """:func:`wake_and_freeze`, without a parallel region when ``one_thread``."""
+    if one_thread:
+        return wake_and_freeze_serial(
+            x,
+            v,
+            w,
+            r,
+            m,
+            inertia,
+            row,
+            pj,
+            pi,
+            rev_row,
+            rev,
+            frozen,
+            calm,
+            fstate,
+            fprm,
+            plist,
+            npart,
+            nchunks,
+            freeze_now,
+        )
+    return wake_and_freeze(
+        x,
+        v,
+        w,
+        r,
+        m,
+        inertia,
+        row,
+        pj,
+        pi,
+        rev_row,
+        rev,
+        frozen,
+        calm,
+        fstate,
+        fprm,
+        plist,
+        npart,
+        nchunks,
+        freeze_now,
+    )

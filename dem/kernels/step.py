@@ -40,7 +40,7 @@ from .freeze import (
     compact,
     freezing,
     list_woken,
-    wake_and_freeze,
+    wake_pass,
 )
 from .ids import (
     NONFINITE,
@@ -482,6 +482,7 @@ def advance(
     dims,
     max_overlap,
     nchunks,
+    threads,
     code,
     force_rebuild,
 ):
@@ -489,7 +490,8 @@ def advance(
     than sqrt(trigger2) since the last build. Stops early on a stability violation.
 
     ``frozen``, ``calm``, ``fstate`` and ``fprm`` are the state and parameters of freezing
-    (:mod:`.freeze`), used when ``code`` has its bit set; ``step0`` is the step count at
+    (:mod:`.freeze`), used when ``code`` has its bit set; ``nchunks`` the work chunks of a
+    parallel loop, ``threads`` the numba threads it runs on; ``step0`` is the step count at
     the start (a freeze pass runs on the steps that are multiples of ``F_EVERY``). With
     freezing the per-pair forces ``pf``, ``pti``, ``ptj``, ``pm`` of the last step are kept
     between calls and carried over rebuilds (the forces of pairs of two frozen particles
@@ -519,6 +521,7 @@ def advance(
     if freeze:
         nk, npart = compact(row, pj, frozen, full, klist, kin, plist, pin)
     every = int(fprm[F_EVERY])
+    one_thread = threads == 1
     rebuilds = 0
     need = force_rebuild
     status = OK
@@ -618,7 +621,9 @@ def advance(
         freeze_now = (step0 + s + 1) % every == 0
         # with nothing frozen the wake pass has nothing to do: skip its parallel region
         if freeze and (nfrozen > 0 or freeze_now):
-            passed = wake_and_freeze(
+            # on one thread without the launch of a parallel region (the same results)
+            passed = wake_pass(
+                one_thread,
                 x,
                 v,
                 w,
@@ -722,6 +727,7 @@ def advance_specialised(
     dims,
     max_overlap,
     nchunks,
+    threads,
     code,
     force_rebuild,
 ):
@@ -767,6 +773,7 @@ def advance_specialised(
         dims,
         max_overlap,
         nchunks,
+        threads,
         literally(code),
         force_rebuild,
     )
