@@ -7,7 +7,9 @@ runs ``--warm`` steps (with freezing the calm particles freeze), and times ``--s
 further steps by :func:`time.process_time` (CPU time of this process, which the other jobs
 on a shared machine inflate less than wall time), ``--repeats`` times, each from the state
 after the warm-up. ``stirred`` gives every particle of the settled state a seeded random
-velocity of 0.03 m/s first (almost nothing freezes). Example (one thread)::
+velocity of 0.03 m/s first (almost nothing freezes); ``frozen`` freezes every particle of
+the settled state after the warm-up (with freezing only: what a step costs that has nothing
+to integrate). Example (one thread)::
 
     NUMBA_NUM_THREADS=1 python benchmarks/freeze_step_cost.py --make
     NUMBA_NUM_THREADS=1 python benchmarks/freeze_step_cost.py settled stirred pour
@@ -22,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from dem.freezing import Freezing
+from dem.kernels.freeze import FROZEN
 from dem.scenes import DEFAULT_POWDER, QUICK, SCENES, powder_spec
 from dem.scenes.signals import Interrupted
 from dem.simulation import Simulation
@@ -30,6 +33,7 @@ CASES = {
     "settled": ("settled.npz", 4000),
     "stirred": ("settled.npz", 4000),
     "pour": ("pour.npz", 2000),
+    "frozen": ("settled.npz", 4000),
 }
 
 
@@ -91,8 +95,11 @@ def main(argv=None):
     for case in args.cases or CASES:
         name, steps = CASES[case]
         steps = args.steps or steps
-        for freeze in (False, True):
+        for freeze in (True,) if case == "frozen" else (False, True):
             sim = warmed(folder / name, freeze, case == "stirred", args.warm)
+            if case == "frozen":
+                sim._frozen[:, 0] = FROZEN
+                sim.p.v[:] = sim.p.w[:] = 0.0
             cpu_seconds(sim, 10)  # compile outside the timing
             times = []
             for _ in range(args.repeats):
