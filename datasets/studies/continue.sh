@@ -1,16 +1,21 @@
 #!/usr/bin/env bash
-# The fidelity studies of issue 10, in the order they are worth running. Every command
-# resumes: rerun this script to continue where it stopped. From the repository root:
+# The fidelity studies of issue 10 still to run, in the order they are worth running. Every
+# command resumes (a rerun skips the rows in its CSV): rerun this script to continue.
+# From the repository root:
 #   nohup nice -n 10 bash datasets/studies/continue.sh > datasets/studies/continue.log 2>&1 &
+# What has run is in docs/fidelity.md and datasets/studies/README.md.
 set -u
 PY=${PY:-python}
 study() { NUMBA_NUM_THREADS=1 PYTHONPATH=${PYTHONPATH:-.} "$PY" -m dem.cli study fidelity --material AlSi10Mg --no-progress "$@"; }
-# near AlSi10Mg's targets (rho_s 1.33 g/cm^3 at scale 0.4): time step and E scale
-study --scene bulk-density --mu-r 0.15 --w-jkr 2.5e-4 --knob dt_fraction --knob e_scale --seeds 3
-# nearly cohesionless
-study --scene bulk-density --mu-r 0.15 --w-jkr 0 --knob dt_fraction --knob e_scale --seeds 3
-# the heap at the same two points
-study --scene repose --mu-r 0.15 --w-jkr 2.5e-4 --knob dt_fraction --knob e_scale --seeds 3
-study --scene repose --mu-r 0.15 --w-jkr 0 --knob dt_fraction --knob e_scale --seeds 3
-# size and coarse graining of the cup (the reference at k = 1 and full size is expensive)
-study --scene bulk-density --mu-r 0.15 --w-jkr 2.5e-4 --knob scale --knob coarse_graining --seeds 3
+# the cup's feed rate and settling speed (cheap; partly run on 21 Dec)
+study --scene bulk-density --mu-r 0.15 --w-jkr 2.5e-4 --knob feed_rate --knob settle_speed --seeds 3
+# the heap: a third seed and s = 1e-2 at the near-target point, then the cohesionless point
+study --scene repose --mu-r 0.15 --w-jkr 2.5e-4 --knob dt_fraction --knob e_scale \
+    --ladder dt_fraction=0.2,0.4,0.7,1 --ladder e_scale=0.0003,0.001,0.003,0.01 --seeds 3
+study --scene repose --mu-r 0.15 --w-jkr 0 --knob dt_fraction --knob e_scale \
+    --ladder dt_fraction=0.2,0.4,0.7,1 --ladder e_scale=0.0003,0.001,0.003,0.01 --seeds 3
+# the collapse at size ratio 30: the half-size k = 1 cup beside the full-size k = 2 one
+study --scene bulk-density --mu-r 0.15 --w-jkr 2.5e-4 --knob scale --ladder scale=0.5 --set coarse_graining=1 --seeds 1
+# the cohesionless cup's size trend (is the quick cup's 11 % the same without cohesion?)
+study --scene bulk-density --mu-r 0.15 --w-jkr 0 --knob scale --knob coarse_graining \
+    --ladder scale=0.2,0.3,0.4,0.5 --ladder coarse_graining=1.5,2,3 --seeds 3
