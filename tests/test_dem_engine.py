@@ -288,6 +288,8 @@ def test_specialised_pair_loop_compiles_out_jkr():
             z3,
             np.zeros((2, 3), dtype=np.uint8),
             False,
+            zi[:1],  # klist: freezing is off, so the loop runs over every pair
+            1,
             1e-9,
             1,
             numba.literally(code),
