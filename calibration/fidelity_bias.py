@@ -9,8 +9,10 @@ moves the outputs too. The studies measure each knob at one (mu_r, w_jkr) point:
 
 - **size**: the scale and coarse-graining rungs' trend in 1/size_ratio, read at the level's
   size ratio against its value at full size, k = 1 (:func:`dem.studies.report.size_trend`);
-- **E scale and time step**: when the level's knobs are the study's reference (the quick
-  level), that rung's error against its ladder's most faithful rung.
+- **E scale, time step, feed rate, settling speed**: when the level's knobs are the study's
+  reference (the quick level), that rung's error against its ladder's most faithful rung
+  (the stiffest E, the shortest step, the slowest feed (a multiple of the level's), the
+  lowest settling speed that ran).
 
 Biases are in per cent for rho_s and in degrees for alpha_s, each with its standard error
 from the seed spread (none where a rung ran one seed).
@@ -30,7 +32,7 @@ STUDIES = GENERATED.parent / "studies"
 LEVEL_KNOBS = ("scale", "coarse_graining", "e_scale", "dt_fraction")
 
 #: the ladders whose reference-rung error is reported
-LADDER_KNOBS = ("e_scale", "dt_fraction")
+LADDER_KNOBS = ("e_scale", "dt_fraction", "feed_rate", "settle_speed")
 
 
 def fidelity_biases(material: str, scene: str, level, folder=STUDIES) -> list[dict]:
@@ -73,6 +75,7 @@ def _size_item(rows, scene, ref, size_ratio) -> list[dict]:
 
 
 def _ladder_items(rows, scene, ref) -> list[dict]:
+    from dem.studies.fidelity import RELATIVE
     from dem.studies.report import add_errors, rung_table
 
     table = rung_table(rows, scene, ref, [k for k in LADDER_KNOBS if k in rows.columns])
@@ -82,9 +85,8 @@ def _ladder_items(rows, scene, ref) -> list[dict]:
     items = []
     for _, r in table[table["reference"].astype(bool)].iterrows():
         if np.isfinite(r["error"]) and not math.isclose(r["best"], r["value"]):
-            items.append(
-                dict(against=f"{r['knob']} {r['best']:g}", bias=r["error"], se=r["error_se"])
-            )
+            rung = f"x{r['best']:g}" if r["knob"] in RELATIVE else f"{r['best']:g}"
+            items.append(dict(against=f"{r['knob']} {rung}", bias=r["error"], se=r["error_se"]))
     return items
 
 
