@@ -39,13 +39,14 @@ from .errors import DemInputError, InstabilityError
 
 #: named fidelity levels: scene settings per scene. ``quick`` is the smoke size of
 #: ``dem run --quick``; ``half`` and ``full`` are the paper's scenes at half and full size
-#: without coarse graining. The fidelity study (docs/fidelity.md) set the heaps' E scale:
-#: the quick heap's angle falls by ~7 deg from s = 1e-3 to 3e-3, while the cup's density
-#: moves by ~1 %, so the finer levels run the heap at s = 3e-3 (no rows existed at them).
+#: without coarse graining. All share E_sim = 1e-3 E_real: the fidelity study
+#: (docs/fidelity.md) found that the heap's angle does not converge in E (74 deg at
+#: s = 3e-4, 43 deg at 1e-2), so E_sim is part of the model a calibration belongs to, and
+#: the levels differ in size alone.
 FIDELITY = {
     "quick": None,  # filled from dem.scenes.QUICK on first use
-    "half": {"repose": dict(scale=0.5, e_scale=3e-3), "bulk-density": dict(scale=0.5)},
-    "full": {"repose": dict(scale=1.0, e_scale=3e-3), "bulk-density": dict(scale=1.0)},
+    "half": {"repose": dict(scale=0.5), "bulk-density": dict(scale=0.5)},
+    "full": {"repose": dict(scale=1.0), "bulk-density": dict(scale=1.0)},
 }
 
 #: inputs a design may sweep, with the config field each sets
