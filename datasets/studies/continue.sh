@@ -9,11 +9,11 @@ PY=${PY:-python}
 study() { NUMBA_NUM_THREADS=1 PYTHONPATH=${PYTHONPATH:-.} "$PY" -m dem.cli study fidelity --material AlSi10Mg --no-progress "$@"; }
 # the cup's feed rate and settling speed (cheap; partly run on 21 Dec)
 study --scene bulk-density --mu-r 0.15 --w-jkr 2.5e-4 --knob feed_rate --knob settle_speed --seeds 3
-# the heap: a third seed and s = 1e-2 at the near-target point, then the cohesionless point
+# the heap: a third seed, and more seeds at s = 1e-2, at the near-target point
 study --scene repose --mu-r 0.15 --w-jkr 2.5e-4 --knob dt_fraction --knob e_scale \
     --ladder dt_fraction=0.2,0.4,0.7,1 --ladder e_scale=0.0003,0.001,0.003,0.01 --seeds 3
-study --scene repose --mu-r 0.15 --w-jkr 0 --knob dt_fraction --knob e_scale \
-    --ladder dt_fraction=0.2,0.4,0.7,1 --ladder e_scale=0.0003,0.001,0.003,0.01 --seeds 3
+# (the cohesionless heap is left out: the quick table gives a mesa at w = 0; it needs a
+# wider table first, e.g. --set table_diameter=... on both the study and its reference)
 # the collapse at size ratio 30: the half-size k = 1 cup beside the full-size k = 2 one
 study --scene bulk-density --mu-r 0.15 --w-jkr 2.5e-4 --knob scale --ladder scale=0.5 --set coarse_graining=1 --seeds 1
 # the cohesionless cup's size trend (is the quick cup's 11 % the same without cohesion?)
