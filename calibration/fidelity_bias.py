@@ -8,7 +8,11 @@ thick, of its own packing) is a larger share of a smaller cup. A stiffer E or a 
 moves the outputs too. The studies measure each knob at one (mu_r, w_jkr) point:
 
 - **size**: the scale and coarse-graining rungs' trend in 1/size_ratio, read at the level's
-  size ratio against its value at full size, k = 1 (:func:`dem.studies.report.size_trend`);
+  size ratio against its value at full size, k = 1 (:func:`dem.studies.report.size_trend`,
+  :func:`~dem.studies.report.size_bias`). It is the fitted line's value, so it applies to a
+  level of any size ratio; the study's own table compares each measured rung's mean, so at
+  the quick size the two differ by the rung's scatter about the line (-11.4 ± 0.3 % here
+  against -11.3 ± 0.6 % there);
 - **E scale, time step, feed rate, settling speed**: when the level's knobs are the study's
   reference (the quick level), that rung's error against its ladder's most faithful rung
   (the stiffest E, the shortest step, the slowest feed (a multiple of the level's), the

@@ -48,9 +48,9 @@ def _at_point(frame, ref: dict):
     return frame[point]
 
 
-def _others_at_reference(values: dict, ref: dict, knobs) -> np.ndarray:
-    """Rows whose every knob but ``knobs`` is at the reference."""
-    at_ref = np.ones(len(next(iter(values.values()))) if values else 0, dtype=bool)
+def _others_at_reference(values: dict, ref: dict, knobs, n: int) -> np.ndarray:
+    """Which of the ``n`` rows have every knob but ``knobs`` at the reference."""
+    at_ref = np.ones(n, dtype=bool)
     for k, v in values.items():
         if k not in knobs:
             at_ref &= np.isclose(v.to_numpy(), reference_value(k, ref), rtol=1e-9)
@@ -69,7 +69,7 @@ def rung_table(frame, scene: str, ref: dict, knobs=None):
     values = _knob_values(frame, ref)
     rows = []
     for knob in knobs or [k for k in LADDERS if k in values]:
-        at_ref = _others_at_reference(values, ref, (knob,))
+        at_ref = _others_at_reference(values, ref, (knob,), len(frame))
         sub = frame[at_ref]
         for value in sorted(set(values[knob][at_ref])):
             rows.append(
@@ -231,7 +231,7 @@ def size_table(frame, scene: str, ref: dict):
     frame = _at_point(frame, ref)
     if frame.empty or "size_ratio" not in frame.columns:
         return pd.DataFrame()
-    sub = frame[_others_at_reference(_knob_values(frame, ref), ref, SIZE_KNOBS)]
+    sub = frame[_others_at_reference(_knob_values(frame, ref), ref, SIZE_KNOBS, len(frame))]
     rows = []
     for (scale, k), runs in sub.groupby(["scale", "coarse_graining"]):
         row = _rung_row(runs, "scale", scale, col, ref)
