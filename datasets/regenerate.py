@@ -45,6 +45,12 @@ DATASETS = {
     "--mu-r 0.05:0.25 --w-jkr 1e-4:1e-3:log --fidelity half --design-seed 1",
     "al2o3-half": "--material Al2O3 --scene both --design lhs --n 6 "
     "--mu-r 0.05:0.25 --w-jkr 2e-4:3e-3:log --fidelity half --design-seed 1",
+    # the half designs' points at the cheap fidelity: the bias between the two levels is
+    # then measured point by point, not through a surrogate
+    "alsi10mg-quick-overlap": "--material AlSi10Mg --scene both --design lhs --n 6 "
+    "--mu-r 0.05:0.25 --w-jkr 1e-4:1e-3:log --fidelity quick --design-seed 1",
+    "al2o3-quick-overlap": "--material Al2O3 --scene both --design lhs --n 6 "
+    "--mu-r 0.05:0.25 --w-jkr 2e-4:3e-3:log --fidelity quick --design-seed 1",
 }
 
 
