@@ -23,12 +23,20 @@ from dem.freezing import Freezing
 from dem.scenes import DEFAULT_POWDER, QUICK, SCENES, powder_spec
 from dem.scenes.signals import Interrupted
 
-#: the sizes a scene can run at: the --quick smoke size, or the paper's at half size
-SIZES = {"quick": None, "half": dict(scale=0.5), "full": dict(scale=1.0)}
+#: the sizes a scene can run at: the --quick smoke size; ``mid``, the quick cup at scale 0.5
+#: (k = 2: size ratio 15, ~8x the quick cup's particles; the heap has no mid size); or the
+#: paper's at half and full size
+SIZES = {"quick": None, "mid": dict(scale=0.5), "half": dict(scale=0.5), "full": dict(scale=1.0)}
 
 
 def settings(scene, size):
-    return dict(QUICK[scene]) if size == "quick" else dict(SIZES[size])
+    if size == "quick":
+        return dict(QUICK[scene])
+    if size == "mid":
+        if scene != "bulk-density":
+            raise SystemExit("the mid size is the cup's only")
+        return {**QUICK[scene], "max_time": 1.0, **SIZES[size]}
+    return dict(SIZES[size])
 
 
 def run(scene, size, freeze, seed, args, out=None, chunks=None):

@@ -286,3 +286,92 @@ def summary(frame, target=None):
             )
         lines.append(text)
     return "\n".join(lines)
+
+
+#: the inputs that make two runs of different sizes the same design point: every input but
+#: the size knobs (scale, coarse graining) and the level's name
+SAME_POINT = (
+    "material",
+    "scene",
+    "mu_s",
+    "mu_r",
+    "c_res",
+    "w_jkr",
+    "e_sim",
+    "dt_fraction",
+    "feed_rate",
+    "seed",
+)
+
+#: inputs some tables carry (the fidelity studies' rows), matched too when present
+OPTIONAL_SAME = ("e_scale", "settle_speed", "freeze_speed", "cohesion", "rolling")
+
+
+def level_bias(frame):
+    """The valid runs of the same design point and seed at two fidelity levels of different
+    size, side by side.
+
+    Two rows pair when every input of :data:`SAME_POINT` (and of :data:`OPTIONAL_SAME`
+    that the table has) matches (floats as written, to 9
+    significant digits) and their ``fidelity`` and ``size_ratio`` differ; the smaller size
+    ratio is the cheap side. Returns one row per pair: ``scene, mu_r, w_jkr, seed, cheap,
+    fine`` (level names), ``cheap_ratio, fine_ratio``, ``cheap_value, fine_value``
+    (``alpha_s_deg`` or ``rho_s``) and ``error``: cheap minus fine, in degrees for the angle
+    and in % of the fine value for the density (what the cheap level gets wrong, taking the
+    fine one as right).
+    """
+    import pandas as pd
+
+    cols = ["scene", "mu_r", "w_jkr", "seed", "cheap", "fine", "cheap_ratio", "fine_ratio"]
+    cols += ["cheap_value", "fine_value", "error"]
+    ok = frame[frame["status"] == "ok"].copy()
+    if ok.empty:
+        return pd.DataFrame(columns=cols)
+    ok["value"] = np.where(ok["scene"] == "repose", ok["alpha_s_deg"], ok["rho_s"])
+    names = [n for n in SAME_POINT + OPTIONAL_SAME if n in ok.columns]
+    text = {n: ok[n].map(lambda v: f"{v:.9g}" if isinstance(v, float) else str(v)) for n in names}
+    ok["_point"] = pd.DataFrame(text).agg("|".join, axis=1)
+    keep = ["_point", "scene", "mu_r", "w_jkr", "seed", "fidelity", "size_ratio", "value"]
+    m = ok[keep].merge(ok[["_point", "fidelity", "size_ratio", "value"]], on="_point")
+    m = m[(m["fidelity_x"] != m["fidelity_y"]) & (m["size_ratio_x"] < m["size_ratio_y"])]
+    err = m["value_x"] - m["value_y"]
+    err = np.where(m["scene"] == "repose", err, 100.0 * err / m["value_y"])
+    out = pd.DataFrame(
+        dict(
+            scene=m["scene"],
+            mu_r=m["mu_r"],
+            w_jkr=m["w_jkr"],
+            seed=m["seed"],
+            cheap=m["fidelity_x"],
+            fine=m["fidelity_y"],
+            cheap_ratio=m["size_ratio_x"],
+            fine_ratio=m["size_ratio_y"],
+            cheap_value=m["value_x"],
+            fine_value=m["value_y"],
+            error=err,
+        )
+    )
+    return out.sort_values(["scene", "cheap", "fine", "mu_r", "w_jkr", "seed"], ignore_index=True)
+
+
+def bias_table(frame) -> str:
+    """:func:`level_bias` as text: each pair of runs, then per scene and pair of levels the
+    mean error ± its sd over the points (empty when no point ran at two levels)."""
+    b = level_bias(frame)
+    if b.empty:
+        return ""
+    unit = {"repose": "deg", "bulk-density": "%"}
+    lines = ["bias between fidelity levels at the points both ran (cheap minus fine):"]
+    for r in b.itertuples():
+        lines.append(
+            f"  {r.scene:<13} mu_r {r.mu_r:<8.4g} w_jkr {r.w_jkr:<10.4g} seed {r.seed}: "
+            f"{r.cheap} (ratio {r.cheap_ratio:.3g}) {r.cheap_value:.4g}, {r.fine} (ratio "
+            f"{r.fine_ratio:.3g}) {r.fine_value:.4g}: error {r.error:+.2f} {unit[r.scene]}"
+        )
+    for (scene, cheap, fine), g in b.groupby(["scene", "cheap", "fine"]):
+        sd = f" +- {g['error'].std():.2f} (sd over points)" if len(g) > 1 else ""
+        lines.append(
+            f"  {scene}: {cheap} against {fine}, {len(g)} pairs: mean error "
+            f"{g['error'].mean():+.2f}{sd} {unit[scene]}"
+        )
+    return "\n".join(lines)

@@ -108,7 +108,8 @@ def add_dataset_parser(sub):
         help="check a sweep dataset and summarise it",
         description="Read sweep datasets with the schema check, and print rows "
         "per status, CPU-hours, the seed spread, the range of the "
-        "valid outputs and whether the powder's targets lie in it.",
+        "valid outputs and whether the powder's targets lie in it; with files of several "
+        "fidelity levels, also the bias between the levels at the points both ran.",
     )
     d.add_argument("files", nargs="+", help="dataset CSV files")
     d.set_defaults(func=_dataset)
@@ -116,10 +117,13 @@ def add_dataset_parser(sub):
 
 
 def _dataset(args):
-    from .dataset import read_dataset, summary
+    import pandas as pd
+
+    from .dataset import bias_table, read_dataset, summary
     from .powders import load_powders
 
     powders = load_powders()
+    frames = []
     for f in args.files:
         t = read_dataset(f)
         names = sorted(set(t["material"]))
@@ -128,6 +132,10 @@ def _dataset(args):
             for level in sorted(set(rows["fidelity"])):
                 print(f"{f}: {name}, fidelity {level}")
                 print(summary(rows[rows["fidelity"] == level], powders.get(name)))
+        frames.append(t)
+    table = bias_table(pd.concat(frames, ignore_index=True))
+    if table:
+        print(table)
     return 0
 
 
