@@ -57,7 +57,8 @@ def register(sub):
     c.add_argument(
         "--fidelity",
         default=None,
-        help="fidelity level of the rows (default: the finest with enough rows)",
+        help="one fidelity level for every scene, single-level (default: each scene its "
+        "own: the finest with enough rows, corrected by a finer one with a few)",
     )
     c.add_argument("--draws", type=int, default=300, help="Monte Carlo draws (default: 300)")
     c.add_argument(
@@ -68,7 +69,7 @@ def register(sub):
     c.add_argument(
         "--verify",
         action="store_true",
-        help="run both DEM scenes at the estimate, at the data's fidelity",
+        help="run both DEM scenes at the estimate, each at its calibrated fidelity",
     )
     c.add_argument(
         "--verify-seeds",

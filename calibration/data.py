@@ -1,4 +1,5 @@
-"""A calibration's inputs: the sweep rows of one powder at one fidelity, and its targets.
+"""A calibration's inputs: the sweep rows of one powder, each scene at its fidelity level,
+and its targets.
 
 The rows come from the datasets of :mod:`dem.sweep` (schema: :data:`dem.dataset.SCHEMA`),
 the shipped ones in ``datasets/generated/<material>-<fidelity>.csv`` or a user's own file.
@@ -79,59 +80,115 @@ class Target:
         )
 
 
+def describe_levels(levels):
+    """The levels of a calibration in words: ``"fidelity 'quick'"`` when every scene has the
+    same one, else each scene's, e.g. ``"repose: fidelity 'quick'; bulk-density: fidelity
+    'half' (two levels: the 'quick' rows corrected by the 'half' ones)"``.
+
+    ``levels`` maps each scene used to ``(fidelity, cheap)`` (``cheap`` None for one level).
+    """
+
+    def one(fine, cheap):
+        if not cheap:
+            return f"fidelity {fine!r}"
+        return f"fidelity {fine!r} (two levels: the {cheap!r} rows corrected by the {fine!r} ones)"
+
+    pairs = {tuple(v) for v in levels.values()}
+    if len(pairs) == 1:
+        return one(*pairs.pop())
+    return "; ".join(f"{s}: {one(*levels[s])}" for s in SCENES if s in levels)
+
+
 @dataclass
 class CalibrationData:
-    """The valid rows of one powder at one fidelity.
+    """The valid rows of one powder, each scene at its own fidelity level.
 
     Attributes:
         material: powder name.
-        fidelity: the level the calibration predicts at (``quick``, ``half``, ...).
         rows: every row read (all statuses, all fidelities).
+        levels: scene -> ``(fidelity, cheap)`` for each scene with enough valid rows for a
+            surrogate: ``fidelity`` is the level the scene's surrogate predicts at
+            (``quick``, ``half``, ...), ``cheap`` a cheaper level whose many rows a
+            two-level surrogate (:class:`pidim.TwoFidelity`) corrects with the few rows of
+            ``fidelity``, or None for one level. The scenes may differ: half-size cups
+            (minutes) corrected from quick ones beside quick heaps alone (a half heap takes
+            hours). A scene whose measurements all failed is absent.
         sources: the files read.
-        cheap: a cheaper level whose many rows a two-level surrogate
-            (:class:`pidim.TwoFidelity`) corrects with the few rows of ``fidelity``, or
-            None for one level.
-        scenes: the scenes with enough valid rows for a surrogate: both, or one when the
-            other's measurements failed (then only its target can be met, at a chosen
-            mu_r).
     """
 
     material: str
-    fidelity: str
     rows: pd.DataFrame
+    levels: dict
     sources: list = field(default_factory=list)
-    cheap: str = None
-    scenes: tuple = SCENES
+
+    @property
+    def scenes(self):
+        """The scenes used: both, or one when the other's measurements failed (then only
+        its target can be met, at a chosen mu_r)."""
+        return tuple(s for s in SCENES if s in self.levels)
+
+    def fidelity_of(self, scene):
+        """The level ``scene`` is calibrated (and rerun) at. For a scene not used, the level
+        its failed rows are reported at: the first of the used scenes' levels where it has
+        rows, else the level with most of its rows."""
+        if scene in self.levels:
+            return self.levels[scene][0]
+        used = [lv for s in self.scenes for lv in self.levels[s] if lv]
+        have = self.rows.loc[self.rows["scene"] == scene, "fidelity"].value_counts()
+        return next((lv for lv in used if lv in have.index), None) or (
+            have.index[0] if len(have) else used[0]
+        )
+
+    def cheap_of(self, scene):
+        """The cheap level of a two-level ``scene``, else None."""
+        return self.levels.get(scene, (None, None))[1]
+
+    def base_of(self, scene):
+        """The level of ``scene`` with the most rows: the cheap one when there are two."""
+        return self.cheap_of(scene) or self.fidelity_of(scene)
+
+    def levels_of(self, scene):
+        """The levels whose rows ``scene`` uses (one, or fine and cheap)."""
+        return [lv for lv in (self.fidelity_of(scene), self.cheap_of(scene)) if lv]
+
+    def describe_levels(self):
+        """Each scene's level in words (:func:`describe_levels`)."""
+        return describe_levels(self.levels)
 
     def valid(self, level):
         r = self.rows
         return r[(r["status"] == "ok") & (r["fidelity"] == level)]
 
-    @property
-    def used(self):
-        """Valid rows at the chosen fidelity (and at the cheap level, for two levels)."""
-        levels = [self.fidelity] + ([self.cheap] if self.cheap else [])
+    def at_levels(self):
+        """Every row (all statuses) of each scene at its levels, a scene not used at the
+        level of :meth:`fidelity_of`."""
         r = self.rows
-        return r[(r["status"] == "ok") & r["fidelity"].isin(levels)]
+        keep = np.zeros(len(r), bool)
+        for s in SCENES:
+            keep |= ((r["scene"] == s) & r["fidelity"].isin(self.levels_of(s))).to_numpy()
+        return r[keep]
 
     @property
-    def base(self):
-        """The level with the most rows: the cheap one when there are two."""
-        return self.cheap or self.fidelity
+    def used(self):
+        """Valid rows of each scene used, at its levels."""
+        u = self.at_levels()
+        return u[(u["status"] == "ok") & u["scene"].isin(self.scenes)]
 
     def scene(self, name, level=None):
         """Valid rows of one scene (``repose`` or ``bulk-density``) at ``level`` (default:
-        every level used)."""
+        the scene's levels)."""
         u = self.used if level is None else self.valid(level)
         return u[u["scene"] == name]
 
     def level_of(self, frame):
-        """0 for rows of the cheap level, 1 for the calibrated one (two-level surrogates)."""
-        return (frame["fidelity"] == self.fidelity).astype(float).to_numpy()
+        """0 for rows of their scene's cheap level, 1 for its calibrated one (two-level
+        surrogates)."""
+        fine = frame["scene"].map({s: self.fidelity_of(s) for s in SCENES})
+        return (frame["fidelity"] == fine).astype(float).to_numpy()
 
     @property
     def repose(self):
-        """Valid repose rows of every level used, with ``tan_alpha_s``."""
+        """Valid repose rows of the levels used, with ``tan_alpha_s``."""
         out = self.scene("repose").copy()
         out["tan_alpha_s"] = np.tan(np.radians(out["alpha_s_deg"]))
         return out[out["tan_alpha_s"] > 0]
@@ -141,58 +198,81 @@ class CalibrationData:
         return self.scene("bulk-density")
 
     def constants(self):
-        """The powder's constants from the rows (each must have a single value)."""
+        """The powder's constants from the rows used (each must have a single value)."""
         u = self.used
         out = {}
         for col in CONSTANTS:
             values = np.unique(u[col].to_numpy(float))
             if len(values) != 1 or not np.isclose(values.min(), values.max(), rtol=1e-9):
                 raise CalibrationError(
-                    f"column {col} takes {len(values)} values in the {self.fidelity} rows of "
-                    f"{self.material}; a calibration needs one powder at one {col}"
+                    f"column {col} takes {len(values)} values in the rows of {self.material} "
+                    f"used ({self.describe_levels()}); a calibration needs one powder at one "
+                    f"{col}"
                 )
             out[col] = float(values[0])
         return out
 
-    def pairs(self):
-        """Repose and cup rows of the same design point and seed side by side, at the base
-        level: the table of (mu_r, w_jkr, tan_alpha_s, rho_s) on which the Π groups are
-        evaluated."""
-        rep = self.repose[self.repose["fidelity"] == self.base]
+    def pair_level(self):
+        """The level of :meth:`pairs`: the scenes' common base level; when their bases
+        differ (cups corrected by half-size ones, heaps at quick alone), the level both
+        scenes use with the most paired rows; None when they share none."""
+        if len(self.scenes) < 2:
+            return None
+        if self.base_of("repose") == self.base_of("bulk-density"):
+            return self.base_of("repose")
+        shared = [lv for lv in self.levels_of("repose") if lv in self.levels_of("bulk-density")]
+        return max(shared, key=lambda lv: len(self._pairs_at(lv)), default=None)
+
+    def _pairs_at(self, level):
+        rep = self.repose[self.repose["fidelity"] == level]
         a = rep[["point", "mu_r", "w_jkr", "tan_alpha_s", "alpha_s_deg"]]
-        b = self.scene("bulk-density", self.base)[
+        b = self.scene("bulk-density", level)[
             ["point", "rho_s", "mu_s", "c_res", "e_sim", "rho", "a_ref"]
         ]
         return a.merge(b, on="point", how="inner")
 
+    def pairs(self):
+        """Repose and cup rows of the same design point and seed side by side: the table of
+        (mu_r, w_jkr, tan_alpha_s, rho_s) on which the Π groups are evaluated. The collapses
+        need both scenes at the same point and level, so the rows are those of
+        :meth:`pair_level`: the scenes' base level, or, when their bases differ, the level
+        both use with the most pairs (empty when they share none)."""
+        level = self.pair_level()
+        if level is None:
+            return self._pairs_at(None).iloc[:0]
+        return self._pairs_at(level)
+
     def box(self):
-        """The (mu_r, w_jkr) box the valid base-level rows of the scenes used cover."""
-        u = pd.concat([self.scene(s, self.base) for s in self.scenes])
+        """The (mu_r, w_jkr) box the valid base-level rows of the scenes used cover (each
+        scene at its own base level)."""
+        u = pd.concat([self.scene(s, self.base_of(s)) for s in self.scenes])
         return (
             (float(u["mu_r"].min()), float(u["mu_r"].max())),
             (float(u["w_jkr"].min()), float(u["w_jkr"].max())),
         )
 
     def missing(self):
-        """Why a scene is not used, e.g. ``"0 valid of 36 repose rows (36 no_heap)"``, for
-        each scene left out; empty when both are used."""
+        """Why a scene is not used, e.g. ``"0 valid of 36 repose rows at fidelity 'quick'
+        (36 no_heap)"`` (at the level of :meth:`fidelity_of`), for each scene left out;
+        empty when both are used."""
         out = {}
         for scene in SCENES:
             if scene in self.scenes:
                 continue
-            r = self.rows[(self.rows["scene"] == scene) & (self.rows["fidelity"] == self.base)]
+            level = self.fidelity_of(scene)
+            r = self.rows[(self.rows["scene"] == scene) & (self.rows["fidelity"] == level)]
             kinds = r["status"].value_counts()
             what = ", ".join(f"{n} {k}" for k, n in kinds.items()) or "none run"
             out[scene] = (
                 f"{int((r['status'] == 'ok').sum())} valid of {len(r)} {scene} rows at "
-                f"fidelity {self.base!r} ({what})"
+                f"fidelity {level!r} ({what})"
             )
         return out
 
     def counts(self):
-        """Rows per scene and status (a readable table)."""
-        r = self.rows[self.rows["fidelity"] == self.fidelity]
-        return r.groupby(["scene", "status"]).size().rename("rows").reset_index()
+        """Rows per scene, level and status, each scene at its levels (a readable table)."""
+        r = self.at_levels()
+        return r.groupby(["scene", "fidelity", "status"]).size().rename("rows").reset_index()
 
     def models(self):
         """The contact sub-models the rows were run with (one each)."""
@@ -214,12 +294,14 @@ def load(material=None, data=None, fidelity=None):
     Args:
         material: powder name; with ``data`` None, its shipped datasets are read.
         data: a dataset file or a list of files (a user's own, in the sweep schema).
-        fidelity: the level to calibrate at; default the finest level (largest size ratio)
-            that has at least :data:`MIN_ROWS` valid rows in each scene.
+        fidelity: one level to calibrate every scene at, single-level. Default: each scene
+            its own (:func:`_levels`): the finest level (largest size ratio) with at least
+            :data:`MIN_ROWS` valid rows of that scene, or a finer one with at least
+            :data:`MIN_FINE_ROWS` corrected from it (two levels).
 
-    When no level has enough valid rows of both scenes but one has enough of one scene
-    (heaps that all failed their validity check, say), the calibration uses that scene
-    alone (``scenes``): its target can then be met at a chosen mu_r only.
+    When one scene has too few valid rows at every level (heaps that all failed their
+    validity check, say), the calibration uses the other scene alone (``scenes``): its
+    target can then be met at a chosen mu_r only.
     """
     files = [Path(f) for f in ([data] if isinstance(data, (str, Path)) else data or [])]
     if not files:
@@ -248,47 +330,44 @@ def load(material=None, data=None, fidelity=None):
             f"(materials there: {', '.join(materials)})"
         )
     rows = rows.drop_duplicates("key", keep="last").reset_index(drop=True)
-    error = None
-    for scenes in (SCENES, ("bulk-density",), ("repose",)):
-        try:
-            fidelity_, cheap = _levels(rows, scenes, fidelity)
-        except CalibrationError as exc:
-            error = error or exc  # the message of the two-scene attempt
-            continue
-        return CalibrationData(
-            material, fidelity_, rows, [str(f) for f in files], cheap, tuple(scenes)
-        )
-    raise error
-
-
-def _levels(rows, scenes=SCENES, fidelity=None):
-    """``(fidelity, cheap)``: the finest level (or the one asked) with :data:`MIN_ROWS`
-    valid rows of each of ``scenes``; or, when a finer level has at least
-    :data:`MIN_FINE_ROWS` of each, that level corrected from the former (two levels)."""
-    ok = rows[rows["status"] == "ok"]
-    full, fine = [], []
-    for level, g in ok.groupby("fidelity"):
-        n = g.groupby("scene").size()
-        least = min(n.get(s, 0) for s in scenes)
-        ratio = float(g["size_ratio"].median())
-        if least >= MIN_ROWS:
-            full.append((ratio, level))
-        if least >= MIN_FINE_ROWS:
-            fine.append((ratio, level))
-    counts = ok.groupby(["fidelity", "scene"]).size().to_dict()
-    if fidelity is not None:
-        if fidelity not in [lv for _, lv in full]:
+    levels = {}
+    for scene in SCENES:
+        level = _levels(rows, scene, fidelity)
+        if level is not None:
+            levels[scene] = level
+    if not levels:
+        counts = rows[rows["status"] == "ok"].groupby(["fidelity", "scene"]).size().to_dict()
+        if fidelity is not None:
             raise CalibrationError(
-                f"fidelity {fidelity!r} has fewer than {MIN_ROWS} valid rows of each scene "
+                f"fidelity {fidelity!r} has fewer than {MIN_ROWS} valid rows of either scene "
                 f"(valid rows per level and scene: {counts}); a surrogate needs at least "
                 f"{MIN_ROWS}: run more of the sweep"
             )
-        return fidelity, None
-    if not full:
         raise CalibrationError(
-            f"no fidelity level has {MIN_ROWS} valid rows of each scene yet "
+            f"no fidelity level has {MIN_ROWS} valid rows of either scene yet "
             f"(valid rows per level and scene: {counts})"
         )
+    return CalibrationData(material, rows, levels, [str(f) for f in files])
+
+
+def _levels(rows, scene, fidelity=None):
+    """``(fidelity, cheap)`` of one scene: the finest level (or the one asked, single-level)
+    with :data:`MIN_ROWS` valid rows of ``scene``; or, when a finer level has at least
+    :data:`MIN_FINE_ROWS`, that level corrected from the former (two levels). Levels are
+    ordered by their median size ratio. None when no level (or not the one asked) has
+    enough."""
+    ok = rows[(rows["status"] == "ok") & (rows["scene"] == scene)]
+    full, fine = [], []
+    for level, g in ok.groupby("fidelity"):
+        ratio = float(g["size_ratio"].median())
+        if len(g) >= MIN_ROWS:
+            full.append((ratio, level))
+        if len(g) >= MIN_FINE_ROWS:
+            fine.append((ratio, level))
+    if fidelity is not None:
+        return (fidelity, None) if fidelity in [lv for _, lv in full] else None
+    if not full:
+        return None
     base = max(full)
     finer = [f for f in fine if f[0] > base[0]]
     return (max(finer)[1], base[1]) if finer else (base[1], None)

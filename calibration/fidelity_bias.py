@@ -95,8 +95,10 @@ def _ladder_items(rows, scene, ref) -> list[dict]:
 
 
 def note(b: dict, scene: str) -> str:
-    """The calibration report's line for one study point."""
+    """The calibration report's line for one study point (naming the level when ``b`` has
+    a ``level``)."""
     what, unit = ("rho_s", "%") if scene == "bulk-density" else ("alpha_s", "deg")
+    whose = f"the {b['level']!r} level's" if b.get("level") else "this level's"
     parts = [
         f"{i['against']}: {i['bias']:+.1f} ± {i['se']:.1f} {unit}"
         if np.isfinite(i["se"])
@@ -104,7 +106,7 @@ def note(b: dict, scene: str) -> str:
         for i in b["items"]
     ]
     return (
-        f"fidelity: at (mu_r {b['mu_r']:g}, w_jkr {b['w_jkr']:g}) this level's {what} lies, "
+        f"fidelity: at (mu_r {b['mu_r']:g}, w_jkr {b['w_jkr']:g}) {whose} {what} lies, "
         f"against " + "; against ".join(parts) + f" (datasets/studies/{b['study']}): the "
         "calibrated values belong to this level's scenes"
     )

@@ -5,7 +5,12 @@ unknowns, ``tan(alpha_s) = GP_a(ln mu_r, ln w_jkr)`` from the repose rows and
 ``rho_s = GP_r(ln mu_r, ln w_jkr)`` from the cup rows (:class:`pidim.GPSurrogate`). They
 need no pairing of the scenes' rows, and their white-noise term carries the seed scatter.
 
-Collapses (what the paper reports, on rows where both scenes ran at one point):
+Each scene's surrogate predicts at that scene's own level
+(:meth:`~calibration.data.CalibrationData.fidelity_of`); a scene with a cheap level gets a
+:class:`pidim.TwoFidelity` (the cheap rows corrected by the finer ones) instead of a GP.
+
+Collapses (what the paper reports, on rows where both scenes ran at one point and level,
+:meth:`~calibration.data.CalibrationData.pairs`):
 
 * **paper**: ``Pi_rho_sK = C1 Pi_alpha_sK^C2`` (eq. 33-39) as printed, in SI; its groups are
   dimensional, so C1 holds only for SI values;
@@ -30,9 +35,10 @@ from pidim.paper import C1, C2
 
 @dataclass
 class Surrogates:
-    """The fitted surrogates and their quality (log-space RMSE: 5-fold cross-validated for
-    one level; leave-one-out over the finer level's rows for two, where ``*_cheap_only``
-    is the same error of the cheap level alone). A scene the calibration could not use has
+    """The fitted surrogates and their quality, each scene at its own level (log-space
+    RMSE: 5-fold cross-validated for a single-level scene; leave-one-out over the finer
+    level's rows for a two-level one, where ``*_cheap_only`` is the same error of the cheap
+    level alone, NaN for a single-level scene). A scene the calibration could not use has
     None, NaN errors and no rows."""
 
     alpha: object
@@ -67,8 +73,9 @@ def _cv_rmse_log(frame, output, folds=5, random_state=0):
 
 def fit_surrogates(cd, random_state=0):
     """Fit the surrogates of the scenes ``cd`` uses (:class:`calibration.data.CalibrationData`;
-    a scene left out gets None and NaN errors): GPs for one level, :class:`pidim.TwoFidelity`
-    when ``cd.cheap`` is set."""
+    a scene left out gets None and NaN errors), each at its own level: a GP for a
+    single-level scene, a :class:`pidim.TwoFidelity` for a scene with a cheap level
+    (``cd.cheap_of(scene)``)."""
     nan = float("nan")
     out = []
     for scene, frame, col in (
@@ -77,7 +84,7 @@ def fit_surrogates(cd, random_state=0):
     ):
         if scene not in cd.scenes:
             out.append((None, nan, nan, 0))
-        elif cd.cheap is None:
+        elif cd.cheap_of(scene) is None:
             out.append(
                 (fit_gp(frame, col, random_state), _cv_rmse_log(frame, col), nan, len(frame))
             )

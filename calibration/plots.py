@@ -50,7 +50,8 @@ def pi_diagram(path, cd, coll):
         ax.set_yscale("log")
     ax.set_xlabel("Pi_alpha_sK (SI)")
     ax.set_ylabel("Pi_rho_sK (SI)")
-    ax.set_title(f"{cd.material}, paper's groups (dimensional)")
+    level = cd.pair_level()
+    ax.set_title(f"{cd.material}, paper's groups (dimensional)" + (f", {level}" if level else ""))
     ax.legend(fontsize=7)
     ax = axes[1]
     dl = next((c for c in coll if c.name == "dimensionless set"), None)
@@ -69,10 +70,18 @@ def pi_diagram(path, cd, coll):
 
 
 def _not_ok(cd, scene):
-    """The rows of ``scene`` at the calibration's fidelity whose measurement failed its
-    validity check (a column, a mesa, a blocked feeder), with their status."""
+    """The rows of ``scene`` at its calibrated level whose measurement failed its validity
+    check (a column, a mesa, a blocked feeder), with their status."""
     r = cd.rows
-    return r[(r["scene"] == scene) & (r["status"] != "ok") & (r["fidelity"] == cd.fidelity)]
+    return r[
+        (r["scene"] == scene) & (r["status"] != "ok") & (r["fidelity"] == cd.fidelity_of(scene))
+    ]
+
+
+def _level_name(cd, scene):
+    """A scene's level for a title: ``quick``, or ``half, corrected from quick``."""
+    fine, cheap = cd.fidelity_of(scene), cd.cheap_of(scene)
+    return f"{fine}, corrected from {cheap}" if cheap else fine
 
 
 def lines_vs_w(path, cd, sur, cal):
@@ -112,17 +121,17 @@ def lines_vs_w(path, cd, sur, cal):
     fig, axes = plt.subplots(1, len(panels), figsize=(5.5 * len(panels), 4.2), dpi=120)
     axes = np.atleast_1d(axes)
     titles = {
-        "bulk-density": f"{cd.material} ({cd.fidelity}): bulk density against surface energy",
-        "repose": f"{cd.material} ({cd.fidelity}): angle of repose against surface energy",
+        "bulk-density": "bulk density against surface energy",
+        "repose": "angle of repose against surface energy",
     }
     for ax, (scene, model, frame, col, to_y, label, tval, tpm) in zip(axes, panels):
-        ax.set_title(titles[scene], fontsize=9)
+        ax.set_title(f"{cd.material} ({_level_name(cd, scene)}): {titles[scene]}", fontsize=9)
         w = np.geomspace(frame["w_jkr"].min(), frame["w_jkr"].max(), 60)
         for mu in mus:
             c = cmap((mu - m0) / max(m1 - m0, 1e-12))
             X = np.column_stack([np.full_like(w, mu), w])
             mean, std = model.predict(X, return_std=True)
-            ax.plot(w, to_y(mean), color=c, label=f"GP, mu_r = {mu:g}")
+            ax.plot(w, to_y(mean), color=c, label=f"surrogate, mu_r = {mu:g}")
             ax.fill_between(
                 w,
                 to_y(mean * np.exp(-1.96 * std)),
@@ -130,18 +139,26 @@ def lines_vs_w(path, cd, sur, cal):
                 color=c,
                 alpha=0.15,
             )
-        ax.scatter(
-            frame["w_jkr"],
-            frame[col],
-            c=frame["mu_r"],
-            cmap="viridis",
-            vmin=m0,
-            vmax=m1,
-            s=16,
-            edgecolors="k",
-            linewidths=0.3,
-            label="DEM rows (valid)",
-        )
+        fine = cd.level_of(frame) == 1
+        for rows, marker, what in (
+            (frame[fine], "o", f"DEM rows (valid, {cd.fidelity_of(scene)})"),
+            (frame[~fine], "^", f"{cd.cheap_of(scene)} rows (valid; the line corrects them)"),
+        ):
+            if len(rows):
+                ax.scatter(
+                    rows["w_jkr"],
+                    rows[col],
+                    c=rows["mu_r"],
+                    cmap="viridis",
+                    vmin=m0,
+                    vmax=m1,
+                    s=16,
+                    marker=marker,
+                    edgecolors="k",
+                    linewidths=0.3,
+                    alpha=1.0 if marker == "o" else 0.5,
+                    label=what,
+                )
         bad = _not_ok(cd, scene)
         bad = bad[np.isfinite(bad[col].to_numpy(float))]
         if len(bad):

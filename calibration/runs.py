@@ -1,7 +1,8 @@
 """DEM runs of a calibration: ``--verify`` (both scenes at the calibrated point) and
 ``--adaptive`` (the GP chooses each next run).
 
-Both run the scenes at the dataset's own fidelity: the settings of its fidelity level
+Both run each scene at its own calibrated level (the finer one of a two-level scene,
+:meth:`calibration.data.CalibrationData.fidelity_of`): the settings of that fidelity level
 (:func:`dem.sweep.fidelity_settings`) with the knobs read from its rows (scale, coarse
 graining, E scale, time-step fraction, feed rate, sub-models), so a verified number is
 comparable with the rows it was calibrated on. The runs go through the sweep runner
@@ -31,14 +32,15 @@ KNOBS = {
 
 
 def run_settings(cd, scene):
-    """The scene settings of the dataset's fidelity, knobs taken from its rows."""
-    rows = cd.scene(scene, cd.fidelity)
-    if cd.fidelity not in FIDELITY:
+    """The settings of ``scene`` at its calibrated level, knobs taken from its rows there."""
+    level = cd.fidelity_of(scene)
+    rows = cd.rows[(cd.rows["scene"] == scene) & (cd.rows["fidelity"] == level)]
+    if level not in FIDELITY:
         raise CalibrationError(
-            f"fidelity {cd.fidelity!r} of the data is not one of dem's "
+            f"fidelity {level!r} of the {scene} rows is not one of dem's "
             f"levels ({', '.join(FIDELITY)}): cannot rerun it"
         )
-    settings = fidelity_settings(cd.fidelity, scene)
+    settings = fidelity_settings(level, scene)
     for col, name in KNOBS.items():
         values = sorted(set(rows[col].dropna().tolist()) - {""})
         if len(values) == 1:
@@ -47,7 +49,7 @@ def run_settings(cd, scene):
 
 
 def specs_at(cd, mu_r, w_jkr, seed=0, scenes=("repose", "bulk-density")):
-    """The runs of ``scenes`` (default both) at (mu_r, w_jkr)."""
+    """The runs of ``scenes`` (default both) at (mu_r, w_jkr), each at its level."""
     from dem.powders import load_powders
 
     if cd.material not in load_powders():
@@ -59,15 +61,16 @@ def specs_at(cd, mu_r, w_jkr, seed=0, scenes=("repose", "bulk-density")):
     for scene in scenes:
         s = run_settings(cd, scene)
         s.update(mu_r=float(f"{mu_r:.6g}"), w_jkr=float(f"{w_jkr:.6g}"), seed=seed)
-        specs.append(RunSpec(scene, cd.material, s, cd.fidelity))
+        specs.append(RunSpec(scene, cd.material, s, cd.fidelity_of(scene)))
     return specs
 
 
 def verify(cal, out, workers=None, serial=False, progress=True, seeds=1):
-    """Run both scenes at ``cal``'s estimate, with ``seeds`` seeds (0, 1, ...) for each
-    scene the calibration used and one for a scene without valid rows (to show whether it
-    still fails); returns the achieved values (the mean over the valid runs, and their sd
-    where there are two or more) and statuses."""
+    """Run both scenes at ``cal``'s estimate, each at its calibrated level, with ``seeds``
+    seeds (0, 1, ...) for each scene the calibration used and one for a scene without valid
+    rows (to show whether it still fails); returns the achieved values (the mean over the
+    valid runs, and their sd where there are two or more), statuses and each scene's level
+    (``levels``)."""
     cd = cal.internals["data"]
     specs = []
     for seed in range(max(int(seeds), 1)):
@@ -79,6 +82,7 @@ def verify(cal, out, workers=None, serial=False, progress=True, seeds=1):
     t = sweep.table()
     t = t[t["key"].isin(sweep.keys)]
     out = dict(mu_r=cal.mu_r, w_jkr=cal.w_jkr, wall_s=0.0, dataset=str(sweep.out))
+    out["levels"] = {s: cd.fidelity_of(s) for s in ("repose", "bulk-density")}
     for scene, col, name in (
         ("repose", "alpha_s_deg", "repose"),
         ("bulk-density", "rho_s", "cup"),
@@ -138,6 +142,17 @@ def converged(cal, fraction=0.5):
     )
 
 
+def adaptive_path(cd):
+    """The default file of the adaptive rows: ``datasets/generated/<material>-<level>-
+    adaptive.csv`` (material in lower case), ``<level>`` the scenes' calibrated level, or
+    their levels joined by ``-`` in scene order (repose first) when they differ, e.g.
+    ``alsi10mg-quick-half-adaptive.csv`` for quick heaps beside half cups."""
+    from .data import GENERATED
+
+    levels = list(dict.fromkeys(cd.fidelity_of(s) for s in cd.scenes))
+    return GENERATED / f"{cd.material.lower()}-{'-'.join(levels)}-adaptive.csv"
+
+
 def adaptive(
     calibrate_fn, cd, budget, workers=None, serial=False, progress=True, fraction=0.5, out=None
 ):
@@ -145,14 +160,12 @@ def adaptive(
     per scene and point) are spent. When only one scene's rows are valid (a calibration at
     a chosen mu_r), only that scene is run.
 
-    The new rows go to ``out`` (default ``datasets/generated/<material>-<fidelity>-
-    adaptive.csv``, which later calibrations of the shipped data read with the rest).
+    Each scene runs at its calibrated level. The new rows go to ``out`` (default
+    :func:`adaptive_path`, which later calibrations of the shipped data read with the rest).
     ``calibrate_fn(extra)`` returns a fresh :class:`calibration.solve.Calibration` on the
     data plus the files in ``extra``. Returns ``(calibration, log)``; the calibration's
     ``adaptive`` record gives the runs used and whether it converged."""
-    from .data import GENERATED
-
-    out = Path(out) if out else GENERATED / f"{cd.material.lower()}-{cd.fidelity}-adaptive.csv"
+    out = Path(out) if out else adaptive_path(cd)
 
     def extra():
         return [out] if out.exists() else []

@@ -27,7 +27,7 @@ from pidim import (
 )
 from pidim.paper import paper_groups
 
-from .data import TARGET_OF, CalibrationData, CalibrationError, Target, load
+from .data import TARGET_OF, CalibrationData, CalibrationError, Target, describe_levels, load
 from .fit import collapses, fit_surrogates
 
 
@@ -36,8 +36,9 @@ class Calibration:
     """The outcome of :func:`calibrate` (values in SI; angles in degrees)."""
 
     material: str
-    fidelity: str
-    cheap: str
+    #: scene -> (fidelity, cheap): the level each scene used is calibrated at, and the
+    #: cheap level its two-level surrogate corrects (None for one level)
+    levels: dict
     target: Target
     status: str
     message: str
@@ -63,7 +64,7 @@ class Calibration:
     draws: dict = field(default_factory=dict)
     #: remarks on the fit (hyperparameters at a bound), for the reader
     notes: list = field(default_factory=list)
-    #: scene -> the fidelity studies' biases of this level (:mod:`.fidelity_bias`)
+    #: scene -> the fidelity studies' biases of that scene's level (:mod:`.fidelity_bias`)
     fidelity_bias: dict = field(default_factory=dict)
     plots: list = field(default_factory=list)
     verify: dict = None
@@ -82,12 +83,7 @@ class Calibration:
         ci = f"{self.target.confidence:.0%}"
         lo, hi = self.mu_r_interval
         mu_iv = "(chosen)" if lo == hi else _iv(self.mu_r_interval)
-        level = (
-            f"fidelity {self.fidelity!r}"
-            if not self.cheap
-            else f"fidelity {self.fidelity!r} (two levels: the {self.cheap!r} rows corrected by "
-            f"the {self.fidelity!r} ones)"
-        )
+        level = describe_levels(self.levels)
         lines = [
             f"Calibration of {self.material}: {level}, "
             f"rolling {self.models['rolling']}, cohesion {self.models['cohesion']} "
@@ -144,26 +140,15 @@ class Calibration:
                     f"  {c['name']:<32}{c['law']:<52}{c['r2_log']:>8.3f}"
                     f"{c['cv_rmse_ln_rho_s']:>18.3f}"
                 )
-        q = self.surrogate_quality
-        if not self.cheap:
-            lines += [
-                "",
-                f"  surrogates (GP, 5-fold CV RMSE in log space): tan alpha_s "
-                f"{_num(q['alpha_cv_rmse_log'])}, rho_s {_num(q['rho_cv_rmse_log'])}",
-            ]
-        else:
-            lines += [
-                "",
-                f"  surrogates (two-level, leave-one-out RMSE in log space over the "
-                f"{self.fidelity!r} rows): tan alpha_s {q['alpha_cv_rmse_log']:.3f} "
-                f"(the {self.cheap!r} level alone: {q['alpha_cheap_only']:.3f}), "
-                f"rho_s {q['rho_cv_rmse_log']:.3f} ({q['rho_cheap_only']:.3f})",
-            ]
+        lines += [
+            "",
+            "  surrogates (RMSE in log space): " + _quality(self.levels, self.surrogate_quality),
+        ]
         if self.verify:
             v = self.verify
             lines += [
                 "",
-                "  verify (DEM at the estimate, same fidelity): "
+                f"  verify (DEM at the estimate, {_verify_levels(v)}): "
                 f"alpha_s = {_sd(v, 'alpha_s_deg', '.4g')} deg ({_runs(v, 'repose')}), "
                 f"rho_s = {_sd(v, 'rho_s', '.5g')} kg/m^3 ({_runs(v, 'cup')}); inside the "
                 f"target's +-: alpha {_yes(v['alpha_s_deg'], t.alpha_s_deg, t.alpha_s_pm)}"
@@ -175,6 +160,34 @@ class Calibration:
             lines.append(f"  plot: {p}")
         lines.append(f"  ({self.wall_s:.1f} s" + (" before the DEM runs)" if self.verify else ")"))
         return "\n".join(lines)
+
+
+def _quality(levels, q):
+    """Each surrogate's error, with the kind of surrogate and its level: a GP's 5-fold CV,
+    or a two-level surrogate's leave-one-out over the finer rows beside the cheap level's."""
+    parts = []
+    for scene, name, key in (("repose", "tan alpha_s", "alpha"), ("bulk-density", "rho_s", "rho")):
+        if scene not in levels:
+            parts.append(f"{name} n/a (no valid rows)")
+            continue
+        fine, cheap = levels[scene]
+        err = _num(q[f"{key}_cv_rmse_log"])
+        if cheap is None:
+            parts.append(f"{name} {err} (GP at {fine!r}, 5-fold CV)")
+        else:
+            parts.append(
+                f"{name} {err} (two levels, leave-one-out over the {fine!r} rows; the "
+                f"{cheap!r} level alone: {_num(q[f'{key}_cheap_only'])})"
+            )
+    return ", ".join(parts)
+
+
+def _verify_levels(v):
+    """Where the verify runs ran: the one level of both scenes, or each scene's."""
+    lv = v.get("levels", {})
+    if len(set(lv.values())) == 1:
+        return f"at fidelity {next(iter(lv.values()))!r}"
+    return "each scene at its level: " + ", ".join(f"{s} {f!r}" for s, f in lv.items())
 
 
 def _draws_line(draws, status):
@@ -390,7 +403,9 @@ def calibrate(
         data: a dataset file or list of files in the sweep schema (a user's own).
         target: a :class:`calibration.data.Target` (default: Table 4 of ``material``).
         mu_r: also solve w_jkr alone at this rolling friction (the paper's route).
-        fidelity: the fidelity level of the rows to use (default: the finest available).
+        fidelity: one fidelity level for every scene, single-level (default: each scene
+            its own, the finest with enough rows, two-level where a finer level has a few;
+            :func:`calibration.data.load`).
         n_draws: Monte Carlo draws of the intervals.
         out_dir: folder of the PNG plots (default ``calibration-<material>``).
         plots: write the plots.
@@ -428,11 +443,9 @@ def calibrate(
         iv = res.interval[0] if res.interval is not None else (np.nan, np.nan)
         interval = np.array([[mu_r, mu_r], iv], float)
     a, apm, r, rpm = _predicted(sur, *estimate, target.confidence)
-    counts = cd.rows[cd.rows["fidelity"].isin([cd.fidelity, cd.cheap])]
     cal = Calibration(
         material=cd.material,
-        fidelity=cd.fidelity,
-        cheap=cd.cheap,
+        levels=dict(cd.levels),
         target=target,
         status=res.status,
         message=res.message,
@@ -459,7 +472,7 @@ def calibrate(
             alpha_cheap_only=sur.alpha_cheap_only,
             rho_cheap_only=sur.rho_cheap_only,
         ),
-        rows={"repose": sur.n_alpha, "bulk-density": sur.n_rho, "total": len(counts)},
+        rows={"repose": sur.n_alpha, "bulk-density": sur.n_rho, "total": len(cd.at_levels())},
         models=cd.models(),
         box=box,
         wall_s=0.0,
@@ -487,15 +500,16 @@ def calibrate(
 
 
 def _add_fidelity_bias(cal, cd):
-    """State how far this level's scenes lie from more faithful ones, where a fidelity
+    """State how far each scene's level lies from more faithful scenes, where a fidelity
     study measured it (:mod:`.fidelity_bias`); nothing is corrected."""
     from .fidelity_bias import fidelity_biases, note
 
     for scene in cd.scenes:
-        rows = cd.rows[(cd.rows["scene"] == scene) & (cd.rows["fidelity"] == cd.fidelity)]
+        level = cd.fidelity_of(scene)
+        rows = cd.rows[(cd.rows["scene"] == scene) & (cd.rows["fidelity"] == level)]
         if rows.empty:
             continue
-        biases = fidelity_biases(cd.material, scene, rows)
+        biases = [dict(b, level=level) for b in fidelity_biases(cd.material, scene, rows)]
         if biases:
             cal.fidelity_bias[scene] = biases
             cal.notes += [note(b, scene) for b in biases]

@@ -310,7 +310,7 @@ def test_two_levels_calibrate_at_the_finer_one(tmp_path):
     write_dataset(pd.concat([quick, half]), path)
     t = Target(float(alpha_of(*TRUE)) + 4.0, 1.0, float(rho_of(*TRUE)) * 1.03, 5.0)
     cal = calibrate(data=path, target=t, n_draws=0, plots=False)
-    assert (cal.fidelity, cal.cheap) == ("half", "quick")
+    assert cal.levels == {"repose": ("half", "quick"), "bulk-density": ("half", "quick")}
     assert cal.w_jkr == pytest.approx(TRUE[1], rel=0.25)
     assert cal.mu_r == pytest.approx(TRUE[0], rel=0.25)
     q = cal.surrogate_quality
