@@ -189,9 +189,7 @@ class CalibrationData:
     @property
     def repose(self):
         """Valid repose rows of the levels used, with ``tan_alpha_s``."""
-        out = self.scene("repose").copy()
-        out["tan_alpha_s"] = np.tan(np.radians(out["alpha_s_deg"]))
-        return out[out["tan_alpha_s"] > 0]
+        return _with_tan(self.scene("repose"))
 
     @property
     def cup(self):
@@ -214,17 +212,19 @@ class CalibrationData:
 
     def pair_level(self):
         """The level of :meth:`pairs`: the scenes' common base level; when their bases
-        differ (cups corrected by half-size ones, heaps at quick alone), the level both
-        scenes use with the most paired rows; None when they share none."""
+        differ (heaps at quick alone beside cups at half, say), the level of either scene's
+        surrogate at which both scenes have the most valid rows of the same points; None
+        with one scene, or no such level."""
         if len(self.scenes) < 2:
             return None
         if self.base_of("repose") == self.base_of("bulk-density"):
             return self.base_of("repose")
-        shared = [lv for lv in self.levels_of("repose") if lv in self.levels_of("bulk-density")]
-        return max(shared, key=lambda lv: len(self._pairs_at(lv)), default=None)
+        shared = dict.fromkeys(self.levels_of("repose") + self.levels_of("bulk-density"))
+        n, level = max((len(self._pairs_at(lv)), lv) for lv in shared)
+        return level if n else None
 
     def _pairs_at(self, level):
-        rep = self.repose[self.repose["fidelity"] == level]
+        rep = _with_tan(self.scene("repose", level))
         a = rep[["point", "mu_r", "w_jkr", "tan_alpha_s", "alpha_s_deg"]]
         b = self.scene("bulk-density", level)[
             ["point", "rho_s", "mu_s", "c_res", "e_sim", "rho", "a_ref"]
@@ -235,12 +235,11 @@ class CalibrationData:
         """Repose and cup rows of the same design point and seed side by side: the table of
         (mu_r, w_jkr, tan_alpha_s, rho_s) on which the Π groups are evaluated. The collapses
         need both scenes at the same point and level, so the rows are those of
-        :meth:`pair_level`: the scenes' base level, or, when their bases differ, the level
-        both use with the most pairs (empty when they share none)."""
+        :meth:`pair_level`: the scenes' common base level, or, when their bases differ, the
+        level both have the most pairs at (empty with one scene or no such level)."""
         level = self.pair_level()
-        if level is None:
-            return self._pairs_at(None).iloc[:0]
-        return self._pairs_at(level)
+        out = self._pairs_at(level)
+        return out if level is not None else out.iloc[:0]
 
     def box(self):
         """The (mu_r, w_jkr) box the valid base-level rows of the scenes used cover (each
@@ -281,6 +280,13 @@ class CalibrationData:
             values = sorted(set(self.used[col].astype(str)) - {""})
             out[col] = ", ".join(values) or "unknown"
         return out
+
+
+def _with_tan(frame):
+    """Repose rows with ``tan_alpha_s`` (those with a positive angle)."""
+    out = frame.copy()
+    out["tan_alpha_s"] = np.tan(np.radians(out["alpha_s_deg"]))
+    return out[out["tan_alpha_s"] > 0]
 
 
 def default_files(material):

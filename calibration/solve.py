@@ -134,7 +134,12 @@ class Calibration:
                     f"{'(closed form)':<24}{f['power_law_status']}"
                 )
         if self.collapses:
-            lines += ["", f"  {'collapse':<32}{'law':<52}{'R2(log)':>8}{'CV RMSE ln rho_s':>18}"]
+            lines += [
+                "",
+                f"  collapses, on the {self.collapses[0]['n']} points with both scenes at "
+                f"fidelity {self.collapses[0]['level']!r}:",
+                f"  {'collapse':<32}{'law':<52}{'R2(log)':>8}{'CV RMSE ln rho_s':>18}",
+            ]
             for c in self.collapses:
                 lines.append(
                     f"  {c['name']:<32}{c['law']:<52}{c['r2_log']:>8.3f}"
@@ -462,7 +467,12 @@ def calibrate(
         fixed_mu_r=fixed,
         collapses=[
             dict(
-                name=c.name, law=c.law, r2_log=c.r2_log, cv_rmse_ln_rho_s=c.cv_rmse_ln_rho_s, n=c.n
+                name=c.name,
+                law=c.law,
+                r2_log=c.r2_log,
+                cv_rmse_ln_rho_s=c.cv_rmse_ln_rho_s,
+                n=c.n,
+                level=cd.pair_level(),
             )
             for c in coll
         ],
