@@ -48,7 +48,7 @@ def half_cups(tmp_path):
     return path
 
 
-def test_half_cups_alone_make_the_cup_two_level_and_leave_the_heap_at_quick(half_cups):
+def test_half_cups_alone_make_the_cup_two_level_and_leave_the_heap_at_quick(half_cups, tmp_path):
     cd = load(data=half_cups)
     assert cd.levels == {"repose": ("quick", None), "bulk-density": ("half", "quick")}
     assert cd.scenes == ("repose", "bulk-density")
@@ -62,8 +62,9 @@ def test_half_cups_alone_make_the_cup_two_level_and_leave_the_heap_at_quick(half
     assert math.isnan(sur.alpha_cheap_only) and np.isfinite(sur.rho_cheap_only)
     assert (sur.n_alpha, sur.n_rho) == (20, 24)
 
-    cal = calibrate(data=half_cups, target=target_at(*TRUE), n_draws=0, plots=False)
+    cal = calibrate(data=half_cups, target=target_at(*TRUE), n_draws=0, out_dir=tmp_path / "p")
     assert cal.levels == cd.levels
+    assert len(cal.plots) == 3  # the pi diagram of the quick pairs, the lines, the region
     table = cal.table()
     assert "repose: fidelity 'quick'; bulk-density: fidelity 'half' (two levels" in table
     assert "tan alpha_s" in table and "(GP at 'quick', 5-fold CV)" in table
