@@ -4,7 +4,8 @@ DEM engine's datasets and scenes.
 ``pidim`` knows nothing of DEM and ``dem`` nothing of Π groups; this package joins them:
 
 * :mod:`calibration.data` reads a sweep dataset (:mod:`dem.dataset`) and a powder's
-  targets (Table 4, :mod:`dem.powders`), or a user's own;
+  targets (Table 4, :mod:`dem.powders`), or a user's own, and chooses each scene's fidelity
+  level (one, or a cheap one corrected by a few finer rows);
 * :mod:`calibration.fit` fits the surrogates (Gaussian processes of the angle of repose
   and the bulk density over mu_r and w_jkr) and the Π-group collapses of both conventions;
 * :mod:`calibration.solve` inverts them: (mu_r, w_jkr) jointly, or w_jkr for a chosen mu_r,

@@ -131,9 +131,15 @@ def test_the_two_level_cup_carries_the_half_levels_bias(half_cups):
     assert sur.rho_cv_rmse_log < 0.5 * sur.rho_cheap_only
 
 
-def test_runs_take_each_scenes_level(tmp_path):
+def test_runs_take_each_scenes_level(tmp_path, monkeypatch):
     """verify and adaptive run the heap at quick and the cup at half; the adaptive rows'
     file names both levels."""
+    import dem.sweep
+    from calibration.runs import verify
+
+    from .test_calibration import fake_run_one
+
+    monkeypatch.setattr(dem.sweep, "run_one", fake_run_one)
     path = tmp_path / "alsi10mg.csv"
     quick = synthetic(path, n=8, material="AlSi10Mg")
     half = half_rows(tmp_path, 3, material="AlSi10Mg")
@@ -143,4 +149,9 @@ def test_runs_take_each_scenes_level(tmp_path):
     specs = {s.scene: s for s in specs_at(cd, *TRUE)}
     assert (specs["repose"].fidelity, specs["bulk-density"].fidelity) == ("quick", "half")
     assert adaptive_path(cd).name == "alsi10mg-quick-half-adaptive.csv"
+    cal = calibrate(data=path, target=target_at(*TRUE, pm=(2.0, 15.0)), n_draws=0, plots=False)
+    cal.verify = verify(cal, tmp_path / "v", serial=True, progress=False)
+    ran = pd.read_csv(cal.verify["dataset"])
+    assert dict(zip(ran["scene"], ran["fidelity"])) == {"repose": "quick", "bulk-density": "half"}
+    assert "each scene at its level: repose 'quick', bulk-density 'half'" in cal.table()
     assert adaptive_path(load(data=path, fidelity="quick")).name == "alsi10mg-quick-adaptive.csv"
