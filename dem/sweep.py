@@ -332,6 +332,19 @@ def scene_diameter(scene):
     return d * c.scale
 
 
+def full_size_diameter(scene_name: str) -> float:
+    """The paper's scene size [m] (scale 1, the config's default): the table's diameter
+    (repose) or the cup's (bulk density). Over ``d_ref`` it is the full-size, k = 1 size
+    ratio, which a quick table (not the paper's at any scale) cannot give by its own
+    ``size_ratio * k / scale``."""
+    from dataclasses import fields
+
+    from .scenes import SCENES
+
+    name = "table_diameter" if scene_name == "repose" else "cup_diameter"
+    return next(f.default for f in fields(SCENES[scene_name][1]) if f.name == name)
+
+
 def point_key(row):
     """A key shared by the runs of one design point and seed across scenes (pairs the
     repose and bulk-density rows of the same inputs)."""

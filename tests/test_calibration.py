@@ -442,6 +442,7 @@ def _size_study(path, law, mu_r=0.15, w=2.5e-4):
     """A fidelity study's size rungs (scale at k = 2, k at scale 0.3) obeying ``law(size
     ratio)`` exactly, two seeds each, the other knobs at the quick reference."""
     from dem.studies.fidelity import reference_settings
+    from dem.sweep import full_size_diameter
 
     ref = reference_settings("bulk-density", "quick", dict(mu_r=mu_r, w_jkr=w))
     rows = []
@@ -455,6 +456,8 @@ def _size_study(path, law, mu_r=0.15, w=2.5e-4):
                     **dict(settle_speed=ref["settle_speed"], size_ratio=ratio),
                     **dict(rho_s=law(ratio) + dy, status="ok", status_reason="", wall_s=1.0),
                     "particle_steps": 1e6,
+                    "scene": "bulk-density",
+                    "d_ref": full_size_diameter("bulk-density") / 60.0,
                 }
             )
     pd.DataFrame(rows).to_csv(path, index=False)

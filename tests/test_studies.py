@@ -10,6 +10,7 @@ import pytest
 from dem.cli import main
 from dem.studies import fidelity, report
 from dem.studies.stability import CASES, _judge, case, run_case
+from dem.sweep import full_size_diameter
 
 
 @pytest.fixture(scope="module")
@@ -241,7 +242,8 @@ def test_size_trend_extrapolates_every_size_to_the_reference():
                 {**{n: ref[n] for n in fidelity.LADDERS if ref[n] is not None}, "mu_r": ref["mu_r"],
                  "w_jkr": ref["w_jkr"], "scale": scale, "coarse_graining": k, "size_ratio": r,
                  "rho_s": 1500 - 300 / r + dy, "status": "ok", "status_reason": "",
-                 "wall_s": 1.0, "particle_steps": 1e6 * r**3}
+                 "wall_s": 1.0, "particle_steps": 1e6 * r**3, "scene": "bulk-density",
+                 "d_ref": full_size_diameter("bulk-density") / 60}
             )  # fmt: skip
     frame = pd.DataFrame(rows)
     off = frame.iloc[[0]].assign(dt_fraction=0.1, rho_s=0.0)  # not at the reference
@@ -254,3 +256,26 @@ def test_size_trend_extrapolates_every_size_to_the_reference():
     rel = report.against_reference(sizes, "bulk-density", trend).set_index("size_ratio")
     assert rel.loc[9.0, "error"] == pytest.approx((1500 - 300 / 9 - 1495) / 14.95)
     assert report.size_trend(sizes.iloc[:2], frame) is None
+
+
+def test_heap_size_trend_reads_the_papers_table_not_the_quick_one():
+    """The quick heap's table (1.4 mm at scale 1) is not the paper's (2 mm) at any scale:
+    the target ratio is the paper's table over d_ref (62 for AlSi10Mg), not the quick
+    table's size_ratio * k / scale (43)."""
+    from dem.sweep import full_size_diameter
+
+    d_ref = 3.226e-5
+    ref = fidelity.reference_settings("repose")
+    rows = []
+    for scale, k in ((0.7, 2.0), (1.0, 2.0), (1.43, 2.0), (1.0, 1.5)):
+        r = 1.4e-3 * scale / (k * d_ref)
+        rows.append(
+            {**{n: ref[n] for n in fidelity.LADDERS if ref[n] is not None}, "mu_r": ref["mu_r"],
+             "w_jkr": ref["w_jkr"], "scale": scale, "coarse_graining": k, "size_ratio": r,
+             "alpha_s_deg": 50 + 300 / r, "status": "ok", "status_reason": "", "wall_s": 1.0,
+             "particle_steps": 1e6, "scene": "repose", "d_ref": d_ref}
+        )  # fmt: skip
+    frame = pd.DataFrame(rows)
+    trend = report.size_trend(report.size_table(frame, "repose", ref), frame)
+    assert trend["target"] == pytest.approx(full_size_diameter("repose") / d_ref)
+    assert trend["estimate"] == pytest.approx(50 + 300 / trend["target"])

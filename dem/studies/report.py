@@ -249,8 +249,9 @@ def size_trend(sizes, frame):
     read at the full-size, k = 1 size ratio.
 
     Scale and coarse graining both enter because both change the one group size_ratio =
-    D / (k d_ref). The target ratio is the median over the
-    study's rows ``frame`` of ``size_ratio * coarse_graining / scale``. Returns a dict
+    D / (k d_ref). The target ratio is the paper's scene (:func:`dem.sweep.full_size_diameter`)
+    over the rows' ``d_ref``: the quick heap's table is not the paper's at any scale, so
+    ``size_ratio * k / scale`` would miss it. Returns a dict
     (estimate, se, rungs, target, chi2 per degree of freedom, NaN without seed spreads),
     or None with fewer than three distinct ratios."""
     sub = sizes
@@ -263,8 +264,12 @@ def size_trend(sizes, frame):
     w = 1.0 / se if weighted else None
     coef, cov = np.polyfit(x, y, 1, w=w, cov="unscaled" if weighted else True)
     chi2 = float(np.sum(((np.polyval(coef, x) - y) / se) ** 2)) / (len(sub) - 2)
-    f = frame["size_ratio"] * frame["coarse_graining"] / frame["scale"]
-    target = float(np.median(f.astype(float)))
+    from ..sweep import full_size_diameter
+
+    scenes = sorted(set(frame["scene"]))
+    if len(scenes) != 1:
+        raise ValueError(f"size_trend takes the rows of one scene, got {scenes}")
+    target = full_size_diameter(scenes[0]) / float(np.median(frame["d_ref"].astype(float)))
     g = np.array([1.0 / target, 1.0])
     return dict(
         estimate=float(g @ coef),
