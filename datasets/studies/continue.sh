@@ -40,6 +40,11 @@ b)
     # the third seed of the heap's size rungs
     study "${heap[@]}" --knob scale --knob coarse_graining \
         --ladder scale=0.7,1.43 --ladder coarse_graining=1.5,3 --seeds 3
+    # the heap at the weakest cohesion that still stands in a cone on the quick table (w = 0
+    # is a mesa there and on a 1.43x wider one; the quick dataset's heaps at w 6e-5 to
+    # 1.2e-4 are cones of 21-36 deg)
+    study --scene repose --mu-r 0.15 --w-jkr 1e-4 --knob dt_fraction --knob e_scale \
+        --ladder dt_fraction=0.2,0.4,0.7,1 --ladder e_scale=0.0003,0.001,0.003,0.01 --seeds 3
     ;;
 *)
     echo "usage: continue.sh a|b" >&2
