@@ -294,19 +294,30 @@ def test_cli_target_errors(dataset, capsys):
     assert "alpha-s" in capsys.readouterr().err
 
 
-def test_two_levels_calibrate_at_the_finer_one(tmp_path):
-    """Many quick rows and five half-size rows whose angle is 4 deg higher and density 3 %
-    higher: the calibration predicts at the half level and finds its true parameters."""
-    path = tmp_path / "two.csv"
-    quick = synthetic(path, n=30)
-    half = synthetic(tmp_path / "h.csv", n=5, seed=3, noise=(0.2, 0.002))
+def half_level(
+    tmp_path, n, scenes=("repose", "bulk-density"), rho_bias=1.03, seed=3, noise=(0.2, 0.002),
+    material="Powderium",
+):  # fmt: skip
+    """``n`` half-fidelity rows of ``scenes`` at new points: heaps 4 deg steeper than the
+    quick ones, cups denser by the factor ``rho_bias``."""
+    half = synthetic(tmp_path / "h.csv", n=n, seed=seed, noise=noise, material=material)
+    half = half[half["scene"].isin(scenes)].copy()
     half["fidelity"] = "half"
     half["size_ratio"] = np.where(half["scene"] == "repose", 28.0, 27.0)
     half["key"] = "h" + half["key"]
     half["point"] = "h" + half["point"]
     rep = half["scene"] == "repose"
     half.loc[rep, "alpha_s_deg"] += 4.0
-    half.loc[~rep, "rho_s"] *= 1.03
+    half.loc[~rep, "rho_s"] *= rho_bias
+    return half
+
+
+def test_two_levels_calibrate_at_the_finer_one(tmp_path):
+    """Many quick rows and five half-size rows whose angle is 4 deg higher and density 3 %
+    higher: the calibration predicts at the half level and finds its true parameters."""
+    path = tmp_path / "two.csv"
+    quick = synthetic(path, n=30)
+    half = half_level(tmp_path, 5, rho_bias=1.03, noise=(0.2, 0.002))
     write_dataset(pd.concat([quick, half]), path)
     t = Target(float(alpha_of(*TRUE)) + 4.0, 1.0, float(rho_of(*TRUE)) * 1.03, 5.0)
     cal = calibrate(data=path, target=t, n_draws=0, plots=False)

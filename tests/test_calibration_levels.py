@@ -18,7 +18,7 @@ from calibration.solve import to_json
 from dem.dataset import write_dataset
 from pidim import GPSurrogate, TwoFidelity
 
-from .test_calibration import TRUE, rho_of, synthetic, target_at
+from .test_calibration import TRUE, half_level, rho_of, synthetic, target_at
 
 #: the synthetic half cups' known bias against the quick ones
 BIAS = 1.10
@@ -27,16 +27,7 @@ BIAS = 1.10
 def half_rows(tmp_path, n, scenes=("bulk-density",), seed=3, material="Powderium"):
     """``n`` half-fidelity rows of ``scenes`` at new points: cups 10 % denser than quick
     (:data:`BIAS`), heaps 4 deg steeper, little seed scatter."""
-    half = synthetic(tmp_path / "h.csv", n=n, seed=seed, noise=(0.2, 0.001), material=material)
-    half = half[half["scene"].isin(scenes)].copy()
-    half["fidelity"] = "half"
-    half["size_ratio"] = np.where(half["scene"] == "repose", 28.0, 27.0)
-    half["key"] = "h" + half["key"]
-    half["point"] = "h" + half["point"]
-    rep = half["scene"] == "repose"
-    half.loc[rep, "alpha_s_deg"] += 4.0
-    half.loc[~rep, "rho_s"] *= BIAS
-    return half
+    return half_level(tmp_path, n, scenes, BIAS, seed, (0.2, 0.001), material)
 
 
 @pytest.fixture
