@@ -37,27 +37,30 @@ from . import __version__
 from .dataset import COLUMNS, append_row, read_dataset
 from .errors import DemInputError, InstabilityError
 
-#: named fidelity levels: scene settings per scene. ``quick`` is the smoke size of
-#: ``dem run --quick``; ``half`` and ``full`` are the paper's scenes at half and full size
-#: without coarse graining. All share E_sim = 1e-3 E_real: the fidelity study
-#: (docs/fidelity.md) found that the heap's angle does not converge in E (74 deg at
-#: s = 3e-4, 43 deg at 1e-2), so E_sim is part of the model a calibration belongs to. The
-#: levels differ in size alone: ``half`` and ``full`` take quick's feed rate and settling
-#: speed (no effect in the study). A feed rate is given at scale 1 and scaled by
-#: scale^2.5, which keeps the fill's Froude number; the cup's rho_s moves 31 % over a 16x
-#: range of it. The quick cup is the paper's cup at scale 0.3, so its rate carries over as
-#: it is; the quick table (1.4 mm) is not the scale-1 table (2 mm) at any scale, so its
-#: 5 mg/s is carried over at the same Froude number.
+#: named fidelity levels: scene settings per scene. ``quick`` is the smoke size of ``dem run
+#: --quick``; ``half`` and ``full`` are the paper's scenes at half and full size without coarse
+#: graining. All share E_sim = 1e-3 E_real: the fidelity study (docs/fidelity.md) found that the
+#: heap's angle does not converge in E (74 deg at s = 3e-4, 43 deg at 1e-2), so E_sim is part of
+#: the model a calibration belongs to. The levels differ in size alone: ``half`` and ``full``
+#: take quick's feed rate, settling speed (no effect in the study) and the heap's growth window
+#: (feeding stops once the heap grew by less than 1 % in 5 ms, the rule of the study's size
+#: rungs). A feed rate is given at scale 1 and scaled by scale^2.5, which keeps the fill's
+#: Froude number; the cup's rho_s moves 31 % over a 16x range of it. The quick cup is the
+#: paper's cup at scale 0.3, so its rate carries over as it is; the quick table (1.4 mm) is not
+#: the scale-1 table (2 mm) at any scale, so its 5 mg/s is carried over at the same Froude
+#: number.
 _QUICK_HEAP_RATE = 5e-6 * (2e-3 / 1.4e-3) ** 2.5  # kg/s at scale 1 (1.22e-5)
+_QUICK_HEAP = dict(feed_rate=_QUICK_HEAP_RATE, settle_speed=0.01, growth_window=0.005)
+_QUICK_CUP = dict(feed_rate=5e-4, settle_speed=0.01)
 FIDELITY = {
     "quick": None,  # filled from dem.scenes.QUICK on first use
     "half": {
-        "repose": dict(scale=0.5, feed_rate=_QUICK_HEAP_RATE, settle_speed=0.01),
-        "bulk-density": dict(scale=0.5, feed_rate=5e-4, settle_speed=0.01),
+        "repose": dict(scale=0.5, **_QUICK_HEAP),
+        "bulk-density": dict(scale=0.5, **_QUICK_CUP),
     },
     "full": {
-        "repose": dict(scale=1.0, feed_rate=_QUICK_HEAP_RATE, settle_speed=0.01),
-        "bulk-density": dict(scale=1.0, feed_rate=5e-4, settle_speed=0.01),
+        "repose": dict(scale=1.0, **_QUICK_HEAP),
+        "bulk-density": dict(scale=1.0, **_QUICK_CUP),
     },
 }
 

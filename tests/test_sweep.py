@@ -82,6 +82,22 @@ def test_replicated_points_and_keys_are_unique():
 
 
 # --------------------------------------------------------------------------- running
+@pytest.mark.parametrize("level", ["half", "full"])
+@pytest.mark.parametrize("scene", ["repose", "bulk-density"])
+def test_the_finer_levels_differ_from_quick_in_size_alone(level, scene):
+    """Every setting of quick that is neither a size (scale, coarse graining, the quick
+    table's geometry) nor a run control (time cap, chunk) is the finer level's too."""
+    size_or_control = {"scale", "coarse_graining", "max_time", "chunk"}
+    size_or_control |= {"table_diameter", "orifice_diameter", "orifice_height"}
+    quick = sweep_mod.fidelity_settings("quick", scene)
+    fine = sweep_mod.fidelity_settings(level, scene)
+    same = {k: v for k, v in quick.items() if k not in size_or_control}
+    if scene == "repose":  # the quick table's feed rate, carried at its Froude number
+        same["feed_rate"] *= (2e-3 / quick["table_diameter"]) ** 2.5
+    assert same and {k: fine.get(k) for k in same} == pytest.approx(same)
+    assert set(fine) - set(same) == {"scale"}
+
+
 def test_tiny_sweep_end_to_end_then_resume_skips_the_done_rows(tmp_path, monkeypatch):
     out = tmp_path / "ds.csv"
     s = Sweep(tiny_runs(2), out)

@@ -21,7 +21,9 @@ a)
         --ladder dt_fraction=0.2,0.4,0.7,1 --ladder e_scale=0.0003,0.001,0.003,0.01 --seeds 3
     # the cohesionless heap on a wider table (the quick table gives a mesa at w = 0)
     study --scene repose --mu-r 0.15 --w-jkr 0 --knob scale --ladder scale=1.43 --seeds 1
-    # AlSi10Mg at half size, both scenes, point by point (a half heap ~1 h on a free core)
+    # AlSi10Mg at half size: the cups first (about 1 h each on a niced core; the two-level
+    # cup of the calibration needs them), then the heaps
+    data alsi10mg-half --scene bulk-density
     data alsi10mg-half
     # the collapse at size ratio 30: the half-size k = 1 cup beside the full-size k = 2 one
     study "${cup[@]}" --knob scale --ladder scale=0.5 --set coarse_graining=1 --seeds 1
