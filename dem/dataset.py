@@ -289,7 +289,9 @@ def summary(frame, target=None):
 
 
 #: the inputs that make two runs of different sizes the same design point: every input but
-#: the size knobs (scale, coarse graining) and the level's name
+#: the size knobs (scale, coarse graining) and the level's name. The feed rate is compared
+#: at equal Froude number (:func:`froude_feed`), since a table that is not the paper's at
+#: any scale (the quick heap's) carries its rate over that way.
 SAME_POINT = (
     "material",
     "scene",
@@ -299,9 +301,18 @@ SAME_POINT = (
     "w_jkr",
     "e_sim",
     "dt_fraction",
-    "feed_rate",
+    "froude_feed",
     "seed",
 )
+
+
+def froude_feed(frame):
+    """The feed rate over the scene's scale-1 diameter to the power 2.5 [kg/s/m^2.5]: equal
+    for two sizes of one scene fed at the same Froude number. The scale-1 diameter is
+    ``size_ratio * d_ref * coarse_graining / scale``."""
+    d1 = frame["size_ratio"] * frame["d_ref"] * frame["coarse_graining"] / frame["scale"]
+    return frame["feed_rate"] / d1**2.5
+
 
 #: inputs some tables carry (the fidelity studies' rows), matched too when present
 OPTIONAL_SAME = ("e_scale", "settle_speed", "freeze_speed", "cohesion", "rolling")
@@ -312,8 +323,8 @@ def level_bias(frame):
     size, side by side.
 
     Two rows pair when every input of :data:`SAME_POINT` (and of :data:`OPTIONAL_SAME`
-    that the table has) matches (floats as written, to 9
-    significant digits) and their ``fidelity`` and ``size_ratio`` differ; the smaller size
+    that the table has) matches (floats to 9 significant digits, the Froude-scaled feed
+    rate to 4) and their ``fidelity`` and ``size_ratio`` differ; the smaller size
     ratio is the cheap side. Returns one row per pair: ``scene, mu_r, w_jkr, seed, cheap,
     fine`` (level names), ``cheap_ratio, fine_ratio``, ``cheap_value, fine_value``
     (``alpha_s_deg`` or ``rho_s``) and ``error``: cheap minus fine, in degrees for the angle
@@ -328,6 +339,7 @@ def level_bias(frame):
     if ok.empty:
         return pd.DataFrame(columns=cols)
     ok["value"] = np.where(ok["scene"] == "repose", ok["alpha_s_deg"], ok["rho_s"])
+    ok["froude_feed"] = froude_feed(ok).map(lambda v: f"{v:.4g}")
     names = [n for n in SAME_POINT + OPTIONAL_SAME if n in ok.columns]
     text = {n: ok[n].map(lambda v: f"{v:.9g}" if isinstance(v, float) else str(v)) for n in names}
     ok["_point"] = pd.DataFrame(text).agg("|".join, axis=1)

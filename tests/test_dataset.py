@@ -31,9 +31,15 @@ def test_two_processes_appending_to_one_dataset_lose_no_row(tmp_path):
 
 
 def _run(scene, fidelity, ratio, mu_r, value, seed=0, dt=0.4):
+    """A row; the heap's quick table (1.4 mm at scale 1, k 2) is fed 5 mg/s and the half one
+    (the paper's 2 mm table at scale 0.5, k 1) at the same Froude number."""
+    d_ref, half = 3.2e-5, fidelity == "half"
+    scale, k = (0.5, 1.0) if half else (0.3 if scene == "bulk-density" else 1.0, 2.0)
+    feed = 5e-4 if scene == "bulk-density" else 5e-6 * ((2 / 1.4) ** 2.5 if half else 1)
+    ratio = ratio if scene == "bulk-density" else (2e-3 if half else 1.4e-3) * scale / d_ref / k
     return dict(material="M", scene=scene, mu_s=0.2, mu_r=mu_r, c_res=0.5, w_jkr=1e-4,
-                e_sim=7.5e7, dt_fraction=dt, feed_rate=5e-4, seed=seed, fidelity=fidelity,
-                size_ratio=ratio, status="ok",
+                e_sim=7.5e7, dt_fraction=dt, feed_rate=feed, seed=seed, fidelity=fidelity,
+                size_ratio=ratio, status="ok", d_ref=d_ref, scale=scale, coarse_graining=k,
                 alpha_s_deg=value if scene == "repose" else float("nan"),
                 rho_s=value if scene == "bulk-density" else float("nan"))  # fmt: skip
 
@@ -45,17 +51,17 @@ def test_level_bias_pairs_the_same_point_at_two_sizes():
     from dem.dataset import bias_table, level_bias
 
     rows = [
-        _run("bulk-density", "quick", 9.1, 0.1, 1300.0),
+        _run("bulk-density", "quick", 9.06, 0.1, 1300.0),
         _run("bulk-density", "half", 30.2, 0.1, 1500.0),
         _run("repose", "quick", 21.7, 0.1, 66.0),
         _run("repose", "half", 31.0, 0.1, 62.5),
-        _run("bulk-density", "quick", 9.1, 0.2, 1200.0),
+        _run("bulk-density", "quick", 9.06, 0.2, 1200.0),
         _run("bulk-density", "half", 30.2, 0.2, 1000.0, dt=0.2),  # another time step
         _run("bulk-density", "half", 30.2, 0.2, 1100.0, seed=1),  # another seed
-        _run("bulk-density", "quick", 9.1, 0.3, 1250.0),
+        _run("bulk-density", "quick", 9.06, 0.3, 1250.0),
         {**_run("bulk-density", "half", 30.2, 0.3, 1350.0), "status": "failed"},
         _run("bulk-density", "quick", 12.0, 0.1, 1320.0, seed=5),  # same level, no partner
-        _run("bulk-density", "quick", 9.1, 0.1, 1310.0, seed=5),
+        _run("bulk-density", "quick", 9.06, 0.1, 1310.0, seed=5),
     ]
     b = level_bias(pd.DataFrame(rows))
     assert len(b) == 2
