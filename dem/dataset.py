@@ -58,7 +58,7 @@ SCHEMA = {
 }
 
 #: columns the sweeps add to the schema's minimum
-EXTRA = ("status_reason", "e_scale", "cohesion", "rolling", "key", "point")
+EXTRA = ("status_reason", "e_scale", "cohesion", "rolling", "damping", "backend", "key", "point")
 
 COLUMNS = tuple(SCHEMA) + EXTRA
 
@@ -315,7 +315,18 @@ def froude_feed(frame):
 
 
 #: inputs some tables carry (the fidelity studies' rows), matched too when present
-OPTIONAL_SAME = ("e_scale", "settle_speed", "freeze_speed", "cohesion", "rolling")
+OPTIONAL_SAME = (
+    "e_scale",
+    "settle_speed",
+    "freeze_speed",
+    "cohesion",
+    "rolling",
+    "damping",
+    "backend",
+)
+
+#: the sub-models and the engine a row without the column ran with (the scene defaults)
+MODEL_DEFAULTS = dict(backend="dem", damping="tsuji", rolling="cdt", cohesion="jkr-thornton")
 
 
 def level_bias(frame):
@@ -340,6 +351,7 @@ def level_bias(frame):
         return pd.DataFrame(columns=cols)
     ok["value"] = np.where(ok["scene"] == "repose", ok["alpha_s_deg"], ok["rho_s"])
     ok["froude_feed"] = froude_feed(ok).map(lambda v: f"{v:.4g}")
+    ok = ok.fillna({k: v for k, v in MODEL_DEFAULTS.items() if k in ok.columns})
     names = [n for n in SAME_POINT + OPTIONAL_SAME if n in ok.columns]
     text = {n: ok[n].map(lambda v: f"{v:.9g}" if isinstance(v, float) else str(v)) for n in names}
     ok["_point"] = pd.DataFrame(text).agg("|".join, axis=1)

@@ -325,6 +325,8 @@ def _material_columns(spec, scene):
         size_ratio=scene_diameter(scene) / (math.sqrt(a_ref / math.pi) * c.coarse_graining),
         cohesion=c.cohesion,
         rolling=c.rolling,
+        damping=c.damping,
+        backend=c.backend,
     )
 
 
@@ -368,6 +370,10 @@ def point_key(row):
         "rolling",
     )
     text = "|".join(f"{n}={row[n]!r}" for n in names)
+    # the damping and the engine only when not the defaults (the keys of older rows stay)
+    for name, default in (("damping", "tsuji"), ("backend", "dem")):
+        if row.get(name, default) != default:
+            text += f"|{name}={row[name]!r}"
     return hashlib.sha256(text.encode()).hexdigest()[:12]
 
 

@@ -2,7 +2,8 @@
 
 ``dem study stability`` runs the stability matrix and writes its CSV;
 ``dem study fidelity`` runs (or resumes) the fidelity ladders of one scene and writes the
-study's CSV, its Pareto plot and recommendation table.
+study's CSV, its Pareto plot and recommendation table; ``dem study models`` runs one scene
+under each modelling difference and on LAMMPS (:mod:`~dem.studies.models`).
 """
 
 from __future__ import annotations
@@ -21,6 +22,9 @@ def add_study_parser(sub):
     from .fidelity_cli import add_fidelity_parser
 
     add_fidelity_parser(group)
+    from .models import add_models_parser
+
+    add_models_parser(group)
     return s
 
 

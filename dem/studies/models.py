@@ -1,0 +1,246 @@
+"""The same scene under each modelling choice, and on LAMMPS (issue 12): ``dem study
+models``.
+
+The reference is our engine with the sub-models LAMMPS also has (:data:`LIKE_FOR_LIKE`:
+JKR broken at the force minimum with the Thornton load, viscoelastic damping, EPSD
+rolling). Each variant (:data:`VARIANTS`) changes one thing from it: the engine that
+advances the dynamics (LAMMPS, its ``sds`` rolling standing for EPSD), or one of our
+sub-models back to our default (Tsuji damping, CDT rolling, JKR held down to delta_c). So
+each row of the report is the effect of one modelling difference, with its seed spread, and
+``ours-default`` is what a plain ``dem run`` gives. Walls differ between the engines in
+LAMMPS alone (curvature, the history at a rim): their effect is inside ``lammps``.
+
+Every run goes through :class:`dem.sweep.Sweep`: keyed by its inputs, resumable, one row
+per run in ``datasets/studies/models-<material>-<scene>.csv``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+
+from ..dataset import MODEL_DEFAULTS
+from ..errors import DemInputError
+
+#: the sub-models both engines have
+LIKE_FOR_LIKE = dict(cohesion="jkr-fmin-thornton", damping="viscoelastic", rolling="epsd")
+
+#: each variant: what it changes from the like-for-like reference on our engine
+VARIANTS = {
+    "reference": {},
+    "lammps": dict(backend="lammps"),
+    "damping-tsuji": dict(damping="tsuji"),
+    "rolling-cdt": dict(rolling="cdt"),
+    "break-delta-c": dict(cohesion="jkr-thornton"),
+    "ours-default": dict(cohesion="jkr-thornton", damping="tsuji", rolling="cdt"),
+}
+
+#: variants that change the cohesion model, meaningless without cohesion
+COHESIVE_ONLY = ("break-delta-c",)
+
+#: issue 12's three points (mu_r, w_jkr [J/m^2]): no cohesion, near AlSi10Mg's targets,
+#: Table 5's mid values
+POINTS = ((0.15, 0.0), (0.15, 2.5e-4), (0.07, 2e-3))
+
+
+def variant_settings(name: str) -> dict:
+    """The model settings of a variant (the reference's, changed by the variant)."""
+    if name not in VARIANTS:
+        raise DemInputError(f"--variant {name!r} is unknown; allowed: {sorted(VARIANTS)}")
+    return {**MODEL_DEFAULTS, **LIKE_FOR_LIKE, **VARIANTS[name]}
+
+
+def parse_point(text: str) -> tuple[float, float]:
+    """``"0.15,2.5e-4"`` -> ``(0.15, 2.5e-4)`` (mu_r, w_jkr [J/m^2])."""
+    try:
+        mu_r, w = (float(v) for v in str(text).split(","))
+    except ValueError:
+        raise DemInputError(f"--point {text!r}: expected MU_R,W_JKR, e.g. 0.15,2.5e-4") from None
+    if not (0 <= mu_r and 0 <= w and math.isfinite(mu_r + w)):
+        raise DemInputError(f"--point {text!r}: mu_r and w_jkr must be finite and >= 0")
+    return mu_r, w
+
+
+def plan(
+    material, scene, points=POINTS, seeds=(0, 1, 2), variants=VARIANTS, base="quick", extra=None
+):
+    """The runs of the study as ``(variant, (mu_r, w_jkr), seed, RunSpec)``, seed round by
+    seed round (a study stopped early has every cell once before it repeats one), the
+    points in the order given."""
+    from ..sweep import RunSpec, fidelity_settings
+
+    runs = []
+    for seed in dict.fromkeys(int(s) for s in seeds):
+        for mu_r, w in points:
+            for name in variants:
+                if w == 0 and name in COHESIVE_ONLY:
+                    continue
+                settings = {**fidelity_settings(base, scene), **(extra or {})}
+                settings.update(variant_settings(name), mu_r=mu_r, w_jkr=w, seed=seed)
+                runs.append((name, (mu_r, w), seed, RunSpec(scene, material, settings, base)))
+    return runs
+
+
+def study_path(material: str, scene: str, folder: str | Path = "datasets/studies") -> Path:
+    """``datasets/studies/models-<material>-<scene>.csv``."""
+    return Path(folder) / f"models-{material}-{scene}.csv"
+
+
+def variant_of(row) -> str | None:
+    """The variant a dataset row ran (None: none of :data:`VARIANTS`)."""
+    have = {k: row.get(k) for k in MODEL_DEFAULTS}
+    have = {k: (MODEL_DEFAULTS[k] if not isinstance(v, str) else v) for k, v in have.items()}
+    for name in VARIANTS:
+        if variant_settings(name) == have:
+            return name
+    return None
+
+
+def table(frame, scene: str):
+    """One row per point and variant: runs, valid runs, the mean and sd of the output
+    (alpha_s [deg] or rho_s [kg/m^3]), its difference from the reference at that point
+    (± the standard error of the difference of two means), the failure reasons, the mean
+    wall time and particle-steps per second."""
+    import numpy as np
+    import pandas as pd
+
+    col = "alpha_s_deg" if scene == "repose" else "rho_s"
+    f = frame[frame["scene"] == scene].copy()
+    f["variant"] = [variant_of(r) for r in f.to_dict("records")]
+    f = f[f["variant"].notna()]
+    out = []
+    for (mu_r, w), g in f.groupby(["mu_r", "w_jkr"], sort=False):
+        cells = {}
+        for name in VARIANTS:
+            runs = g[g["variant"] == name]
+            if runs.empty:
+                continue
+            ok = runs[runs["status"] == "ok"][col]
+            bad = runs[runs["status"] != "ok"]
+            reasons = sorted({_why(r) for r in bad.to_dict("records")})
+            cells[name] = dict(
+                mu_r=mu_r, w_jkr=w, variant=name, runs=len(runs), ok=len(ok),
+                mean=ok.mean() if len(ok) else np.nan,
+                sd=ok.std() if len(ok) > 1 else np.nan,
+                wall_s=runs["wall_s"].mean(),
+                speed=(runs["particle_steps"] / runs["wall_s"]).mean(),
+                failed=", ".join(reasons),
+            )  # fmt: skip
+        ref = cells.get("reference")
+        for c in cells.values():
+            c["diff"], c["diff_se"] = _difference(c, ref, scene)
+            out.append(c)
+    return pd.DataFrame(out)
+
+
+def _why(row) -> str:
+    """A run's status, with the start of its reason when it failed."""
+    reason = row.get("status_reason")
+    if row["status"] != "failed" or not isinstance(reason, str):
+        return str(row["status"])
+    return f"failed ({reason[:60]})"
+
+
+def _difference(cell, ref, scene):
+    """The cell's mean minus the reference's, in degrees or in % of the reference, with the
+    standard error of the difference (NaN where either side has no valid run; the error NaN
+    where either has one)."""
+    if ref is None or not cell["ok"] or not ref["ok"] or cell is ref:
+        return math.nan, math.nan
+    diff = cell["mean"] - ref["mean"]
+    if min(cell["ok"], ref["ok"]) < 2:  # one run on a side: no spread to quote
+        se = math.nan
+    else:
+        se = math.sqrt(sum(c["sd"] ** 2 / c["ok"] for c in (cell, ref)))
+    if scene == "bulk-density":
+        diff, se = 100 * diff / ref["mean"], 100 * se / ref["mean"]
+    return diff, se
+
+
+def markdown(tab, scene: str) -> str:
+    """The table as markdown, one block per point."""
+    unit = "deg" if scene == "repose" else "%"
+    value = "alpha_s [deg]" if scene == "repose" else "rho_s [kg/m^3]"
+    lines = [
+        f"| mu_r | w_jkr [J/m^2] | variant | ok/runs | {value} | minus reference [{unit}] "
+        "| wall [s] | particle-steps/s | not ok |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in tab.itertuples():
+        mean = "" if math.isnan(r.mean) else f"{r.mean:.4g}"
+        mean += "" if math.isnan(r.sd) else f" ± {r.sd:.2g}"
+        diff = "" if math.isnan(r.diff) else f"{r.diff:+.2f}"
+        diff += "" if math.isnan(r.diff_se) else f" ± {r.diff_se:.2g}"
+        lines.append(
+            f"| {r.mu_r:g} | {r.w_jkr:g} | {r.variant} | {r.ok}/{r.runs} | {mean} | {diff} "
+            f"| {r.wall_s:.0f} | {r.speed:.3g} | {r.failed} |"
+        )
+    return "\n".join(lines)
+
+
+def add_models_parser(group):
+    p = group.add_parser(
+        "models",
+        help="one scene under each modelling difference, and on LAMMPS",
+        description="Run one scene at each point and seed under the like-for-like "
+        "reference (our engine with the sub-models LAMMPS has) and under each variant that "
+        "changes one thing from it (LAMMPS as the engine, or one of our sub-models back to "
+        "our default); one CSV row per run (resumable), then the table of each variant's "
+        "output and its difference from the reference.",
+        epilog="variants: "
+        + "; ".join(f"{k}: {v or 'like for like'}" for k, v in VARIANTS.items())
+        + f". Reference: {LIKE_FOR_LIKE}.",
+    )
+    p.add_argument("--material", default="AlSi10Mg", help="powder (default: %(default)s)")
+    p.add_argument("--scene", required=True, choices=["repose", "bulk-density"])
+    p.add_argument(
+        "--point", action="append", default=None, metavar="MU_R,W_JKR",
+        help="a point (repeat; default: " + "; ".join(f"{m:g},{w:g}" for m, w in POINTS) + ")",
+    )  # fmt: skip
+    p.add_argument(
+        "--variant", action="append", default=None, help="a variant (repeat; default: all)"
+    )
+    p.add_argument("--seeds", type=int, default=3, help="seeds 0..N-1 (default: %(default)s)")
+    p.add_argument("--base", default="quick", choices=["quick", "half", "full"])
+    p.add_argument(
+        "--set", action="append", default=None, metavar="NAME=VALUE", help="a fixed setting"
+    )
+    p.add_argument("--out", default=None, help="CSV (default: datasets/studies/models-...)")
+    p.add_argument("--report-only", action="store_true", help="report what the CSV holds")
+    p.add_argument("--dry-run", action="store_true", help="list the runs and stop")
+    p.add_argument("--no-progress", action="store_true")
+    p.set_defaults(func=_models)
+    return p
+
+
+def _models(args):
+    from ..cli import _settings
+    from ..dataset import read_dataset
+    from ..scenes import SCENES
+    from ..sweep import Sweep
+
+    if args.seeds < 1:
+        raise DemInputError(f"--seeds {args.seeds}: give at least 1")
+    points = [parse_point(t) for t in args.point] if args.point else POINTS
+    variants = args.variant or list(VARIANTS)
+    for name in variants:
+        variant_settings(name)
+    extra = _settings(SCENES[args.scene][1], args.set)
+    runs = plan(args.material, args.scene, points, range(args.seeds), variants, args.base, extra)
+    out = Path(args.out) if args.out else study_path(args.material, args.scene)
+    sweep = Sweep([spec for *_, spec in runs], out)
+    if args.dry_run:
+        for name, (mu_r, w), seed, _ in runs:
+            print(f"mu_r {mu_r:<6g} w_jkr {w:<8g} {name:<14} seed {seed}")
+        print(f"{len(sweep.runs)} distinct runs, {len(sweep.pending())} pending -> {out}")
+        return 0
+    if not args.report_only:
+        t0 = time.perf_counter()
+        s = sweep.run(serial=True, progress=not args.no_progress)
+        print(f"study: {s} in {time.perf_counter() - t0:.0f} s -> {out}")
+    if not out.exists():
+        print(f"{out}: no rows yet")
+        return 0
+    print(markdown(table(read_dataset(out, check=False), args.scene), args.scene))
+    return 0
