@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # What is still to run for the fidelity study (issue 10) and the higher-fidelity datasets
-# (issue 9), in two lanes, one per core, each in the order its runs are worth running.
+# (issue 9) and the modelling differences (issue 12), in two lanes, one per core, each in
+# the order its runs are worth running.
 # Every command resumes (a rerun skips the rows in its CSV, and a stopped run restarts
 # from its checkpoint on the machine that ran it): rerun this script to continue.
 # From the repository root, one lane per core:
@@ -12,6 +13,7 @@ PY=${PY:-python}
 export NUMBA_NUM_THREADS=1 PYTHONPATH=${PYTHONPATH:-.}
 study() { "$PY" -m dem.cli study fidelity --material AlSi10Mg --no-progress "$@"; }
 data() { "$PY" datasets/regenerate.py "$@" --workers 1; }
+models() { "$PY" -m dem.cli study models --material AlSi10Mg --no-progress "$@"; }
 heap=(--scene repose --mu-r 0.15 --w-jkr 2.5e-4)
 cup=(--scene bulk-density --mu-r 0.15 --w-jkr 2.5e-4)
 case "${1:-a}" in
@@ -34,8 +36,13 @@ b)
         --ladder scale=0.7,1.43 --ladder coarse_graining=1.5,3 --seeds 2
     # the quick heaps at the half design's points (the bias between the levels)
     data alsi10mg-quick-overlap --scene repose
+    # issue 12: the quick cup under each modelling difference and on LAMMPS, three seeds
+    # (docs/lammps.md); Table 5's mid point later, its like-for-like cups do not settle
+    # within the quick cup's 0.3 s
+    models --scene bulk-density --point 0.15,0 --point 0.15,2.5e-4
     # Al2O3's half cups (its heaps form none at quick)
     data al2o3-half --scene bulk-density
+    models --scene bulk-density
     # the cohesionless cup's size trend (is the quick cup's 11 % the same without cohesion?)
     study --scene bulk-density --mu-r 0.15 --w-jkr 0 --knob scale --knob coarse_graining \
         --ladder scale=0.2,0.3,0.4,0.5 --ladder coarse_graining=1.5,2,3 --seeds 3
