@@ -198,6 +198,22 @@ def test_tiny_cup_agrees_between_the_engines(tmp_path):
     assert theirs == pytest.approx(ours, rel=0.06), rho
 
 
+@pytest.mark.slow
+def test_quick_cup_agrees_between_the_engines(tmp_path):
+    """The quick cup itself (scale 0.3, k = 2, about 770 particles fed) on both engines,
+    like for like, one seed: rho_s within 4 % (measured: 1344 and 1357 kg/m^3 at seed 1,
+    1366 and 1364 at seed 2; the seed-to-seed sd of either is about 1 %, so two
+    realisations differ by about 1.4 % sd)."""
+    rho = {}
+    for backend in ("dem", "lammps"):
+        rec = cup(backend=backend, scale=QUICK["bulk-density"]["scale"]).run(
+            tmp_path / backend, progress=False
+        )
+        assert rec["status"] == "ok", rec["status_reason"]
+        rho[backend] = rec["result"]["bulk_density_kg_m3"]
+    assert rho["lammps"] == pytest.approx(rho["dem"], rel=0.04), rho
+
+
 def test_pair_coefficients_are_those_of_dem_lammps_coefficients():
     """The scene's particle-particle model equals the bed's mapping
     (:func:`dem_lammps.coefficients.lammps_contact_coeffs`) for the same material and PSD
