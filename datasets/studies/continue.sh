@@ -29,6 +29,9 @@ a)
     data alsi10mg-half
     # the collapse at size ratio 30: the half-size k = 1 cup beside the full-size k = 2 one
     study "${cup[@]}" --knob scale --ladder scale=0.5 --set coarse_graining=1 --seeds 1
+    # issue 12: the quick heap under each modelling difference and on LAMMPS, near the
+    # targets (the cohesionless heap is a mesa on the quick table)
+    models --scene repose --point 0.15,2.5e-4
     ;;
 b)
     # the heap's size: table scale and coarse graining at the near-target point
@@ -54,6 +57,9 @@ b)
     # 1.2e-4 are cones of 21-36 deg)
     study --scene repose --mu-r 0.15 --w-jkr 1e-4 --knob dt_fraction --knob e_scale \
         --ladder dt_fraction=0.2,0.4,0.7,1 --ladder e_scale=0.0003,0.001,0.003,0.01 --seeds 3
+    # issue 12 at half size: the like-for-like cup on both engines near the targets
+    models --scene bulk-density --base half --point 0.15,2.5e-4 --variant reference \
+        --variant lammps
     ;;
 *)
     echo "usage: continue.sh a|b" >&2
