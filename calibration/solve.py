@@ -205,11 +205,12 @@ def _draws_line(draws, status):
             f"  (intervals: {n} Monte Carlo draws over the targets' +- and the "
             f"surrogates' std, all met inside the data)"
         ]
-    note = (
-        " the estimate is the nearest reachable point, so it may lie outside them"
-        if status == "unreachable"
-        else ""
-    )
+    note = ""
+    if status == "unreachable":
+        note = " the estimate is the nearest reachable point, so it may lie outside them"
+        if lost < n:  # the targets are met somewhere within their +- and the surrogates' std
+            note += "; the DEM may still meet the targets there: --verify checks it"
+
     return [
         f"  (intervals: of the {n - lost} of {n} Monte Carlo draws met inside the data; "
         f"{lost} were unreachable and left out{';' + note if note else ''})"

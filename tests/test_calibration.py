@@ -492,3 +492,17 @@ def test_fidelity_bias_is_read_from_the_fidelity_study(tmp_path):
     text = note(b, "bulk-density")
     assert "-1.9 ± " in text and "belong to this level's scenes" in text
     assert fidelity_biases("PEEK", "bulk-density", level, folder=tmp_path) == []
+
+
+def test_an_unreachable_estimate_with_draws_met_points_to_verify():
+    """Targets missed at their centres but met by some Monte Carlo draws (within their +-
+    and the surrogates' std): the report says the DEM may still meet them and names
+    --verify; with no draw met, or with the status ok, it does not."""
+    from calibration.solve import _draws_line
+
+    def line(lost, status):
+        return _draws_line({"n": 300, "unreachable": lost}, status)[0]
+
+    assert "--verify checks it" in line(236, "unreachable")
+    assert "nearest reachable" in line(300, "unreachable")
+    assert "--verify" not in line(300, "unreachable") + line(3, "ok")
