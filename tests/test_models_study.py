@@ -56,14 +56,16 @@ def test_the_table_gives_each_difference_from_the_reference_with_its_error():
     with one valid run gets a difference without an error."""
     rows = [_row("reference", v, s) for s, v in enumerate((1000.0, 1010.0, 990.0))]
     rows += [_row("lammps", v, s) for s, v in enumerate((1050.0, 1040.0, 1060.0))]
-    rows += [_row("rolling-cdt", 900.0, 0), _row("rolling-cdt", 0, 1, "failed", reason="max_time")]
+    why = "DemInputError: bulk-density: phase 'settle' not finished; raise max_time"
+    rows += [_row("rolling-cdt", 900.0, 0), _row("rolling-cdt", 0, 1, "failed", reason=why)]
     tab = models.table(pd.DataFrame(rows), "bulk-density").set_index("variant")
     assert tab.loc["reference", "mean"] == pytest.approx(1000.0)
     assert math.isnan(tab.loc["reference", "diff"])
     assert tab.loc["lammps", "diff"] == pytest.approx(5.0)
     assert tab.loc["lammps", "diff_se"] == pytest.approx(100 * math.sqrt(2 * 100 / 3) / 1000)
     cdt = tab.loc["rolling-cdt"]
-    assert (cdt["ok"], cdt["runs"], cdt["failed"]) == (1, 2, "failed (max_time)")
+    assert (cdt["ok"], cdt["runs"]) == (1, 2)
+    assert cdt["failed"] == "failed (phase 'settle' not finished)"
     assert cdt["diff"] == pytest.approx(-10.0) and math.isnan(cdt["diff_se"])
     text = models.markdown(tab.reset_index(), "bulk-density")
     assert "| lammps | 3/3 | 1050 ± 10 | +5.00 ± 0.82 |" in text

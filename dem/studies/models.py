@@ -139,7 +139,9 @@ def _why(row) -> str:
     reason = row.get("status_reason")
     if row["status"] != "failed" or not isinstance(reason, str):
         return str(row["status"])
-    return f"failed ({reason[:60]})"
+    # "DemInputError: bulk-density: phase 'settle' not finished ...; raise ..." -> the cause
+    cause = reason.split(";")[0].split(": ")[-1]
+    return f"failed ({cause[:80]})"
 
 
 def _difference(cell, ref, scene):
