@@ -101,7 +101,9 @@ def test_dry_run_lists_the_runs_and_report_only_reads_the_csv(tmp_path, capsys):
     rows = [_row("reference", 1000.0, 0), _row("lammps", 1020.0, 0)]
     pd.DataFrame(rows).to_csv(out, index=False)
     assert main([*argv, "--report-only"]) == 0
-    assert "| lammps | 1/1 | 1020 | +2.00 |" in capsys.readouterr().out
+    text = capsys.readouterr().out
+    assert "| lammps | 1/1 | 1020 | +2.00 |" in text
+    assert f"plot: {out.with_suffix('.png')}" in text and out.with_suffix(".png").stat().st_size
 
 
 @pytest.mark.slow

@@ -181,6 +181,37 @@ def markdown(tab, scene: str) -> str:
     return "\n".join(lines)
 
 
+def plot(tab, scene: str, path) -> None:
+    """One panel per point: each variant's mean ± sd (its runs' spread), the reference's
+    band shaded, and the variants without a valid run named at the bottom."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    label = "alpha_s [deg]" if scene == "repose" else "rho_s [kg/m^3]"
+    points = list(dict.fromkeys(zip(tab["mu_r"], tab["w_jkr"])))
+    fig, axes = plt.subplots(1, len(points), figsize=(3.6 * len(points), 3.6), squeeze=False)
+    for ax, (mu_r, w) in zip(axes[0], points):
+        cells = tab[(tab["mu_r"] == mu_r) & (tab["w_jkr"] == w)].reset_index(drop=True)
+        ref = cells[cells["variant"] == "reference"]
+        if len(ref) and ref["ok"].iloc[0]:
+            m, sd = ref["mean"].iloc[0], ref["sd"].fillna(0).iloc[0]
+            ax.axhspan(m - sd, m + sd, color="0.85", zorder=0)
+        ok = cells[cells["ok"] > 0]
+        ax.errorbar(ok.index, ok["mean"], yerr=ok["sd"].fillna(0), fmt="o", capsize=3)
+        for i, r in cells[cells["ok"] == 0].iterrows():
+            where = dict(xycoords=("data", "axes fraction"), ha="center", va="bottom")
+            ax.annotate(f"none valid: {r['failed']}", (i, 0.02), rotation=90, fontsize=6, **where)
+        ax.set_xticks(cells.index, cells["variant"], rotation=45, ha="right", fontsize=7)
+        ax.set_xlim(-0.5, len(cells) - 0.5)
+        ax.set_title(f"mu_r {mu_r:g}, w_jkr {w:g} J/m^2", fontsize=8)
+        ax.set_ylabel(label)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
 def add_models_parser(group):
     p = group.add_parser(
         "models",
@@ -244,5 +275,10 @@ def _models(args):
     if not out.exists():
         print(f"{out}: no rows yet")
         return 0
-    print(markdown(table(read_dataset(out, check=False), args.scene), args.scene))
+    tab = table(read_dataset(out, check=False), args.scene)
+    print(markdown(tab, args.scene))
+    if len(tab):
+        png = out.with_suffix(".png")
+        plot(tab, args.scene, png)
+        print(f"plot: {png}")
     return 0
