@@ -351,7 +351,9 @@ def level_bias(frame):
         return pd.DataFrame(columns=cols)
     ok["value"] = np.where(ok["scene"] == "repose", ok["alpha_s_deg"], ok["rho_s"])
     ok["froude_feed"] = froude_feed(ok).map(lambda v: f"{v:.4g}")
-    ok = ok.fillna({k: v for k, v in MODEL_DEFAULTS.items() if k in ok.columns})
+    for name, default in MODEL_DEFAULTS.items():  # an older row: the column empty or absent
+        if name in ok.columns:
+            ok[name] = ok[name].replace("", np.nan).fillna(default)
     names = [n for n in SAME_POINT + OPTIONAL_SAME if n in ok.columns]
     text = {n: ok[n].map(lambda v: f"{v:.9g}" if isinstance(v, float) else str(v)) for n in names}
     ok["_point"] = pd.DataFrame(text).agg("|".join, axis=1)

@@ -63,6 +63,8 @@ def test_level_bias_pairs_the_same_point_at_two_sizes():
         _run("bulk-density", "quick", 12.0, 0.1, 1320.0, seed=5),  # same level, no partner
         _run("bulk-density", "quick", 9.06, 0.1, 1310.0, seed=5),
     ]
+    rows[1].update(damping="tsuji", backend="dem")  # a newer row beside older ones: the
+    rows[0].update(damping="", backend="")  # older's empty model columns are the defaults
     b = level_bias(pd.DataFrame(rows))
     assert len(b) == 2
     cup = b[b["scene"] == "bulk-density"].iloc[0]

@@ -39,6 +39,7 @@ def test_each_variant_is_read_back_from_its_row():
     for name in models.VARIANTS:
         assert models.variant_of(models.variant_settings(name)) == name
     assert models.variant_of({"cohesion": "jkr-thornton", "rolling": "cdt"}) == "ours-default"
+    assert models.variant_of({**MODEL_DEFAULTS, "damping": "", "backend": ""}) == "ours-default"
     assert models.variant_of({**MODEL_DEFAULTS, "rolling": "relative"}) is None
 
 

@@ -90,7 +90,7 @@ def study_path(material: str, scene: str, folder: str | Path = "datasets/studies
 def variant_of(row) -> str | None:
     """The variant a dataset row ran (None: none of :data:`VARIANTS`)."""
     have = {k: row.get(k) for k in MODEL_DEFAULTS}
-    have = {k: (MODEL_DEFAULTS[k] if not isinstance(v, str) else v) for k, v in have.items()}
+    have = {k: (v if isinstance(v, str) and v else MODEL_DEFAULTS[k]) for k, v in have.items()}
     for name in VARIANTS:
         if variant_settings(name) == have:
             return name
