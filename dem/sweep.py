@@ -371,7 +371,10 @@ def point_key(row):
     )
     text = "|".join(f"{n}={row[n]!r}" for n in names)
     # the damping and the engine only when not the defaults (the keys of older rows stay)
-    for name, default in (("damping", "tsuji"), ("backend", "dem")):
+    from .dataset import MODEL_DEFAULTS
+
+    for name in ("damping", "backend"):
+        default = MODEL_DEFAULTS[name]
         if row.get(name, default) != default:
             text += f"|{name}={row[name]!r}"
     return hashlib.sha256(text.encode()).hexdigest()[:12]

@@ -28,6 +28,22 @@ def add_study_parser(sub):
     return s
 
 
+def add_common_arguments(p, name: str) -> None:
+    """The arguments every scene study shares: powder, scene, seeds, base level, fixed
+    settings, the CSV (default ``datasets/studies/<name>-...``), report-only, dry run."""
+    p.add_argument("--material", default="AlSi10Mg", help="powder (default: %(default)s)")
+    p.add_argument("--scene", required=True, choices=["repose", "bulk-density"])
+    p.add_argument("--seeds", type=int, default=3, help="seeds 0..N-1 (default: %(default)s)")
+    p.add_argument("--base", default="quick", choices=["quick", "half", "full"])
+    p.add_argument(
+        "--set", action="append", default=None, metavar="NAME=VALUE", help="a fixed setting"
+    )
+    p.add_argument("--out", default=None, help=f"CSV (default: datasets/studies/{name}-...)")
+    p.add_argument("--report-only", action="store_true", help="report what the CSV holds")
+    p.add_argument("--dry-run", action="store_true", help="list the runs and stop")
+    p.add_argument("--no-progress", action="store_true")
+
+
 def _stability_parser(group):
     from .stability import CASES
 

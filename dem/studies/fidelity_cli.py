@@ -32,8 +32,9 @@ def add_fidelity_parser(group):
         + " (feed_rate: multiples of the reference; freeze_speed [m/s], the resting-particle "
         "threshold, against freezing off, also called " + ", ".join(ALIASES) + ")",
     )
-    p.add_argument("--material", default="AlSi10Mg", help="powder (default: %(default)s)")
-    p.add_argument("--scene", required=True, choices=["repose", "bulk-density"])
+    from .cli import add_common_arguments
+
+    add_common_arguments(p, "fidelity")
     p.add_argument("--mu-r", type=float, default=None, help="rolling friction (default: scene's)")
     p.add_argument("--w-jkr", type=float, default=None, help="surface energy [J/m^2]")
     p.add_argument(
@@ -45,21 +46,12 @@ def add_fidelity_parser(group):
     p.add_argument(
         "--ladder", action="append", default=None, metavar="KNOB=V1,V2", help="own rungs"
     )
-    p.add_argument("--seeds", type=int, default=3, help="seeds 0..N-1 (default: %(default)s)")
-    p.add_argument("--base", default="quick", choices=["quick", "half", "full"])
-    p.add_argument(
-        "--set", action="append", default=None, metavar="NAME=VALUE", help="a fixed setting"
-    )
-    p.add_argument("--out", default=None, help="CSV (default: datasets/studies/fidelity-...)")
-    p.add_argument("--report-only", action="store_true", help="report what the CSV holds")
     p.add_argument(
         "--cost",
         default="wall_s",
         choices=["wall_s", "particle_steps"],
         help="the cost the Pareto front and the recommendation rank by (default: %(default)s)",
     )
-    p.add_argument("--dry-run", action="store_true", help="list the rungs and stop")
-    p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=_fidelity)
     return p
 

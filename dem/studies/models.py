@@ -225,8 +225,9 @@ def add_models_parser(group):
         + "; ".join(f"{k}: {v or 'like for like'}" for k, v in VARIANTS.items())
         + f". Reference: {LIKE_FOR_LIKE}.",
     )
-    p.add_argument("--material", default="AlSi10Mg", help="powder (default: %(default)s)")
-    p.add_argument("--scene", required=True, choices=["repose", "bulk-density"])
+    from .cli import add_common_arguments
+
+    add_common_arguments(p, "models")
     p.add_argument(
         "--point", action="append", default=None, metavar="MU_R,W_JKR",
         help="a point (repeat; default: " + "; ".join(f"{m:g},{w:g}" for m, w in POINTS) + ")",
@@ -234,15 +235,6 @@ def add_models_parser(group):
     p.add_argument(
         "--variant", action="append", default=None, help="a variant (repeat; default: all)"
     )
-    p.add_argument("--seeds", type=int, default=3, help="seeds 0..N-1 (default: %(default)s)")
-    p.add_argument("--base", default="quick", choices=["quick", "half", "full"])
-    p.add_argument(
-        "--set", action="append", default=None, metavar="NAME=VALUE", help="a fixed setting"
-    )
-    p.add_argument("--out", default=None, help="CSV (default: datasets/studies/models-...)")
-    p.add_argument("--report-only", action="store_true", help="report what the CSV holds")
-    p.add_argument("--dry-run", action="store_true", help="list the runs and stop")
-    p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=_models)
     return p
 
