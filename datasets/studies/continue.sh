@@ -4,7 +4,7 @@
 # the order its runs are worth running.
 # Every command resumes (a rerun skips the rows in its CSV, and a stopped run restarts
 # from its checkpoint on the machine that ran it): rerun this script to continue.
-# From the repository root, one lane per core:
+# From the repository root, one lane per core (c is a third lane, for issue 12):
 #   nohup nice -n 10 bash datasets/studies/continue.sh a > continue-a.log 2>&1 &
 #   nohup nice -n 10 bash datasets/studies/continue.sh b > continue-b.log 2>&1 &
 # What has run is in docs/fidelity.md, datasets/studies/README.md and datasets/README.md.
@@ -45,6 +45,9 @@ b)
     models --scene bulk-density --point 0.15,0 --point 0.15,2.5e-4
     # Al2O3's half cups (its heaps form none at quick)
     data al2o3-half --scene bulk-density
+    # Al2O3's quick heaps over the whole design (the first five formed no heap: does any
+    # corner of the design form one?)
+    data al2o3-quick --scene repose
     models --scene bulk-density
     # the cohesionless cup's size trend (is the quick cup's 11 % the same without cohesion?)
     study --scene bulk-density --mu-r 0.15 --w-jkr 0 --knob scale --knob coarse_graining \
@@ -61,8 +64,17 @@ b)
     models --scene bulk-density --base half --point 0.15,2.5e-4 --variant reference \
         --variant lammps
     ;;
+c)
+    # issue 12: the quick heap on both engines, first at Table 5's mid values (where the
+    # quick heaps grow columns: cheap runs, and the issue's opening question), then near
+    # the targets; the like-for-like pair and our defaults first, each difference after
+    models --scene repose --point 0.07,2e-3
+    models --scene repose --point 0.15,2.5e-4 --variant reference --variant lammps \
+        --variant ours-default
+    models --scene repose --point 0.15,2.5e-4
+    ;;
 *)
-    echo "usage: continue.sh a|b" >&2
+    echo "usage: continue.sh a|b|c" >&2
     exit 2
     ;;
 esac
