@@ -60,6 +60,15 @@ def register(sub):
         help="one fidelity level for every scene, single-level (default: each scene its "
         "own: the finest with enough rows, corrected by a finer one with a few)",
     )
+    c.add_argument(
+        "--size-ratio",
+        default=None,
+        type=_size_ratio,
+        help="the scene size to predict at, as scene diameter over particle diameter: "
+        "'paper' (the paper's scenes, k = 1; the default), 'level' (the rows' own size; "
+        "the default with --fidelity) or a number. A scene is moved there by the trend "
+        "in 1/size_ratio that its points run at two sizes give",
+    )
     c.add_argument("--draws", type=int, default=300, help="Monte Carlo draws (default: 300)")
     c.add_argument(
         "--out", default=None, help="folder of the plots (default: calibration-<material>)"
@@ -87,6 +96,24 @@ def register(sub):
     c.add_argument("--workers", type=int, default=None, help="dask workers of the DEM runs")
     c.set_defaults(handler=run)
     return c
+
+
+def _size_ratio(text):
+    """``--size-ratio``: 'paper', 'level' or a positive number."""
+    import argparse
+    import math
+
+    if text in ("paper", "level"):
+        return text
+    try:
+        v = float(text)
+    except ValueError:
+        v = float("nan")
+    if not (math.isfinite(v) and v > 0):
+        raise argparse.ArgumentTypeError(
+            f"--size-ratio {text!r}: allowed 'paper', 'level' or a number > 0"
+        )
+    return v
 
 
 def _target(args, material):
@@ -141,7 +168,15 @@ def run(args, out=None):
                 # the shipped files (data None) already include the adaptive rows' file
                 data = list(args.data) + list(extra) if args.data else None
                 return calibrate(
-                    name, data, target, args.mu_r, args.fidelity, args.draws, folder, plots
+                    name,
+                    data,
+                    target,
+                    args.mu_r,
+                    args.fidelity,
+                    args.draws,
+                    folder,
+                    plots,
+                    size_ratio=args.size_ratio,
                 )
 
             if args.adaptive:

@@ -125,7 +125,9 @@ def lines_vs_w(path, cd, sur, cal):
         "repose": "angle of repose against surface energy",
     }
     for ax, (scene, model, frame, col, to_y, label, tval, tpm) in zip(axes, panels):
-        ax.set_title(f"{cd.material} ({_level_name(cd, scene)}): {titles[scene]}", fontsize=9)
+        moved = cal.size.get(scene, {})
+        where = f"line {moved['label']}" if moved.get("moved") else _level_name(cd, scene)
+        ax.set_title(f"{cd.material} ({where}): {titles[scene]}", fontsize=9)
         w = np.geomspace(frame["w_jkr"].min(), frame["w_jkr"].max(), 60)
         for mu in mus:
             c = cmap((mu - m0) / max(m1 - m0, 1e-12))

@@ -83,6 +83,11 @@ def verify(cal, out, workers=None, serial=False, progress=True, seeds=1):
     t = t[t["key"].isin(sweep.keys)]
     out = dict(mu_r=cal.mu_r, w_jkr=cal.w_jkr, wall_s=0.0, dataset=str(sweep.out))
     out["levels"] = {s: cd.fidelity_of(s) for s in ("repose", "bulk-density")}
+    out["size_ratio"] = {
+        s: float(t.loc[t["scene"] == s, "size_ratio"].median())
+        for s in ("repose", "bulk-density")
+        if (t["scene"] == s).any()
+    }
     for scene, col, name in (
         ("repose", "alpha_s_deg", "repose"),
         ("bulk-density", "rho_s", "cup"),

@@ -29,6 +29,8 @@ from pidim.paper import paper_groups
 
 from .data import TARGET_OF, CalibrationData, CalibrationError, Target, describe_levels, load
 from .fit import collapses, fit_surrogates
+from .size import at_size
+from .size import describe as describe_size
 
 
 @dataclass
@@ -66,6 +68,9 @@ class Calibration:
     notes: list = field(default_factory=list)
     #: scene -> the fidelity studies' biases of that scene's level (:mod:`.fidelity_bias`)
     fidelity_bias: dict = field(default_factory=dict)
+    #: scene -> how its prediction was moved to the size asked (:mod:`.size`): the size
+    #: ratio, the slope and its errors, the holdout, the value at the rows' own size
+    size: dict = field(default_factory=dict)
     plots: list = field(default_factory=list)
     verify: dict = None
     adaptive: dict = None
@@ -77,13 +82,39 @@ class Calibration:
         d["target"] = asdict(self.target)
         return d
 
+    def verify_targets(self):
+        """``((alpha_s, pm), (rho_s, pm))``: the targets at the size the verify runs ran
+        at. Where the prediction was moved to another size, the target moves back by the
+        size trend (the value at the runs' size that is the target at the asked one)."""
+        t = self.target
+        out = []
+        for scene, value, pm in (
+            ("repose", t.alpha_s_deg, t.alpha_s_pm),
+            ("bulk-density", t.rho_s, t.rho_s_pm),
+        ):
+            i = self.size.get(scene, {})
+            ratio = (self.verify or {}).get("size_ratio", {}).get(scene)
+            if not i.get("moved") or ratio is None:
+                out.append((value, pm))
+                continue
+            f = math.exp(i["slope"] * (1.0 / ratio - 1.0 / i["size_ratio"]))
+            if scene == "repose":
+                lo, mid, hi = (
+                    math.degrees(math.atan(math.tan(math.radians(v)) * f))
+                    for v in (value - pm, value, value + pm)
+                )
+                out.append((mid, (hi - lo) / 2))
+            else:
+                out.append((value * f, pm * f))
+        return out
+
     def table(self):
         """The readable report."""
         t = self.target
         ci = f"{self.target.confidence:.0%}"
         lo, hi = self.mu_r_interval
         mu_iv = "(chosen)" if lo == hi else _iv(self.mu_r_interval)
-        level = describe_levels(self.levels)
+        level = describe_levels(self.levels) + _size_header(self.size)
         lines = [
             f"Calibration of {self.material}: {level}, "
             f"rolling {self.models['rolling']}, cohesion {self.models['cohesion']} "
@@ -151,20 +182,42 @@ class Calibration:
         ]
         if self.verify:
             v = self.verify
+            (a, apm), (r, rpm) = self.verify_targets()
+            moved = any(i.get("moved") for i in self.size.values())
+            whose = (
+                "the targets moved to the runs' size by the size trend"
+                if moved
+                else ("the target's")
+            )
             lines += [
                 "",
                 f"  verify (DEM at the estimate, {_verify_levels(v)}): "
                 f"alpha_s = {_sd(v, 'alpha_s_deg', '.4g')} deg ({_runs(v, 'repose')}), "
-                f"rho_s = {_sd(v, 'rho_s', '.5g')} kg/m^3 ({_runs(v, 'cup')}); inside the "
-                f"target's +-: alpha {_yes(v['alpha_s_deg'], t.alpha_s_deg, t.alpha_s_pm)}"
-                f", rho {_yes(v['rho_s'], t.rho_s, t.rho_s_pm)} ({v['wall_s']:.0f} s of DEM)",
+                f"rho_s = {_sd(v, 'rho_s', '.5g')} kg/m^3 ({_runs(v, 'cup')}); inside "
+                f"{whose} +-"
+                + (f" ({_pm(a, apm)} deg, {_pm(r, rpm, 4)} kg/m^3)" if moved else "")
+                + f": alpha {_yes(v['alpha_s_deg'], a, apm)}, rho {_yes(v['rho_s'], r, rpm)} "
+                f"({v['wall_s']:.0f} s of DEM)",
             ]
+        for scene in ("repose", "bulk-density"):
+            if scene in self.size:
+                lines.append(f"  {describe_size(scene, self.size[scene])}")
         for n in self.notes:
             lines.append(f"  note: {n}")
         for p in self.plots:
             lines.append(f"  plot: {p}")
         lines.append(f"  ({self.wall_s:.1f} s" + (" before the DEM runs)" if self.verify else ")"))
         return "\n".join(lines)
+
+
+def _size_header(size):
+    """What the header adds when a prediction was moved to another size."""
+    moved = {s: i["size_ratio"] for s, i in size.items() if i.get("moved")}
+    if not moved:
+        return ""
+    names = {"repose": "table", "bulk-density": "cup"}
+    sizes = ", ".join(f"{names[s]} {r:.3g}" for s, r in moved.items())
+    return f"; predicted at size ratio {sizes} (the size trend)"
 
 
 def _quality(levels, q):
@@ -401,6 +454,7 @@ def calibrate(
     out_dir=None,
     plots=True,
     random_state=0,
+    size_ratio=None,
 ):
     """Calibrate ``material`` on its shipped datasets (or on ``data``).
 
@@ -415,11 +469,20 @@ def calibrate(
         n_draws: Monte Carlo draws of the intervals.
         out_dir: folder of the PNG plots (default ``calibration-<material>``).
         plots: write the plots.
+        size_ratio: the scene size to predict at: ``"paper"`` (the paper's scenes, k = 1;
+            the default without ``fidelity``), ``"level"`` (each scene's rows' own size,
+            the default with ``fidelity``) or a number; a scene is moved there by the size
+            trend (:mod:`calibration.size`) where its rows give one.
     """
     t0 = time.perf_counter()
     cd = load(material, data, fidelity)
     target = target or Target.of(cd.material)
     sur = fit_surrogates(cd, random_state)
+    size = {}
+    if size_ratio is None:
+        size_ratio = "paper" if fidelity is None else "level"
+    if size_ratio != "level":
+        sur, size = at_size(cd, sur, size_ratio, random_state, studies=data is None)
     box = cd.box()
     if mu_r is not None and not box[0][0] <= mu_r <= box[0][1]:
         raise CalibrationError(
@@ -449,6 +512,7 @@ def calibrate(
         iv = res.interval[0] if res.interval is not None else (np.nan, np.nan)
         interval = np.array([[mu_r, mu_r], iv], float)
     a, apm, r, rpm = _predicted(sur, *estimate, target.confidence)
+    _at_rows_size(size, sur, estimate)
     cal = Calibration(
         material=cd.material,
         levels=dict(cd.levels),
@@ -497,6 +561,7 @@ def calibrate(
             for scene, why in cd.missing().items()
         ]
         + _gp_notes(sur),
+        size=size,
         internals=dict(data=cd, surrogates=sur, problem=problem, result=res),
     )
     _add_fidelity_bias(cal, cd)
@@ -510,6 +575,19 @@ def calibrate(
     return cal
 
 
+def _at_rows_size(size, sur, estimate):
+    """Add to each moved scene's record its prediction at the estimate at its rows' own
+    size (alpha_s in degrees, rho_s in kg/m^3), beside the moved one."""
+    for scene, attr in (("repose", "alpha"), ("bulk-density", "rho")):
+        i = size.get(scene)
+        if not i or not i["moved"]:
+            continue
+        model = getattr(sur, attr)
+        x = np.array([[*estimate, i["level_ratio"]]])
+        v = float(model.trend_.predict(x)[0])
+        i["at_rows_size"] = math.degrees(math.atan(v)) if scene == "repose" else v
+
+
 def _add_fidelity_bias(cal, cd):
     """State how far each scene's level lies from more faithful scenes, where a fidelity
     study measured it (:mod:`.fidelity_bias`); nothing is corrected."""
@@ -521,6 +599,12 @@ def _add_fidelity_bias(cal, cd):
         if rows.empty:
             continue
         biases = [dict(b, level=level) for b in fidelity_biases(cd.material, scene, rows)]
+        if cal.size.get(scene, {}).get("moved"):  # the size is corrected, not stated
+            biases = [
+                dict(b, items=[i for i in b["items"] if not i["against"].startswith("full size")])
+                for b in biases
+            ]
+            biases = [b for b in biases if b["items"]]
         if biases:
             cal.fidelity_bias[scene] = biases
             cal.notes += [note(b, scene) for b in biases]

@@ -20,7 +20,9 @@ Dimensional analysis (Buckingham Π) on top of pint and sympy:
   intervals, coverage, :func:`identifiability`, :func:`confidence_region`;
 * :mod:`pidim.multifidelity` -- :class:`TwoFidelity`, a cheap level's surrogate
   corrected by a few finer rows (Kennedy-O'Hagan in log space), and
-  :func:`holdout_error`.
+  :func:`holdout_error`; :class:`SizeTrend`, the experiment's size as one more Π group
+  through a log-linear trend learnt from points run at several sizes, and
+  :func:`size_holdout`.
 
 All units live in one pint registry, :data:`ureg`, which is also pint's
 application registry.
@@ -81,7 +83,10 @@ _LAZY = {
         ],
         "inverse",
     ),
-    **dict.fromkeys(["TwoFidelity", "holdout_error"], "multifidelity"),
+    **dict.fromkeys(
+        ["SizeTrend", "SizeTrendAt", "TwoFidelity", "holdout_error", "size_holdout"],
+        "multifidelity",
+    ),
 }
 
 

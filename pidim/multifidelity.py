@@ -16,10 +16,23 @@ level. With few expensive samples the discrepancy GP is kept smooth (its length 
 bounded below by the spread of its inputs) so that it corrects a trend rather than
 interpolating noise; :func:`holdout_error` measures what it gains, leaving out one
 expensive sample at a time.
+
+:class:`SizeTrend` is the other route: the size of the experiment as one more Π group ``s``
+(a scene's diameter over its particles', say), on which the output depends through a
+common log-linear trend::
+
+    ln y(x, s) = f(x) + beta * (g(s) - g(s_ref)),    g(s) = 1/s by default
+
+``beta`` is learnt from the inputs ``x`` that were run at two or more sizes, each giving its
+own slope; ``f`` is a GP of every sample moved to the reference size. Unlike the two-level
+model it predicts at any size, a larger one included, as far as the trend holds (a wall
+layer whose share falls as 1/s is the case it is made for); :func:`size_holdout` measures
+how well the slope carries over from one input point to another.
 """
 
 from __future__ import annotations
 
+import math
 import warnings
 
 import numpy as np
@@ -33,7 +46,7 @@ from sklearn.utils.validation import check_is_fitted, validate_data
 from .errors import PidimError
 from .surrogates import GPSurrogate
 
-__all__ = ["TwoFidelity", "holdout_error"]
+__all__ = ["SizeTrend", "SizeTrendAt", "TwoFidelity", "holdout_error", "size_holdout"]
 
 
 class TwoFidelity(RegressorMixin, BaseEstimator):
@@ -153,3 +166,256 @@ def holdout_error(model, X, y):
         two.append(float(np.log(m.predict(x))[0] - np.log(y[k])))
         cheap.append(float(np.log(m.low_.predict(x))[0] - np.log(y[k])))
     return np.array(two), np.array(cheap)
+
+
+# ----------------------------------------------------------------------------- SizeTrend
+_SIZE_MAPS = {
+    "inverse": lambda s: 1.0 / s,
+    "log": np.log,
+    "linear": lambda s: s,
+}
+
+
+class SizeTrend(RegressorMixin, BaseEstimator):
+    """A surrogate with the size of the experiment as its last input, through a common
+    log-linear trend (see the module docstring).
+
+    The slope: the samples are grouped by their other inputs (equal to 9 significant
+    digits). Each group run at two or more sizes gives a least-squares slope of ``ln y``
+    on ``g(s)``, with its variance from the pure error: the spread of ``ln y`` between
+    repeats at the same inputs and size (seeds), pooled over every such cell. The groups'
+    slopes are combined as a random-effects mean (DerSimonian–Laird): their scatter beyond
+    the pure error, ``tau``, is how much the slope varies over the inputs, and it widens
+    the slope's standard error. With one group, ``tau`` is unknown (``nan``) and the
+    standard error is that group's alone.
+
+    Args:
+        base: the unfitted estimator of ``f`` (default ``GPSurrogate()``); it must predict
+            ``(median, log-space std)`` like pidim's estimators.
+        transform: ``g``: ``"inverse"`` (1/s, default), ``"log"`` or ``"linear"``.
+        reference: the size ``f`` is fitted at (default: the size most samples have, so
+            that most of them are not moved).
+        random_state: seed of the GP optimiser.
+
+    Attributes:
+        base_: the fitted ``f``.
+        slope_, slope_se_: ``beta`` in ln y per unit of ``g(s)``, and its standard error.
+        tau_: the slope's sd over the input points beyond the pure error (``nan`` with one
+            group).
+        pure_error_: the pooled sd of ``ln y`` between repeats (``nan`` without repeats).
+        group_slopes_: ``(n_groups, 3)``: each group's slope, its standard error and its
+            number of samples.
+        reference_: the reference size.
+        input_range_: ``(2, n_features)`` box of the training inputs, the size included.
+        output_range_: range of the training outputs.
+    """
+
+    __metadata_request__predict = {"return_std": metadata_routing.UNUSED}
+
+    def __init__(self, base=None, transform: str = "inverse", reference=None, random_state=None):
+        self.base = base
+        self.transform = transform
+        self.reference = reference
+        self.random_state = random_state
+
+    def _g(self, s):
+        if self.transform not in _SIZE_MAPS:
+            raise PidimError(
+                f"SizeTrend transform {self.transform!r} is unknown; allowed: {sorted(_SIZE_MAPS)}"
+            )
+        return _SIZE_MAPS[self.transform](np.asarray(s, float))
+
+    def fit(self, X, y) -> SizeTrend:
+        """Fit the slope and ``f``: X (n, p + 1) with the size (> 0) in the last column,
+        y (n,) > 0."""
+        X, y = validate_data(self, X, y, y_numeric=True)
+        if X.shape[1] < 2:
+            raise PidimError("SizeTrend needs the inputs and the size as the last column of X")
+        if np.any(y <= 0) or np.any(X[:, -1] <= 0):
+            raise PidimError("SizeTrend models ln y of a size s: every output and s must be > 0")
+        ln, g = np.log(y), self._g(X[:, -1])
+        point = _row_keys(X[:, :-1])
+        cell = _row_keys(X)
+        self.pure_error_ = _pooled_sd(ln, cell)
+        slopes = _group_slopes(ln, g, point, self.pure_error_)
+        if not len(slopes):
+            raise PidimError(
+                "SizeTrend needs at least one input point run at two or more sizes "
+                "(the same inputs, another last column) to learn the size slope"
+            )
+        self.group_slopes_ = slopes
+        self.slope_, self.slope_se_, self.tau_ = _random_effects(slopes)
+        if self.reference is None:
+            sizes, counts = np.unique(X[:, -1], return_counts=True)
+            self.reference_ = float(sizes[np.argmax(counts)])
+        else:
+            self.reference_ = float(self.reference)
+        moved = y * np.exp(-self.slope_ * (g - self._g(self.reference_)))
+        base = GPSurrogate(random_state=self.random_state) if self.base is None else self.base
+        self.base_ = clone(base).fit(X[:, :-1], moved)
+        sizes = [X[:, -1].min(), X[:, -1].max()]
+        self.input_range_ = np.column_stack([self.base_.input_range_, sizes])
+        self.output_range_ = np.array([y.min(), y.max()])
+        return self
+
+    def shift(self, s):
+        """``(beta * (g(s) - g(s_ref)), its sd)``: what moving to size ``s`` adds to ln y."""
+        check_is_fitted(self, "base_")
+        d = self._g(s) - self._g(self.reference_)
+        return self.slope_ * d, np.abs(d) * self.slope_se_
+
+    def _log_predict(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        m, sd = self.base_._log_predict(X[:, :-1])
+        shift, ssd = self.shift(X[:, -1])
+        return m + shift, np.sqrt(sd**2 + ssd**2)
+
+    def predict(self, X, return_std: bool = False):
+        """The prediction at each row's size (last column; linear space, with
+        ``return_std`` also the log-space std, the slope's uncertainty included)."""
+        check_is_fitted(self, "base_")
+        X = validate_data(self, X, reset=False)
+        ln, sd = self._log_predict(X)
+        return (np.exp(ln), sd) if return_std else np.exp(ln)
+
+    def at(self, size: float) -> SizeTrendAt:
+        """This fitted model read at one size: an estimator whose ``predict`` takes the
+        other inputs alone (what an inverse problem over those inputs needs)."""
+        check_is_fitted(self, "base_")
+        return SizeTrendAt(self, size)._take(self)
+
+
+class SizeTrendAt(RegressorMixin, BaseEstimator):
+    """A :class:`SizeTrend` asked at one size ``size``: ``predict`` takes the inputs
+    without the size column. ``fit`` fits a clone of ``trend`` on data with the size
+    column (:meth:`SizeTrend.at` gives one from a fitted model without refitting).
+
+    Attributes:
+        trend_: the fitted :class:`SizeTrend`.
+        input_range_: the box of the other inputs; ``log_mask_``: which are logged.
+        output_range_: the training outputs' range, moved to ``size``.
+    """
+
+    __metadata_request__predict = {"return_std": metadata_routing.UNUSED}
+
+    def __init__(self, trend=None, size=None):
+        self.trend = trend
+        self.size = size
+
+    def fit(self, X, y) -> SizeTrendAt:
+        """Fit ``trend`` on X with the size in the last column."""
+        return self._take(clone(self.trend if self.trend is not None else SizeTrend()).fit(X, y))
+
+    def _take(self, fitted):
+        if self.size is None or not float(self.size) > 0:
+            raise PidimError(f"SizeTrendAt needs a size > 0, got {self.size!r}")
+        self.trend_ = fitted
+        self.input_range_ = fitted.base_.input_range_
+        self.log_mask_ = getattr(fitted.base_, "log_mask_", None)
+        self.output_range_ = fitted.output_range_ * np.exp(fitted.shift(self.size)[0])
+        self.n_features_in_ = fitted.n_features_in_ - 1
+        return self
+
+    def _log_predict(self, X):
+        X = np.asarray(X, float)
+        return self.trend_._log_predict(np.column_stack([X, np.full(len(X), float(self.size))]))
+
+    def predict(self, X, return_std: bool = False):
+        """The prediction at ``size`` (linear space; with ``return_std`` also the
+        log-space std)."""
+        check_is_fitted(self, "trend_")
+        X = np.asarray(X, dtype=float)
+        if X.ndim != 2 or X.shape[1] != self.n_features_in_:
+            raise PidimError(
+                f"predict takes the {self.n_features_in_} inputs without the size "
+                f"column; got shape {X.shape}"
+            )
+        ln, sd = self._log_predict(X)
+        return (np.exp(ln), sd) if return_std else np.exp(ln)
+
+
+def _row_keys(X):
+    """One label per distinct row of X (values to 9 significant digits)."""
+    text = ["|".join(f"{v:.9g}" for v in row) for row in np.asarray(X, float)]
+    return np.unique(text, return_inverse=True)[1]
+
+
+def _pooled_sd(values, labels):
+    """The sd of ``values`` between members of the same label, pooled over the labels with
+    two or more members (nan if none)."""
+    ss, dof = 0.0, 0
+    for k in np.unique(labels):
+        v = values[labels == k]
+        if len(v) > 1:
+            ss += float(np.sum((v - v.mean()) ** 2))
+            dof += len(v) - 1
+    return math.sqrt(ss / dof) if dof else float("nan")
+
+
+def _group_slopes(ln, g, point, pure_sd):
+    """Rows ``(slope, se, n)`` of each point run at two or more sizes; ``se`` from the pure
+    error when known, else from the point's own residuals (nan with two sizes and no
+    repeats)."""
+    out = []
+    for k in np.unique(point):
+        i = point == k
+        gi, li = g[i], ln[i]
+        if len(np.unique(np.round(gi, 12))) < 2:
+            continue
+        sxx = float(np.sum((gi - gi.mean()) ** 2))
+        b = float(np.sum((gi - gi.mean()) * (li - li.mean())) / sxx)
+        if math.isfinite(pure_sd):
+            sd = pure_sd
+        elif len(li) > 2:
+            r = li - li.mean() - b * (gi - gi.mean())
+            sd = math.sqrt(float(np.sum(r**2)) / (len(li) - 2))
+        else:
+            sd = float("nan")
+        out.append((b, sd / math.sqrt(sxx), float(i.sum())))
+    return np.array(out).reshape(-1, 3)
+
+
+def _random_effects(slopes):
+    """``(mean, se, tau)`` of the groups' slopes: DerSimonian–Laird with known standard
+    errors; the plain mean (and its standard error from the groups' scatter) when the
+    errors are unknown."""
+    b, se = slopes[:, 0], slopes[:, 1]
+    k = len(b)
+    if k == 1:
+        return float(b[0]), float(se[0]), float("nan")
+    if not np.all(np.isfinite(se) & (se > 0)):
+        sd = float(np.std(b, ddof=1))
+        return float(b.mean()), sd / math.sqrt(k), sd
+    w = 1.0 / se**2
+    fixed = float(np.sum(w * b) / np.sum(w))
+    q = float(np.sum(w * (b - fixed) ** 2))
+    tau2 = max(0.0, (q - (k - 1)) / (np.sum(w) - np.sum(w**2) / np.sum(w)))
+    w = 1.0 / (se**2 + tau2)
+    return float(np.sum(w * b) / np.sum(w)), float(1.0 / math.sqrt(np.sum(w))), math.sqrt(tau2)
+
+
+def size_holdout(model, X, y):
+    """How well the size slope carries over between input points: for each point run at
+    two or more sizes, the model refitted without that point's samples away from the
+    reference size (its reference-size samples kept, as a cheap twin would be), then
+    asked at the held-out samples. Returns ``(trend, unshifted, points)``: the log-space
+    errors of the prediction, of the same model without the size shift (``f`` alone, what
+    ignoring the size gets wrong), and the point label of each held-out sample. A point
+    whose slope is the only one is skipped (nothing would be left to learn it from)."""
+    X = np.asarray(X, float)
+    y = np.asarray(y, float)
+    ref = clone(model).fit(X, y).reference_
+    point = _row_keys(X[:, :-1])
+    trend, flat, label = [], [], []
+    for k in np.unique(point):
+        away = (point == k) & ~np.isclose(X[:, -1], ref, rtol=1e-9)
+        if not away.any() or len(np.unique(X[point == k, -1])) < 2:
+            continue
+        try:
+            m = clone(model).set_params(reference=ref).fit(X[~away], y[~away])
+        except PidimError:
+            continue
+        ln_pred = np.log(m.predict(X[away]))
+        trend += list(ln_pred - np.log(y[away]))
+        flat += list(np.log(m.base_.predict(X[away, :-1])) - np.log(y[away]))
+        label += [int(k)] * int(away.sum())
+    return np.array(trend), np.array(flat), np.array(label, int)
