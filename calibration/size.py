@@ -169,6 +169,10 @@ def _rms(e):
     return float(np.sqrt(np.mean(e**2))) if len(e) else float("nan")
 
 
+def _n(k, noun):
+    return f"{k} {noun}" + ("" if k == 1 else "s")
+
+
 def describe(scene, i):
     """The report's line for one scene's size."""
     if not i["moved"]:
@@ -186,7 +190,7 @@ def describe(scene, i):
         f"; moving each point's other sizes from the rest's slope misses them by "
         f"{100 * i['holdout_rmse_log']:.1f} % rms (ignoring the size: "
         f"{100 * i['holdout_unshifted_rmse_log']:.1f} %) over {i['holdout_rows']} rows of "
-        f"{i['holdout_points']} points"
+        f"{_n(i['holdout_points'], 'point')}"
         if i["holdout_rows"]
         else "; no holdout (a single point gives the slope)"
     )
@@ -199,7 +203,7 @@ def describe(scene, i):
     return (
         f"size: {scene} predicted at size ratio {i['size_ratio']:.3g} from rows at "
         f"{i['level_ratio']:.3g}: ln {what} moves by {i['slope']:+.3g} ± {i['slope_se']:.2g} "
-        f"per unit of 1/size_ratio ({i['points']} points, {i['rows']} rows; {tau}), "
+        f"per unit of 1/size_ratio ({_n(i['points'], 'point')}, {i['rows']} rows; {tau}), "
         f"{what} {100 * np.expm1(i['shift']):+.1f} ± {100 * i['shift_sd']:.1f} % from the "
         f"reference size {i['reference']:.3g}{here}{hold}"
     )

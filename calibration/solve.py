@@ -163,6 +163,11 @@ class Calibration:
                 lines.append(
                     f"    from {'the paper law, fitted':<22}{f['w_power_law']:>11.4g}  "
                     f"{'(closed form)':<24}{f['power_law_status']}"
+                    + (
+                        " (at the rows' size: the collapse is not moved)"
+                        if any(i.get("moved") for i in self.size.values())
+                        else ""
+                    )
                 )
         if self.collapses:
             lines += [
