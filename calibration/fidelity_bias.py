@@ -1,6 +1,7 @@
 """How far a calibration's fidelity level lies from more faithful scenes, where the engine's
 fidelity studies (``datasets/studies/``, ``dem study fidelity``) measured it: stated beside
-the result, never corrected.
+the result, not corrected (the size is corrected by :mod:`calibration.size` where the rows
+give a size trend, and its item is then left out of the notes).
 
 A calibration made on quick rows meets the targets with the quick scenes. The same w_jkr
 in a full-size cup packs differently: the cup's wall layer (a shell about one particle

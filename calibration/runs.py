@@ -2,7 +2,8 @@
 ``--adaptive`` (the GP chooses each next run).
 
 Both run each scene at its own calibrated level (the finer one of a two-level scene,
-:meth:`calibration.data.CalibrationData.fidelity_of`): the settings of that fidelity level
+:meth:`calibration.data.CalibrationData.fidelity_of`; the base level where the size trend
+moved the scene's prediction, :func:`run_level`): the settings of that fidelity level
 (:func:`dem.sweep.fidelity_settings`) with the knobs read from its rows (scale, coarse
 graining, E scale, time-step fraction, feed rate, sub-models), so a verified number is
 comparable with the rows it was calibrated on. The runs go through the sweep runner
@@ -31,9 +32,19 @@ KNOBS = {
 }
 
 
-def run_settings(cd, scene):
-    """The settings of ``scene`` at its calibrated level, knobs taken from its rows there."""
-    level = cd.fidelity_of(scene)
+def run_level(cal, scene):
+    """The level ``scene``'s DEM runs at: its base level (the cheap one of a two-level
+    scene) when the size trend moved its prediction, since the trend then carries the runs'
+    size to the one asked and the base level is the cheapest; else its calibrated level."""
+    cd = cal.internals["data"]
+    moved = (cal.size or {}).get(scene, {}).get("moved")
+    return cd.base_of(scene) if moved else cd.fidelity_of(scene)
+
+
+def run_settings(cd, scene, level=None):
+    """The settings of ``scene`` at ``level`` (default: its calibrated level), knobs taken
+    from its rows there."""
+    level = level or cd.fidelity_of(scene)
     rows = cd.rows[(cd.rows["scene"] == scene) & (cd.rows["fidelity"] == level)]
     if level not in FIDELITY:
         raise CalibrationError(
@@ -48,8 +59,10 @@ def run_settings(cd, scene):
     return settings
 
 
-def specs_at(cd, mu_r, w_jkr, seed=0, scenes=("repose", "bulk-density")):
-    """The runs of ``scenes`` (default both) at (mu_r, w_jkr), each at its level."""
+def specs_at(cd, mu_r, w_jkr, seed=0, scenes=("repose", "bulk-density"), levels=None):
+    """The runs of ``scenes`` (default both) at (mu_r, w_jkr), each at its level in
+    ``levels`` (scene -> fidelity; default each scene's calibrated level)."""
+    levels = {s: (levels or {}).get(s) or cd.fidelity_of(s) for s in scenes}
     from dem.powders import load_powders
 
     if cd.material not in load_powders():
@@ -59,9 +72,9 @@ def specs_at(cd, mu_r, w_jkr, seed=0, scenes=("repose", "bulk-density")):
         )
     specs = []
     for scene in scenes:
-        s = run_settings(cd, scene)
+        s = run_settings(cd, scene, levels[scene])
         s.update(mu_r=float(f"{mu_r:.6g}"), w_jkr=float(f"{w_jkr:.6g}"), seed=seed)
-        specs.append(RunSpec(scene, cd.material, s, cd.fidelity_of(scene)))
+        specs.append(RunSpec(scene, cd.material, s, levels[scene]))
     return specs
 
 
@@ -72,17 +85,18 @@ def verify(cal, out, workers=None, serial=False, progress=True, seeds=1):
     valid runs, and their sd where there are two or more), statuses and each scene's level
     (``levels``)."""
     cd = cal.internals["data"]
+    levels = {s: run_level(cal, s) for s in ("repose", "bulk-density")}
     specs = []
     for seed in range(max(int(seeds), 1)):
         scenes = [s for s in ("repose", "bulk-density") if seed == 0 or s in cd.scenes]
-        specs += specs_at(cd, cal.mu_r, cal.w_jkr, seed=seed, scenes=scenes)
+        specs += specs_at(cd, cal.mu_r, cal.w_jkr, seed=seed, scenes=scenes, levels=levels)
     sweep = Sweep(specs, Path(out) / "verify.csv")
     t0 = time.perf_counter()
     sweep.run(workers=workers, serial=serial, progress=progress)
     t = sweep.table()
     t = t[t["key"].isin(sweep.keys)]
     out = dict(mu_r=cal.mu_r, w_jkr=cal.w_jkr, wall_s=0.0, dataset=str(sweep.out))
-    out["levels"] = {s: cd.fidelity_of(s) for s in ("repose", "bulk-density")}
+    out["levels"] = levels
     out["size_ratio"] = {
         s: float(t.loc[t["scene"] == s, "size_ratio"].median())
         for s in ("repose", "bulk-density")
@@ -181,7 +195,10 @@ def adaptive(
     while not converged(cal, fraction) and used + per_point <= budget:
         mu_r, w, score = next_point(cal)
         # a new seed each step, so that a point chosen twice is a replicate, not a skip
-        specs = specs_at(cal.internals["data"], mu_r, w, seed=len(log), scenes=cd.scenes)
+        levels = {s: run_level(cal, s) for s in cd.scenes}
+        specs = specs_at(
+            cal.internals["data"], mu_r, w, seed=len(log), scenes=cd.scenes, levels=levels
+        )
         sweep = Sweep(specs, out)
         sweep.run(workers=workers, serial=serial, progress=progress)
         used += per_point

@@ -127,3 +127,19 @@ def test_the_rows_are_those_of_another_size_alone(sized):
         cd.rows["key"] == half.loc[half["scene"] == "bulk-density", "key"].iloc[0], "e_scale"
     ] = 1e-2
     assert (size_rows(cd, "bulk-density")["fidelity"] == "half").sum() == 4
+
+
+def test_the_dem_runs_of_a_moved_scene_are_at_its_cheapest_level(sized):
+    """--verify and --adaptive run a scene the size trend moved at its base level (the trend
+    carries that size to the one asked), and a scene left at its rows' size at its
+    calibrated level (the finer of two)."""
+    from calibration.runs import run_level
+
+    folder, quick = sized
+    files = sorted(folder.glob("*.csv"))
+    moved = calibrate(data=files, target=paper_target(quick), n_draws=0, plots=False)
+    own = calibrate(
+        data=files, target=paper_target(quick), n_draws=0, plots=False, size_ratio="level"
+    )
+    assert moved.levels["bulk-density"] == ("half", "quick")
+    assert run_level(moved, "bulk-density") == "quick" and run_level(own, "bulk-density") == "half"
