@@ -121,8 +121,8 @@ def lines_vs_w(path, cd, sur, cal):
     fig, axes = plt.subplots(1, len(panels), figsize=(5.5 * len(panels), 4.2), dpi=120)
     axes = np.atleast_1d(axes)
     titles = {
-        "bulk-density": "bulk density against surface energy",
-        "repose": "angle of repose against surface energy",
+        "bulk-density": "bulk density against w_jkr",
+        "repose": "angle of repose against w_jkr",
     }
     for ax, (scene, model, frame, col, to_y, label, tval, tpm) in zip(axes, panels):
         moved = cal.size.get(scene, {})
