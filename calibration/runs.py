@@ -161,15 +161,17 @@ def converged(cal, fraction=0.5):
     )
 
 
-def adaptive_path(cd):
+def adaptive_path(cd, levels=None):
     """The default file of the adaptive rows: ``datasets/generated/<material>-<level>-
-    adaptive.csv`` (material in lower case), ``<level>`` the scenes' calibrated level, or
-    their levels joined by ``-`` in scene order (repose first) when they differ, e.g.
+    adaptive.csv`` (material in lower case), ``<level>`` the level the scenes run at
+    (``levels``: scene -> fidelity; default their calibrated levels), or their levels
+    joined by ``-`` in scene order (repose first) when they differ, e.g.
     ``alsi10mg-quick-half-adaptive.csv`` for quick heaps beside half cups."""
     from .data import GENERATED
 
-    levels = list(dict.fromkeys(cd.fidelity_of(s) for s in cd.scenes))
-    return GENERATED / f"{cd.material.lower()}-{'-'.join(levels)}-adaptive.csv"
+    levels = levels or {}
+    names = list(dict.fromkeys(levels.get(s) or cd.fidelity_of(s) for s in cd.scenes))
+    return GENERATED / f"{cd.material.lower()}-{'-'.join(names)}-adaptive.csv"
 
 
 def adaptive(
@@ -184,7 +186,10 @@ def adaptive(
     ``calibrate_fn(extra)`` returns a fresh :class:`calibration.solve.Calibration` on the
     data plus the files in ``extra``. Returns ``(calibration, log)``; the calibration's
     ``adaptive`` record gives the runs used and whether it converged."""
-    out = Path(out) if out else adaptive_path(cd)
+    if out is None:  # named after the levels the runs go to (a first fit says which)
+        first = calibrate_fn([])
+        out = adaptive_path(cd, {s: run_level(first, s) for s in cd.scenes})
+    out = Path(out)
 
     def extra():
         return [out] if out.exists() else []

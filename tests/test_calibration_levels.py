@@ -146,3 +146,5 @@ def test_runs_take_each_scenes_level(tmp_path, monkeypatch):
     assert dict(zip(ran["scene"], ran["fidelity"])) == {"repose": "quick", "bulk-density": "half"}
     assert "each scene at its level: repose 'quick', bulk-density 'half'" in cal.table()
     assert adaptive_path(load(data=path, fidelity="quick")).name == "alsi10mg-quick-adaptive.csv"
+    quick_runs = {"repose": "quick", "bulk-density": "quick"}  # a scene the size trend moved
+    assert adaptive_path(cd, quick_runs).name == "alsi10mg-quick-adaptive.csv"
