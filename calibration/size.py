@@ -154,6 +154,7 @@ def at_size(cd, sur, size_ratio="paper", random_state=0, studies=True):
             pure_error=model.pure_error_,
             points=len(model.group_slopes_),
             rows=len(y),
+            sizes=(float(X[:, -1].min()), float(X[:, -1].max())),
             shift=float(shift),
             shift_sd=float(shift_sd),
             holdout_rmse_log=_rms(trend),
@@ -200,8 +201,12 @@ def describe(scene, i):
         if "at_rows_size" in i
         else ""
     )
+    lo, hi = i.get("sizes", (i["level_ratio"], i["level_ratio"]))
+    span = f"the trend's rows span {lo:.3g} to {hi:.3g}" + (
+        ", so it is extrapolated" if not lo <= i["size_ratio"] <= hi else ""
+    )
     return (
-        f"size: {scene} predicted at size ratio {i['size_ratio']:.3g} from rows at "
+        f"size: {scene} predicted at size ratio {i['size_ratio']:.3g} ({span}) from rows at "
         f"{i['level_ratio']:.3g}: ln {what} moves by {i['slope']:+.3g} ± {i['slope_se']:.2g} "
         f"per unit of 1/size_ratio ({_n(i['points'], 'point')}, {i['rows']} rows; {tau}), "
         f"{what} {100 * np.expm1(i['shift']):+.1f} ± {100 * i['shift_sd']:.1f} % from the "
