@@ -49,6 +49,9 @@ b)
     # corner of the design form one?)
     data al2o3-quick --scene repose
     models --scene bulk-density
+    # issue 12 at half size: the like-for-like cup on both engines near the targets
+    models --scene bulk-density --base half --point 0.15,2.5e-4 --variant reference \
+        --variant lammps
     # the cohesionless cup's size trend (is the quick cup's 11 % the same without cohesion?)
     study --scene bulk-density --mu-r 0.15 --w-jkr 0 --knob scale --knob coarse_graining \
         --ladder scale=0.2,0.3,0.4,0.5 --ladder coarse_graining=1.5,2,3 --seeds 3
@@ -60,9 +63,6 @@ b)
     # 1.2e-4 are cones of 21-36 deg)
     study --scene repose --mu-r 0.15 --w-jkr 1e-4 --knob dt_fraction --knob e_scale \
         --ladder dt_fraction=0.2,0.4,0.7,1 --ladder e_scale=0.0003,0.001,0.003,0.01 --seeds 3
-    # issue 12 at half size: the like-for-like cup on both engines near the targets
-    models --scene bulk-density --base half --point 0.15,2.5e-4 --variant reference \
-        --variant lammps
     ;;
 c)
     # issue 12: the quick heap on both engines, first at Table 5's mid values (where the
