@@ -32,6 +32,9 @@ a)
     # issue 12: the quick heap under each modelling difference and on LAMMPS, near the
     # targets (the cohesionless heap is a mesa on the quick table)
     models --scene repose --point 0.15,2.5e-4
+    # the paper's cup itself (scale 1, k = 1; ~2.6e10 particle-steps, several sessions, it
+    # resumes from its checkpoint): the size trend's extrapolation from 1/30 to 1/60 measured
+    study "${cup[@]}" --knob scale --ladder scale=1 --set coarse_graining=1 --seeds 1
     ;;
 b)
     # the heap's size: table scale and coarse graining at the near-target point
