@@ -143,3 +143,16 @@ def test_the_dem_runs_of_a_moved_scene_are_at_its_cheapest_level(sized):
     )
     assert moved.levels["bulk-density"] == ("half", "quick")
     assert run_level(moved, "bulk-density") == "quick" and run_level(own, "bulk-density") == "half"
+
+
+def test_the_shipped_cups_size_trend_carries_over_between_points():
+    """On the shipped AlSi10Mg rows (the fidelity study's size rungs and the half cups
+    beside their quick twins) the cup's slope is a wall layer's (ln rho_s falls in
+    1/size_ratio), and each point's larger sizes are predicted from the other points'
+    slope far better than by ignoring the size."""
+    cal = calibrate("AlSi10Mg", n_draws=0, plots=False)
+    i = cal.size["bulk-density"]
+    assert i["moved"] and i["points"] >= 2 and i["holdout_points"] >= 2
+    assert -2.0 < i["slope"] < -0.8
+    assert i["holdout_rmse_log"] < 0.5 * i["holdout_unshifted_rmse_log"]
+    assert cal.size["bulk-density"]["size_ratio"] == pytest.approx(60.4, abs=0.5)
