@@ -3,7 +3,9 @@
 Registered in pidim's command line through the ``pidim.commands`` entry point, so that
 ``pidim`` itself knows nothing of DEM::
 
-    pidim calibrate AlSi10Mg                       # shipped data and Table 4 targets
+    pidim calibrate AlSi10Mg                       # shipped data and Table 4 targets,
+                                                   # predicted at the paper's scene size
+    pidim calibrate AlSi10Mg --size-ratio level    # at the rows' own size instead
     pidim calibrate --all                          # the three powders
     pidim calibrate --data my.csv --alpha-s 38 --rho-s 1450 --alpha-s-pm 2 --rho-s-pm 15
     pidim calibrate AlSi10Mg --mu-r 0.15           # also w_jkr alone at a chosen mu_r
