@@ -106,18 +106,17 @@ def study_rows(material, scenes):
 def at_size(cd, sur, size_ratio="paper", random_state=0, studies=True):
     """Move each scene's surrogate of ``sur`` to ``size_ratio`` ("paper": the paper's
     scene, k = 1; or a number) where the rows give a size slope. Returns the surrogates
-    (a scene moved gets a :class:`pidim.SizeTrendAt`) and, per scene used, what was done (``info``:
-    the sizes, the slope and its errors, the holdout, or why the scene stayed at its
-    level)."""
+    (a scene moved gets a :class:`pidim.SizeTrendAt`) and, per scene used, what was done
+    (``info``: the sizes, the slope and its errors, the holdout, or why the scene stayed at
+    its level)."""
     extra = study_rows(cd.material, cd.scenes) if studies else None
     info = {}
     for scene, attr in (("repose", "alpha"), ("bulk-density", "rho")):
         if scene not in cd.scenes:
             continue
         rows = size_rows(cd, scene, extra)
-        level = cd.fidelity_of(scene)
-        level_ratio = float(cd.scene(scene)["size_ratio"].median())
-        own = cd.scene(scene)
+        level, own = cd.fidelity_of(scene), cd.scene(scene)
+        level_ratio = float(own["size_ratio"].median())
         target = paper_size_ratio(scene, own) if size_ratio == "paper" else float(size_ratio)
         if not np.isfinite(target) or target <= 0:
             raise CalibrationError(f"--size-ratio {size_ratio!r} is not a positive number")
