@@ -66,7 +66,8 @@ class TwoFidelity(RegressorMixin, BaseEstimator):
             standardised inputs of ``low_``).
         n_low_, n_high_: the number of samples of each level.
         input_range_: the box of the cheap samples (where the model is trusted).
-        output_range_: the range of the expensive outputs.
+        output_range_: the range the model covers: the expensive outputs and the cheap
+            samples' predictions at the expensive level.
     """
 
     # return_std is an option of predict, not metadata to route (no set_predict_request)
@@ -119,7 +120,11 @@ class TwoFidelity(RegressorMixin, BaseEstimator):
             ).fit(Z, r)
         self.n_low_, self.n_high_ = len(yl), len(yh)
         self.input_range_ = self.low_.input_range_
-        self.output_range_ = np.array([yh.min(), yh.max()])
+        # what the model covers: the expensive outputs, and the cheap samples corrected to
+        # the expensive level (a few expensive samples span less than the model reaches)
+        ln_at_low, _ = self._log_predict(Xl)
+        moved = np.exp(ln_at_low)
+        self.output_range_ = np.array([min(yh.min(), moved.min()), max(yh.max(), moved.max())])
         return self
 
     def _z(self, X):

@@ -154,3 +154,14 @@ def test_size_trend_bad_inputs_are_named(bad, message):
         kw = dict(transform="cube")
     with pytest.raises(PidimError, match=message):
         SizeTrend(**kw).fit(X, y)
+
+
+def test_the_covered_outputs_are_the_cheap_samples_corrected():
+    """A few expensive samples span less than the corrected cheap level reaches: the model's
+    output range (what the inverse calls covered) is the latter."""
+    X, y = data(n_high=3)
+    m = TwoFidelity(random_state=0).fit(X, y)
+    high = y[X[:, -1] == 1]
+    assert m.output_range_[0] < high.min() and m.output_range_[1] > high.max()
+    at_low = m.predict(X[X[:, -1] == 0, :-1])
+    assert np.isclose(m.output_range_[0], min(at_low.min(), high.min()))
