@@ -27,10 +27,11 @@ from dem.dataset import MODEL_DEFAULTS, froude_feed, read_dataset
 from dem.sweep import full_size_diameter
 from pidim import GPSurrogate, PidimError, SizeTrend, size_holdout
 
-from .data import CONSTANTS, CalibrationError
+from .data import CONSTANTS, CalibrationError, _with_tan
 
-#: the knobs a row must share with the scene's base level to join the size trend
-SAME_KNOBS = ("e_scale", "dt_fraction", "froude_feed", "settle_speed", *MODEL_DEFAULTS)
+#: the knobs a row must share with the scene's base level to join the size trend (beside
+#: the feed rate at equal Froude number and the powder's constants)
+SAME_KNOBS = ("e_scale", "dt_fraction", "settle_speed", *MODEL_DEFAULTS)
 
 #: the output each scene's surrogate models
 OUTPUT = {"repose": "tan_alpha_s", "bulk-density": "rho_s"}
@@ -60,8 +61,6 @@ def _knob_text(frame):
     out = pd.DataFrame(index=frame.index)
     out["froude_feed"] = froude_feed(frame).map(lambda v: f"{v:.4g}")
     for name in SAME_KNOBS + CONSTANTS:
-        if name == "froude_feed":
-            continue
         col = frame[name] if name in frame.columns else pd.Series(np.nan, index=frame.index)
         if name in MODEL_DEFAULTS:
             col = col.replace("", np.nan).fillna(MODEL_DEFAULTS[name])
@@ -81,8 +80,7 @@ def size_rows(cd, scene, study_rows=None):
         rows = rows[rows["freeze_speed"].fillna(0.0).astype(float) == 0.0]
     rows = rows.drop_duplicates("key")
     if scene == "repose":
-        rows = rows.assign(tan_alpha_s=np.tan(np.radians(rows["alpha_s_deg"])))
-        rows = rows[rows["tan_alpha_s"] > 0]
+        rows = _with_tan(rows)
     base = cd.scene(scene, cd.base_of(scene))
     if rows.empty or base.empty:
         return rows.iloc[:0]
@@ -126,11 +124,14 @@ def at_size(cd, sur, size_ratio="paper", random_state=0, studies=True):
             GPSurrogate(log_inputs=True, n_restarts_optimizer=2, random_state=random_state),
             random_state=random_state,
         )
-        try:
-            if not len(y):
-                raise PidimError("no rows")
-            model.fit(X, y)
-        except PidimError:
+        fitted = False
+        if len(y):
+            try:
+                model.fit(X, y)
+                fitted = True
+            except PidimError:  # no point of these rows ran at two sizes
+                pass
+        if not fitted:
             info[scene] = dict(
                 moved=False,
                 size_ratio=level_ratio,

@@ -97,7 +97,8 @@ class Calibration:
             if not i.get("moved") or ratio is None:
                 out.append((value, pm))
                 continue
-            f = math.exp(i["slope"] * (1.0 / ratio - 1.0 / i["size_ratio"]))
+            trend = getattr(self.internals["surrogates"], _SURROGATE[scene]).trend_
+            f = math.exp(trend.shift(ratio)[0] - trend.shift(i["size_ratio"])[0])
             if scene == "repose":
                 lo, mid, hi = (
                     math.degrees(math.atan(math.tan(math.radians(v)) * f))
@@ -213,6 +214,10 @@ class Calibration:
             lines.append(f"  plot: {p}")
         lines.append(f"  ({self.wall_s:.1f} s" + (" before the DEM runs)" if self.verify else ")"))
         return "\n".join(lines)
+
+
+#: the attribute of :class:`calibration.fit.Surrogates` that holds each scene's surrogate
+_SURROGATE = {"repose": "alpha", "bulk-density": "rho"}
 
 
 def _size_header(size):
@@ -583,7 +588,7 @@ def calibrate(
 def _at_rows_size(size, sur, estimate):
     """Add to each moved scene's record its prediction at the estimate at its rows' own
     size (alpha_s in degrees, rho_s in kg/m^3), beside the moved one."""
-    for scene, attr in (("repose", "alpha"), ("bulk-density", "rho")):
+    for scene, attr in _SURROGATE.items():
         i = size.get(scene)
         if not i or not i["moved"]:
             continue

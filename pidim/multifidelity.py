@@ -250,11 +250,7 @@ class SizeTrend(RegressorMixin, BaseEstimator):
             )
         self.group_slopes_ = slopes
         self.slope_, self.slope_se_, self.tau_ = _random_effects(slopes)
-        if self.reference is None:
-            sizes, counts = np.unique(X[:, -1], return_counts=True)
-            self.reference_ = float(sizes[np.argmax(counts)])
-        else:
-            self.reference_ = float(self.reference)
+        self.reference_ = _reference(X[:, -1], self.reference)
         moved = y * np.exp(-self.slope_ * (g - self._g(self.reference_)))
         base = GPSurrogate(random_state=self.random_state) if self.base is None else self.base
         self.base_ = clone(base).fit(X[:, :-1], moved)
@@ -338,6 +334,14 @@ class SizeTrendAt(RegressorMixin, BaseEstimator):
         return (np.exp(ln), sd) if return_std else np.exp(ln)
 
 
+def _reference(sizes, given=None):
+    """The reference size: ``given``, else the size most samples have."""
+    if given is not None:
+        return float(given)
+    values, counts = np.unique(np.asarray(sizes, float), return_counts=True)
+    return float(values[np.argmax(counts)])
+
+
 def _row_keys(X):
     """One label per distinct row of X (values to 9 significant digits)."""
     text = ["|".join(f"{v:.9g}" for v in row) for row in np.asarray(X, float)]
@@ -408,7 +412,7 @@ def size_holdout(model, X, y):
     whose slope is the only one is skipped (nothing would be left to learn it from)."""
     X = np.asarray(X, float)
     y = np.asarray(y, float)
-    ref = clone(model).fit(X, y).reference_
+    ref = _reference(X[:, -1], model.get_params().get("reference"))
     point = _row_keys(X[:, :-1])
     trend, flat, label = [], [], []
     for k in np.unique(point):
