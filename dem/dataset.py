@@ -58,7 +58,17 @@ SCHEMA = {
 }
 
 #: columns the sweeps add to the schema's minimum
-EXTRA = ("status_reason", "e_scale", "cohesion", "rolling", "damping", "backend", "key", "point")
+EXTRA = (
+    "status_reason",
+    "e_scale",
+    "cohesion",
+    "rolling",
+    "damping",
+    "twisting",
+    "backend",
+    "key",
+    "point",
+)
 
 COLUMNS = tuple(SCHEMA) + EXTRA
 
@@ -322,11 +332,14 @@ OPTIONAL_SAME = (
     "cohesion",
     "rolling",
     "damping",
+    "twisting",
     "backend",
 )
 
 #: the sub-models and the engine a row without the column ran with (the scene defaults)
-MODEL_DEFAULTS = dict(backend="dem", damping="tsuji", rolling="cdt", cohesion="jkr-thornton")
+MODEL_DEFAULTS = dict(
+    backend="dem", damping="tsuji", rolling="cdt", cohesion="jkr-thornton", twisting="none"
+)
 
 
 def level_bias(frame):

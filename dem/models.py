@@ -13,7 +13,8 @@ slot                  models
 normal                ``hertz`` (eq. 7), ``jkr`` (eq. 18, hysteresis down to delta_c),
                       ``jkr-fmin`` (the same force, breaking at the force minimum
                       -F_c, as LAMMPS; ``docs/lammps.md``)
-damping               ``none``, ``tsuji`` (eq. 10, 17 with S_n = 2E*a, S_t = 8G*a)
+damping               ``none``, ``tsuji`` (eq. 10, 17 with S_n = 2E*a, S_t = 8G*a),
+                      ``viscoelastic`` (LAMMPS's, eta_n = eta_n0 a m*)
 tangential            ``none``, ``mindlin`` (eq. 13-16, history rotated each step)
 friction_load         the load L of the sliding and rolling limits: ``net`` (|F_n|,
                       eq. 16 as printed), ``thornton`` (|F_n + 2F_c|, Thornton & Yin
@@ -21,6 +22,8 @@ friction_load         the load L of the sliding and rolling limits: ``net`` (|F_
                       overlap)
 rolling               ``none``, ``cdt`` (eq. 20), ``relative`` (eq. 21), ``epsd``
                       (elastic-plastic spring-dashpot, Ai et al. 2011 type C)
+twisting              ``none`` (the default), ``marshall`` (torsion spring and
+                      friction limit of the contact disc, Marshall 2009, as LAMMPS)
 ====================  =========================================================
 
 The ``cohesion`` keyword (of earlier versions, and of the scenes' settings) names an
@@ -43,6 +46,9 @@ from .errors import DemInputError
 from .kernels import contact as _contact  # noqa: F401 (registers every sub-model)
 from .kernels import registry
 from .kernels.registry import SLOTS, SubModel
+
+#: slots added after format ``dem-inputs-1``: written in records only when not ``"none"``
+LATER_SLOTS = ("twisting",)
 
 #: (slot, keyword) -> the sub-model's row, in slot order and id order
 REGISTRY: dict[tuple[str, str], SubModel] = {
@@ -81,7 +87,12 @@ def keywords(slot: str) -> list[str]:
 
 
 _DEFAULTS = dict(
-    normal="jkr", damping="tsuji", tangential="mindlin", friction_load="thornton", rolling="cdt"
+    normal="jkr",
+    damping="tsuji",
+    tangential="mindlin",
+    friction_load="thornton",
+    rolling="cdt",
+    twisting="none",
 )
 
 
@@ -105,7 +116,8 @@ class ContactModel:
 
     Parameters
     ----------
-    normal, damping, tangential, rolling, friction_load : keywords of :data:`REGISTRY`.
+    normal, damping, tangential, rolling, friction_load, twisting : keywords of
+        :data:`REGISTRY`.
     cohesion : the earlier keyword for ``normal`` and ``friction_load`` together
         (:data:`COHESION`); ``normal`` may then be left out or be ``"hertz"`` (the form of
         earlier records), and ``friction_load`` must agree with it if given.
@@ -119,6 +131,7 @@ class ContactModel:
     tangential: str
     friction_load: str
     rolling: str
+    twisting: str
 
     def __init__(
         self,
@@ -129,6 +142,7 @@ class ContactModel:
         rolling: str = "cdt",
         *,
         friction_load: str | None = None,
+        twisting: str = "none",
     ):
         if cohesion is not None:
             if cohesion not in COHESION:
@@ -154,6 +168,7 @@ class ContactModel:
             tangential=tangential,
             friction_load=friction_load or _DEFAULTS["friction_load"],
             rolling=rolling,
+            twisting=twisting,
         )
         for slot in SLOTS:
             _row(slot, values[slot])
@@ -168,7 +183,7 @@ class ContactModel:
 
     @property
     def ids(self) -> tuple[int, ...]:
-        """Kernel ids in slot order (normal, damping, tangential, friction_load, rolling)."""
+        """Kernel ids in slot order (:data:`SLOTS`)."""
         return tuple(self.row(slot).id for slot in SLOTS)
 
     @property
@@ -219,14 +234,23 @@ class ContactModel:
         """The plain-data form of checkpoints and input records; ``ContactModel(**d)``
         inverts it. A combination with a :data:`COHESION` keyword is written in the form of
         ``dem-inputs-1`` (``normal="hertz"``, ``cohesion=...``), so that the record, and the
-        key, of every configuration that existed then is unchanged; others name every slot."""
+        key, of every configuration that existed then is unchanged; others name every slot.
+        A later slot (``twisting``) is written only when it is not ``"none"``, for the same
+        reason."""
         legacy = self.cohesion
         if legacy is not None:
-            return dict(
+            out = dict(
                 normal="hertz",
                 damping=self.damping,
                 tangential=self.tangential,
                 cohesion=legacy,
                 rolling=self.rolling,
             )
-        return {f.name: getattr(self, f.name) for f in fields(self)}
+            if self.twisting != "none":
+                out["twisting"] = self.twisting
+            return out
+        return {
+            f.name: getattr(self, f.name)
+            for f in fields(self)
+            if f.name not in LATER_SLOTS or getattr(self, f.name) != "none"
+        }

@@ -326,6 +326,7 @@ def _material_columns(spec, scene):
         cohesion=c.cohesion,
         rolling=c.rolling,
         damping=c.damping,
+        twisting=c.twisting,
         backend=c.backend,
     )
 
@@ -370,10 +371,10 @@ def point_key(row):
         "rolling",
     )
     text = "|".join(f"{n}={row[n]!r}" for n in names)
-    # the damping and the engine only when not the defaults (the keys of older rows stay)
+    # the damping, twisting and engine only when not the defaults (older rows keep their keys)
     from .dataset import MODEL_DEFAULTS
 
-    for name in ("damping", "backend"):
+    for name in ("damping", "twisting", "backend"):
         default = MODEL_DEFAULTS[name]
         if row.get(name, default) != default:
             text += f"|{name}={row[name]!r}"

@@ -47,6 +47,8 @@ the whole bed at the end.
 - rolling: ``epsd`` -> ``sds k gamma mu_r``, k and gamma EPSD's at the reference contact
   (:func:`sds_coefficients`); ``cdt``, ``relative`` refused (no counterpart; sds is the
   closest);
+- twisting: ``marshall`` -> ``twisting marshall`` (the same slider (2/3) mu_s a L per
+  contact; LAMMPS's stuck-twist spring is stiffer, ``docs/lammps.md``); ``none`` -> none;
 - walls: ``Disc`` -> a closed ``cylinder`` region ``side out``, 1e-3 d_min thick below the
   disc's plane (top face, edge); ``Cylinder`` -> an open ``cylinder`` (both end faces open:
   inner and outer face, rims); ``Cone`` -> an open ``cone``; ``Plane`` -> a ``plane`` region.
@@ -115,6 +117,7 @@ ALLOWED = {
     "cohesion": ("none", "jkr-fmin-thornton"),
     "damping": ("tsuji (without cohesion)", "viscoelastic", "none"),
     "rolling": ("epsd", "none"),
+    "twisting": ("none", "marshall"),
 }
 
 #: thickness of the region standing in for a (zero-thickness) disc, in smallest diameters
@@ -163,6 +166,11 @@ def refusals(model: ContactModel) -> list[str]:
         )
     if model.tangential not in ("mindlin", "none"):
         out.append(f"tangential {model.tangential!r}: no LAMMPS counterpart (mindlin, none)")
+    if model.twisting not in ALLOWED["twisting"]:
+        out.append(
+            f"--twisting {model.twisting}: no LAMMPS counterpart; allowed: "
+            f"{', '.join(ALLOWED['twisting'])}"
+        )
     return out
 
 
@@ -257,6 +265,8 @@ def granular_args(
         e_star = effective_modulus(a, b)
         k, g = sds_coefficients(inter, e_star, r_star, radius, mass, wall, adhesive)
         s += f" rolling sds {k:.12g} {g:.12g} {inter.mu_r:.12g}"
+    if model.twisting == "marshall":
+        s += " twisting marshall"
     return s
 
 

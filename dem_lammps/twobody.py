@@ -48,7 +48,7 @@ class TwoBody:
     radius, youngs, poisson, density : [m], [Pa], [-], [kg/m^3].
     mu_s, mu_r, c_res, w_jkr, eta_n0, rolling_damping : the :class:`dem.Interaction`
         coefficients (w_jkr the surface energy gamma [J/m^2], eta_n0 [1/(m s)]).
-    normal, damping, tangential, rolling, friction_load : the engine's sub-models.
+    normal, damping, tangential, rolling, friction_load, twisting : the engine's sub-models.
     gravity : [m/s^2]; dt [s]; steps; every : sampling interval [steps].
     k_roll, gamma_roll : LAMMPS ``rolling sds`` stiffness [N/m] and damping [kg/s]; None:
         mapped from EPSD by :func:`lammps_model`.
@@ -73,6 +73,7 @@ class TwoBody:
     tangential: str = "none"
     rolling: str = "none"
     friction_load: str = "thornton"
+    twisting: str = "none"
     gravity: tuple = (0.0, 0.0, 0.0)
     dt: float = 1e-9
     steps: int = 3000
@@ -166,6 +167,7 @@ class Ours:
             tangential=tb.tangential,
             rolling=tb.rolling,
             friction_load=tb.friction_load,
+            twisting=tb.twisting,
         )
         self.sim = dem.Simulation(
             p,
@@ -221,7 +223,8 @@ def lammps_model(tb: TwoBody) -> str:
       gamma_roll = 2 eta_r sqrt(I_r k_roll), I_r the contact-point inertia of our EPSD
       (1.4 m R^2 on a wall, the harmonic mean 0.7 m R^2 for a pair), at the contact radius a0
       of the sphere resting under gravity (or of the JKR zero load) unless ``tb.k_roll`` /
-      ``tb.gamma_roll`` are given; ``none`` -> nothing.
+      ``tb.gamma_roll`` are given; ``none`` -> nothing;
+    - twisting ``marshall`` -> ``twisting marshall``; ``none`` -> nothing.
 
     Raises :class:`dem_lammps.errors.LammpsInputError` for a sub-model LAMMPS has no
     counterpart of (``cdt``, ``relative`` rolling; the ``net``/``overlap`` friction loads
@@ -264,6 +267,10 @@ def lammps_model(tb: TwoBody) -> str:
             f"rolling={tb.rolling!r} has no LAMMPS counterpart: LAMMPS has 'sds', compare it "
             "with rolling='epsd'"
         )
+    if tb.twisting == "marshall":
+        s += " twisting marshall"
+    elif tb.twisting != "none":
+        raise LammpsInputError(f"twisting={tb.twisting!r} has no LAMMPS counterpart here")
     return s
 
 
@@ -592,7 +599,10 @@ def case(name: str) -> TwoBody:
     - ``pull-off``: a sphere on the wall, JKR + viscoelastic, for :func:`pull_off_force`;
     - ``rolling``: a sphere rolling without slip at 1 cm/s on the floor under gravity,
       Hertz + Tsuji + Mindlin + EPSD (mu_r 0.1) against ``rolling sds``; ``rolling-cdt``: our
-      CDT instead (no LAMMPS counterpart).
+      CDT instead (no LAMMPS counterpart);
+    - ``twisting``: a sphere at rest on the floor spinning at 100 rad/s about the normal,
+      the rolling case's model with Marshall twisting on both sides, for
+      :func:`twist_deceleration` (the slider's (2/3) mu_s a m g over I).
     """
     base = TwoBody()
     elastic = with_dt(replace(base, v=(0.1, 0.0, 0.0)), 0.2)
@@ -629,6 +639,14 @@ def case(name: str) -> TwoBody:
         rest = (3 * tb.mass * g / (4 * tb.estar * math.sqrt(tb.radius))) ** (2 / 3)
         dt = 0.1 * rayleigh_time(tb)
         return replace(tb, gap=-rest, dt=dt, steps=int(round(3e-3 / dt, -2)), every=100)
+    if name == "twisting":
+        tb = replace(base, kind="wall", v=(0.0, 0.0, 0.0), w=(0.0, 0.0, TWIST_SPIN))
+        tb = replace(tb, gravity=(0.0, 0.0, -9.81), damping="tsuji", c_res=C_RES)
+        tb = replace(tb, tangential="mindlin", mu_s=MU_S, mu_r=0.1, rolling="epsd")
+        tb = replace(tb, twisting="marshall")
+        rest = resting_contact_radius(tb) ** 2 / tb.rstar
+        dt = 0.1 * rayleigh_time(tb)
+        return replace(tb, gap=-rest, dt=dt, steps=int(round(0.08 / dt, -3)), every=1000)
     raise KeyError(f"unknown two-body case {name!r}; known: {CASES}")
 
 
@@ -645,7 +663,19 @@ CASES = (
     "pull-off",
     "rolling",
     "rolling-cdt",
+    "twisting",
 )
+
+#: the twisting case's spin about the normal [rad/s]
+TWIST_SPIN = 100.0
+
+
+def twist_deceleration(h: History, tb: TwoBody) -> float:
+    """The spin's mean deceleration [rad/s^2] about the normal over the first half of its
+    stop (the slider's torque, constant while it slides)."""
+    w = h.w[:, 2]
+    half = int(np.argmax(w < 0.5 * w[0])) or len(w) - 1
+    return float((w[0] - w[half]) / (h.t[half] - h.t[0]))
 
 
 def rayleigh_time(tb: TwoBody) -> float:
@@ -711,6 +741,19 @@ def comparison_rows() -> list[dict]:
             continue
         ours = run(tb, "pidim")
         lmp = lammps_rolling if name == "rolling-cdt" else run(tb, "lammps")
+        if name == "twisting":
+            inertia = 0.4 * tb.mass * tb.radius**2
+            load = tb.mass * float(np.linalg.norm(tb.gravity))
+            theory = 2 / 3 * tb.mu_s * resting_contact_radius(tb) * load / inertia
+            add(
+                name,
+                "spin deceleration",
+                "rad/s^2",
+                twist_deceleration(ours, tb),
+                twist_deceleration(lmp, tb),
+                theory,
+            )
+            continue
         if name == "rolling":
             lammps_rolling = lmp
         if name.startswith("rolling"):

@@ -322,3 +322,19 @@ def test_the_cohesionless_mappings_run(kw):
         assert state["inserted"] == sim.p.n > 0
     finally:
         be.close()
+
+
+def test_marshall_twisting_maps_to_lammps_marshall():
+    from dem_lammps.scene_backend import granular_args
+
+    c = cup(twisting="marshall").config
+    ms = c.materials()
+    solid = ms.materials[0]
+    model = c.contact_model().reduced_to(ms.interactions.values())
+    assert model.twisting == "marshall" and refusals(model) == []
+    args = granular_args(model, ms.interaction(solid.name, solid.name), solid, solid, 1e-5, False)
+    assert args.endswith(" twisting marshall")
+    assert "twisting" not in granular_args(
+        cup().config.contact_model(), ms.interaction(solid.name, solid.name), solid, solid,
+        1e-5, False,
+    )  # fmt: skip

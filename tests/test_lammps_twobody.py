@@ -68,6 +68,8 @@ def test_lammps_model_maps_each_submodel():
         lammps_model(TwoBody(normal="jkr", w_jkr=1e-3, damping="tsuji", c_res=0.5))
     with pytest.raises(LammpsInputError, match="thornton"):
         lammps_model(TwoBody(normal="jkr", w_jkr=1e-3, friction_load="net"))
+    assert lammps_model(case("twisting")).endswith(" twisting marshall")
+    assert "twisting" not in lammps_model(case("rolling"))
 
 
 def test_sds_coefficients_are_epsd_at_the_resting_contact():
@@ -197,3 +199,15 @@ def test_rolling_on_a_plane(runs):
     assert np.abs(ours.v[:, 0] - lmp.v[:, 0]).max() < 0.01 * tb.v[0]
     cdt = case("rolling-cdt")
     assert tb_mod.deceleration(run(cdt, "pidim"), cdt) == pytest.approx(target, rel=0.01)
+
+
+def test_twisting_on_a_plane(runs):
+    """A sphere spinning about the normal of its floor contact under Marshall twisting, ours
+    against LAMMPS's ``twisting marshall``: while the twist slides both spin down at the
+    slider's (2/3) mu_s a m g / I."""
+    tb, ours, lmp = runs("twisting")
+    inertia = 0.4 * tb.mass * tb.radius**2
+    target = 2 / 3 * tb.mu_s * tb_mod.resting_contact_radius(tb) * tb.mass * 9.81 / inertia
+    a, b = tb_mod.twist_deceleration(ours, tb), tb_mod.twist_deceleration(lmp, tb)
+    assert a == pytest.approx(target, rel=0.01) and b == pytest.approx(target, rel=0.01)
+    assert a == pytest.approx(b, rel=2e-3)

@@ -163,12 +163,13 @@ def test_reduction_follows_each_rows_inactive_rule():
 
 def test_history_layout_keeps_the_checkpoint_columns():
     """Mindlin's spring 0:3, then the JKR warm start, then EPSD's rolling angle (the layout
-    of dem-checkpoint-1)."""
+    of dem-checkpoint-1); the twist angle of a later slot after them all."""
     m = dem.ContactModel(rolling="epsd")
     assert m.history_size == 7
     assert m.history_offsets() == dict(
-        tangential=0, normal=3, rolling=4, damping=7, friction_load=7
+        tangential=0, normal=3, rolling=4, damping=7, friction_load=7, twisting=7
     )
+    assert dem.ContactModel(rolling="epsd", twisting="marshall").history_size == 8
     assert dem.ContactModel(tangential="none", rolling="epsd").history_offsets()["rolling"] == 1
 
 

@@ -70,10 +70,13 @@ b)
 c)
     # issue 12: the quick heap on both engines, first at Table 5's mid values (where the
     # quick heaps grow columns: cheap runs, and the issue's opening question), then near
-    # the targets; the like-for-like pair and our defaults first, each difference after
+    # the targets; the like-for-like pair and our defaults first, each difference after.
+    # First the twist: under EPSD nothing resists a spin about a contact's normal, and
+    # the like-for-like heaps did not settle (docs/lammps.md, "The twist")
+    models --scene repose --point 0.07,2e-3 --variant twisting --variant lammps-twisting
+    models --scene repose --point 0.15,2.5e-4 --variant reference --variant twisting \
+        --variant lammps --variant lammps-twisting --variant ours-default
     models --scene repose --point 0.07,2e-3
-    models --scene repose --point 0.15,2.5e-4 --variant reference --variant lammps \
-        --variant ours-default
     models --scene repose --point 0.15,2.5e-4
     ;;
 *)

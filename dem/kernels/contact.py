@@ -10,7 +10,7 @@ specialised step, so that the dispatchers compile in only the chosen sub-models.
 from numba import njit
 from numba.np.unsafe.ndarray import to_fixed_tuple
 
-from . import damping, friction, normal, rolling, tangential  # noqa: F401 (register the rows)
+from . import damping, friction, normal, rolling, tangential, twisting  # noqa: F401 (rows)
 from .ids import NPARAM
 from .normal import jkr_contact_radius, jkr_critical_overlap, jkr_sqrt_radius
 from .registry import dispatcher, has_hook, history_offset
@@ -30,6 +30,8 @@ capped = has_hook("rolling", "spin_cap")
 normal_offset = history_offset("normal")
 tangential_offset = history_offset("tangential")
 rolling_offset = history_offset("rolling")
+twisting_torque = dispatcher("twisting")
+twisting_offset = history_offset("twisting")
 
 
 @njit(cache=True, inline="always")
@@ -58,8 +60,9 @@ def contact_law(
     -------
     (fx, fy, fz, cx, cy, cz, mx, my, mz, fmu)
         Total force on i [N]; ``c = n x F_t`` [N] from which the tangential torques follow
-        (``T_i = -R_i c``, ``T_j = -R_j c``); a rolling torque on i [N m] (the opposite acts
-        on j); and the rolling model's torque per unit arm for its per-particle cap [N].
+        (``T_i = -R_i c``, ``T_j = -R_j c``); the rolling and twisting torques on i [N m]
+        (the opposite acts on j); and the rolling model's torque per unit arm for its
+        per-particle cap [N].
     """
     a, fne, fc = normal_force(code, delta, rstar, prm, hist, k, normal_offset(code))
     vn = vx * nx + vy * ny + vz * nz
@@ -90,6 +93,12 @@ def contact_law(
     mx, my, mz, fmu = rolling_torque(
         code, nx, ny, nz, wx, wy, wz, hist, k, rolling_offset(code), prm, a, rstar, irot, load, dt
     )
+    tx, ty, tz = twisting_torque(
+        code, nx, ny, nz, wx, wy, wz, hist, k, twisting_offset(code), prm, a, eta_t, load, dt
+    )
+    mx += tx
+    my += ty
+    mz += tz
     return fx, fy, fz, cx, cy, cz, mx, my, mz, fmu
 
 

@@ -55,7 +55,7 @@ NWALL = 12
 # k*SLOT_BITS..) and the wall mask above them, so that a single numba literal specialises
 # every kernel: the slot dispatchers of dem.kernels.registry read a slot's id from the
 # literal at typing time and compile in only that sub-model's kernel.
-NSLOTS = 5
+NSLOTS = 6
 SLOT_BITS = 6  # up to 64 sub-models per slot
 SLOT_MASK = (1 << SLOT_BITS) - 1
 SHIFT_WALLS = NSLOTS * SLOT_BITS

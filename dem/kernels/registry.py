@@ -2,7 +2,8 @@
 a row's kernel into the step.
 
 A contact model picks one sub-model per slot (:data:`SLOTS`). Each slot has a module here
-(:mod:`.normal`, :mod:`.damping`, :mod:`.tangential`, :mod:`.friction`, :mod:`.rolling`)
+(:mod:`.normal`, :mod:`.damping`, :mod:`.tangential`, :mod:`.friction`, :mod:`.rolling`,
+:mod:`.twisting`)
 that states the slot's *contract* (the signature of its kernels), declares the slot's hooks
 with their defaults, and registers its rows: a :class:`SubModel` names its slot, keyword,
 kernel, history columns, the pair parameters it reads, its hooks and its analytic test.
@@ -43,13 +44,14 @@ from ..errors import DemInputError
 from . import ids
 
 #: the slots, in the order of their ids in the specialisation code
-SLOTS = ("normal", "damping", "tangential", "friction_load", "rolling")
+SLOTS = ("normal", "damping", "tangential", "friction_load", "rolling", "twisting")
 assert len(SLOTS) == ids.NSLOTS
 
 #: the order of the slots' columns in a contact's history row: the tangential spring first,
 #: then the normal model's (the JKR warm start), then the rolling model's, as in the files
-#: of checkpoint format ``dem-checkpoint-1``
-HISTORY_ORDER = ("tangential", "normal", "rolling", "damping", "friction_load")
+#: of checkpoint format ``dem-checkpoint-1``; the twisting model's (a later slot) last, so
+#: that a checkpoint without it keeps its layout
+HISTORY_ORDER = ("tangential", "normal", "rolling", "damping", "friction_load", "twisting")
 
 
 @dataclass(frozen=True, eq=False)

@@ -210,6 +210,12 @@ class SceneConfig:
         slot="cohesion",
     )
     rolling: str = setting("cdt", "rolling-friction model", slot="rolling")
+    twisting: str = setting(
+        "none",
+        "twisting model: marshall resists the spin about a contact's normal (the twist that "
+        "epsd rolling leaves free; cdt and relative oppose it themselves)",
+        slot="twisting",
+    )
     damping: str = setting(
         "tsuji",
         "damping model; with viscoelastic, each pair's eta_n0 is matched to its restitution "
@@ -356,9 +362,14 @@ class SceneConfig:
         return MaterialSet(list(ms.materials), out)
 
     def contact_model(self) -> ContactModel:
-        """The paper's contact model with this scene's cohesion, rolling and damping
-        models."""
-        return ContactModel(cohesion=self.cohesion, rolling=self.rolling, damping=self.damping)
+        """The paper's contact model with this scene's cohesion, rolling, damping and
+        twisting models."""
+        return ContactModel(
+            cohesion=self.cohesion,
+            rolling=self.rolling,
+            damping=self.damping,
+            twisting=self.twisting,
+        )
 
     def time_step(self) -> float:
         """f T_r of the smallest particle [s]."""

@@ -5,7 +5,8 @@ The reference is our engine with the sub-models LAMMPS also has (:data:`LIKE_FOR
 JKR broken at the force minimum with the Thornton load, viscoelastic damping, EPSD
 rolling). Each variant (:data:`VARIANTS`) changes one thing from it: the engine that
 advances the dynamics (LAMMPS, its ``sds`` rolling standing for EPSD), or one of our
-sub-models back to our default (Tsuji damping, CDT rolling, JKR held down to delta_c). So
+sub-models back to our default (Tsuji damping, CDT rolling, JKR held down to delta_c), or
+the torsion EPSD leaves free (Marshall twisting, on either engine). So
 each row of the report is the effect of one modelling difference, with its seed spread, and
 ``ours-default`` is what a plain ``dem run`` gives. Walls differ between the engines in
 LAMMPS alone (curvature, the history at a rim): their effect is inside ``lammps``.
@@ -34,6 +35,8 @@ VARIANTS = {
     "rolling-cdt": dict(rolling="cdt"),
     "break-delta-c": dict(cohesion="jkr-thornton"),
     "ours-default": dict(cohesion="jkr-thornton", damping="tsuji", rolling="cdt"),
+    "twisting": dict(twisting="marshall"),
+    "lammps-twisting": dict(backend="lammps", twisting="marshall"),
 }
 
 #: variants that change the cohesion model, meaningless without cohesion

@@ -1,0 +1,80 @@
+"""The twisting slot: the torque against the relative spin about the contact normal.
+
+EPSD acts on the relative rotation *in* the contact plane only (it takes the normal part
+out; CDT opposes a particle's whole spin and the relative model the whole relative spin,
+the twist included). Under EPSD nothing resists a spin about the normal, so a particle
+spinning on its only contact, or a cluster pivoting on one contact, keeps its speed for
+ever: in a heap under JKR these keep the fastest particle above any settling
+speed (``docs/lammps.md``, "The twist that never settles"). A contact of radius a has a
+torsional stiffness and a torsional friction limit; this slot supplies them.
+
+Contract
+    ``kernel(nx, ny, nz, wx, wy, wz, hist, k, o, prm, a, eta_t, load, dt) -> (mx, my, mz)``:
+    given the unit normal n (from j to i), the relative angular velocity w = omega_i -
+    omega_j [rad/s], the contact's history ``hist[k, o:]``, the pair's parameters, the
+    contact radius a [m], the damping slot's tangential coefficient eta_t [kg/s], the
+    friction slot's load L [N] and the time step [s]: the twisting torque (mx, my, mz)
+    [N m] on i, along n (the opposite acts on j).
+"""
+
+from numba import njit
+
+from .ids import P_GSTAR, P_MUS
+from .registry import SubModel, declare_slot, register
+
+declare_slot("twisting", "nx, ny, nz, wx, wy, wz, hist, k, o, prm, a, eta_t, load, dt")
+
+
+@njit(cache=True, inline="always")
+def no_twisting(nx, ny, nz, wx, wy, wz, hist, k, o, prm, a, eta_t, load, dt):
+    return 0.0, 0.0, 0.0
+
+
+NONE = register(
+    SubModel(
+        "twisting",
+        "none",
+        no_twisting,
+        test="tests/test_twisting.py::test_without_twisting_a_spin_about_the_normal_persists",
+        doc="no twisting resistance (CDT and relative rolling oppose the twist themselves)",
+    )
+)
+
+
+@njit(cache=True, inline="always")
+def marshall(nx, ny, nz, wx, wy, wz, hist, k, o, prm, a, eta_t, load, dt):
+    """Marshall 2009 (eq. 30, 32, 34, 44): a spring k_tw = S_t a^2 / 2 (S_t = 8 G* a, the
+    Mindlin stiffness) on the twist angle (history column o), damping eta_t a^2 / 2 and a
+    slider at (2/3) mu_s a L, the torque of a uniform Coulomb traction over the contact
+    disc; on slip the angle is reset so that spring plus damping equals the limit."""
+    wn = wx * nx + wy * ny + wz * nz
+    psi = hist[k, o] + wn * dt
+    a2 = a * a
+    ktw = 4.0 * prm[P_GSTAR] * a * a2
+    ctw = 0.5 * eta_t * a2
+    m = -ktw * psi - ctw * wn
+    cap = 2.0 / 3.0 * prm[P_MUS] * a * load
+    if abs(m) > cap:
+        m = cap if m > 0.0 else -cap
+        psi = -(m + ctw * wn) / ktw if ktw > 0.0 else 0.0
+    hist[k, o] = psi
+    return m * nx, m * ny, m * nz
+
+
+def _frictionless(i):
+    return i.mu_s == 0.0
+
+
+MARSHALL = register(
+    SubModel(
+        "twisting",
+        "marshall",
+        marshall,
+        history=1,
+        params=("P_GSTAR", "P_MUS"),
+        inactive=_frictionless,
+        test="tests/test_twisting.py::test_marshall_stops_a_spinning_sphere_at_its_friction_limit",
+        doc="Marshall 2009 torsion: spring S_t a^2/2, slider (2/3) mu_s a L (LAMMPS "
+        "twisting marshall)",
+    )
+)

@@ -1,0 +1,92 @@
+"""The twisting slot against its analytic cases: a sphere spinning about the normal of its
+only contact (a floor under gravity, a Hertz contact of radius a = (3 m g R / 4 E*)^(1/3))."""
+
+import math
+
+import pytest
+
+import dem
+from tests.dem_cases import R, e_star, mass, material, materials, sphere_on_floor
+
+G = 9.81
+MU_S = 0.3
+
+
+def _contact_radius():
+    return (3.0 * mass() * G * R / (4.0 * e_star())) ** (1.0 / 3.0)
+
+
+def _spinning(twisting, w0, rolling="epsd", c_res=0.95):
+    ms = materials(mu_s=MU_S, mu_r=0.05, c_res=c_res)
+    model = dem.ContactModel(cohesion="none", rolling=rolling, twisting=twisting)
+    sim = sphere_on_floor(ms, z=R - _contact_radius() ** 2 / R, model=model)  # at rest
+    sim.run(int(2e-4 / sim.dt), chunk=20000)  # the contact settles (no spin yet)
+    sim.p.w[0] = (0.0, 0.0, w0)
+    return sim
+
+
+def test_without_twisting_a_spin_about_the_normal_persists():
+    """EPSD acts in the contact plane: a spin about the normal meets no torque at all (what
+    keeps a heap under EPSD from settling, docs/lammps.md)."""
+    sim = _spinning("none", 30.0)
+    assert sim.model.twisting == "none"
+    sim.run(int(5e-3 / sim.dt), chunk=20000)
+    assert sim.p.w[0, 2] == pytest.approx(30.0, rel=1e-9)
+
+
+def test_marshall_stops_a_spinning_sphere_at_its_friction_limit():
+    """Sliding twist: the torque is the slider's (2/3) mu_s a m g, so the spin falls
+    linearly; once it has stopped only the spring's stored twist swings on, at most
+    M_crit / sqrt(k_tw I) (the elastic release of the torque at the limit)."""
+    w0 = 20.0
+    sim = _spinning("marshall", w0)
+    assert sim.model.twisting == "marshall"
+    m_crit = 2.0 / 3.0 * MU_S * _contact_radius() * mass() * G
+    t_stop = w0 * 0.4 * mass() * R**2 / m_crit
+    t0 = sim.time
+    sim.run(int(0.5 * t_stop / sim.dt), chunk=20000)
+    decel = (w0 - sim.p.w[0, 2]) / (sim.time - t0)
+    assert decel == pytest.approx(m_crit / (0.4 * mass() * R**2), rel=0.01)
+    sim.run(int(t_stop / sim.dt), chunk=20000)
+    m = material()
+    k_tw = 4.0 * dem.effective_shear_modulus(m, m) * _contact_radius() ** 3
+    release = m_crit / math.sqrt(k_tw * 0.4 * mass() * R**2)
+    assert release < 0.05 * w0
+    assert abs(sim.p.w[0, 2]) <= 1.01 * release
+
+
+def test_marshall_stuck_twist_oscillates_at_its_spring_frequency():
+    """Below the limit the contact twists elastically: the spin oscillates with the period
+    2 pi sqrt(I / k_tw), k_tw = 4 G* a^3 (c_res = 0.95: the damping ratio is about 0.02,
+    which lengthens the period by 2e-4)."""
+    m = material()
+    g_star = dem.effective_shear_modulus(m, m)
+    a = _contact_radius()
+    k_tw = 4.0 * g_star * a**3
+    inertia = 0.4 * mass() * R**2
+    period = 2 * math.pi * math.sqrt(inertia / k_tw)
+    m_crit = 2.0 / 3.0 * MU_S * a * mass() * G
+    w0 = 0.2 * m_crit / math.sqrt(k_tw * inertia)  # the torque peaks at a fifth of the limit
+    sim = _spinning("marshall", w0)
+    n = max(1, int(period / sim.dt / 200))  # 200 samples a period, crossings interpolated
+    crossings, t_last, last = [], sim.time, sim.p.w[0, 2]
+    while len(crossings) < 5:
+        sim.run(n, chunk=n)
+        now = sim.p.w[0, 2]
+        if (last > 0) != (now > 0):
+            crossings.append(t_last + (sim.time - t_last) * last / (last - now))
+        t_last, last = sim.time, now
+    measured = (crossings[4] - crossings[0]) / 2
+    assert measured == pytest.approx(period, rel=0.01)
+
+
+def test_twisting_is_left_out_of_the_records_when_none():
+    """A later slot at its default leaves the record (and so the key) of every earlier
+    configuration as it was; a chosen model is recorded and read back."""
+    plain = dem.ContactModel()
+    assert "twisting" not in plain.to_dict()
+    chosen = dem.ContactModel(rolling="epsd", twisting="marshall")
+    assert chosen.to_dict()["twisting"] == "marshall"
+    assert dem.ContactModel(**chosen.to_dict()) == chosen
+    # frictionless pairs have nothing to twist against: the model is not compiled in
+    assert chosen.reduced_to([dem.Interaction(mu_s=0.0)]).twisting == "none"
