@@ -602,7 +602,10 @@ def case(name: str) -> TwoBody:
       CDT instead (no LAMMPS counterpart);
     - ``twisting``: a sphere at rest on the floor spinning at 100 rad/s about the normal,
       the rolling case's model with Marshall twisting on both sides, for
-      :func:`twist_deceleration` (the slider's (2/3) mu_s a m g over I).
+      :func:`twist_deceleration` (the slider's (2/3) mu_s a m g over I);
+      ``twisting-stuck``: the same undamped, started at a fifth of the slider's torque, so
+      that the twist stays on its spring: ours swings back to -w0 after half the period
+      2 pi sqrt(I / k_tw).
     """
     base = TwoBody()
     elastic = with_dt(replace(base, v=(0.1, 0.0, 0.0)), 0.2)
@@ -639,14 +642,24 @@ def case(name: str) -> TwoBody:
         rest = (3 * tb.mass * g / (4 * tb.estar * math.sqrt(tb.radius))) ** (2 / 3)
         dt = 0.1 * rayleigh_time(tb)
         return replace(tb, gap=-rest, dt=dt, steps=int(round(3e-3 / dt, -2)), every=100)
-    if name == "twisting":
+    if name in ("twisting", "twisting-stuck"):
         tb = replace(base, kind="wall", v=(0.0, 0.0, 0.0), w=(0.0, 0.0, TWIST_SPIN))
         tb = replace(tb, gravity=(0.0, 0.0, -9.81), damping="tsuji", c_res=C_RES)
         tb = replace(tb, tangential="mindlin", mu_s=MU_S, mu_r=0.1, rolling="epsd")
         tb = replace(tb, twisting="marshall")
         rest = resting_contact_radius(tb) ** 2 / tb.rstar
         dt = 0.1 * rayleigh_time(tb)
-        return replace(tb, gap=-rest, dt=dt, steps=int(round(0.08 / dt, -3)), every=1000)
+        tb = replace(tb, gap=-rest, dt=dt, steps=int(round(0.04 / dt, -3)), every=1000)
+        if name == "twisting":
+            return tb
+        # undamped, started at a fifth of the slider's torque: the twist stays stuck
+        tb = replace(tb, damping="none", c_res=1.0)
+        inertia, k_tw = 0.4 * tb.mass * tb.radius**2, twist_stiffness(tb)
+        w0 = 0.2 * twist_limit(tb) / math.sqrt(k_tw * inertia)
+        period = 2 * math.pi * math.sqrt(inertia / k_tw)
+        every = max(1, int(period / dt / 200))
+        steps = every * int(1.5 * period / dt / every)
+        return replace(tb, w=(0.0, 0.0, w0), steps=steps, every=every)
     raise KeyError(f"unknown two-body case {name!r}; known: {CASES}")
 
 
@@ -664,10 +677,24 @@ CASES = (
     "rolling",
     "rolling-cdt",
     "twisting",
+    "twisting-stuck",
 )
 
 #: the twisting case's spin about the normal [rad/s]
 TWIST_SPIN = 100.0
+
+
+def twist_stiffness(tb: TwoBody) -> float:
+    """Marshall's torsion spring S_t a0^2 / 2 = 4 G* a0^3 [N m/rad] at the resting contact."""
+    g_star = tb.youngs / (2 * (1 + tb.poisson)) / (2 * (2 - tb.poisson))
+    return 4 * g_star * resting_contact_radius(tb) ** 3
+
+
+def twist_limit(tb: TwoBody) -> float:
+    """The twist slider (2/3) mu_s a0 m g [N m] of the sphere resting on the floor."""
+    return (
+        2 / 3 * tb.mu_s * resting_contact_radius(tb) * tb.mass * float(np.linalg.norm(tb.gravity))
+    )
 
 
 def twist_deceleration(h: History, tb: TwoBody) -> float:
@@ -742,17 +769,13 @@ def comparison_rows() -> list[dict]:
         ours = run(tb, "pidim")
         lmp = lammps_rolling if name == "rolling-cdt" else run(tb, "lammps")
         if name == "twisting":
-            inertia = 0.4 * tb.mass * tb.radius**2
-            load = tb.mass * float(np.linalg.norm(tb.gravity))
-            theory = 2 / 3 * tb.mu_s * resting_contact_radius(tb) * load / inertia
-            add(
-                name,
-                "spin deceleration",
-                "rad/s^2",
-                twist_deceleration(ours, tb),
-                twist_deceleration(lmp, tb),
-                theory,
-            )
+            theory = twist_limit(tb) / (0.4 * tb.mass * tb.radius**2)
+            a, b = twist_deceleration(ours, tb), twist_deceleration(lmp, tb)
+            add(name, "spin deceleration", "rad/s^2", a, b, theory)
+            continue
+        if name == "twisting-stuck":
+            a, b = ours.w[:, 2].min() / tb.w[2], lmp.w[:, 2].min() / tb.w[2]
+            add(name, "least spin over 1.5 periods / w0", "-", float(a), float(b), -1.0)
             continue
         if name == "rolling":
             lammps_rolling = lmp

@@ -206,8 +206,16 @@ def test_twisting_on_a_plane(runs):
     against LAMMPS's ``twisting marshall``: while the twist slides both spin down at the
     slider's (2/3) mu_s a m g / I."""
     tb, ours, lmp = runs("twisting")
-    inertia = 0.4 * tb.mass * tb.radius**2
-    target = 2 / 3 * tb.mu_s * tb_mod.resting_contact_radius(tb) * tb.mass * 9.81 / inertia
+    target = tb_mod.twist_limit(tb) / (0.4 * tb.mass * tb.radius**2)
     a, b = tb_mod.twist_deceleration(ours, tb), tb_mod.twist_deceleration(lmp, tb)
     assert a == pytest.approx(target, rel=0.01) and b == pytest.approx(target, rel=0.01)
     assert a == pytest.approx(b, rel=2e-3)
+
+
+def test_stuck_twist_swings_in_ours_and_not_in_lammps(runs):
+    """Below the slider, undamped: our Marshall spring (4 G* a^3) swings the spin back to
+    -w0 after half its period; LAMMPS's ``twisting marshall`` does not swing back (its
+    spring is far stiffer, docs/lammps.md): the documented gap, in its direction."""
+    tb, ours, lmp = runs("twisting-stuck")
+    assert ours.w[:, 2].min() / tb.w[2] == pytest.approx(-1.0, abs=0.01)
+    assert lmp.w[:, 2].min() / tb.w[2] > -0.1

@@ -3,6 +3,7 @@ only contact (a floor under gravity, a Hertz contact of radius a = (3 m g R / 4 
 
 import math
 
+import numpy as np
 import pytest
 
 import dem
@@ -90,3 +91,44 @@ def test_twisting_is_left_out_of_the_records_when_none():
     assert dem.ContactModel(**chosen.to_dict()) == chosen
     # frictionless pairs have nothing to twist against: the model is not compiled in
     assert chosen.reduced_to([dem.Interaction(mu_s=0.0)]).twisting == "none"
+
+
+def test_free_twists_names_the_particles_spinning_on_one_contact():
+    """The diagnosis of an unfinished settle: of the fast particles, those on one contact
+    turning only about its normal (the first), not one that is free (the third)."""
+    from dem.scenes.conditions import free_twists
+
+    x = [[0.0, 0, 0], [2 * R, 0, 0], [1e-3, 0, 0]]
+    v = [[0, 0.02, 0], [0, 0, 0], [0.05, 0, 0]]
+    w = [[300.0, 1.0, 0], [0, 0, 0], [0, 0, 50.0]]
+    assert free_twists(x, [R] * 3, v, w, 0.01) == (2, 1, 300.0)
+
+
+def _twist_hint(twisting):
+    """:func:`dem.scenes.runner.twist_hint` of two spheres stacked on one contact, the upper
+    one moving at 0.02 m/s and spinning about the bond at 300 rad/s (every particle counts,
+    settle speed 0.01 m/s)."""
+    from types import SimpleNamespace
+
+    from dem.scenes.runner import twist_hint
+
+    ms = materials(mu_s=MU_S, mu_r=0.05, c_res=0.95)
+    p = dem.Particles.spheres(
+        [[0, 0, R], [0, 0, 3 * R]], [R, R], 0, ms, v=[[0, 0, 0], [0.02, 0, 0]],
+        w=[[0, 0, 0], [0, 0, 300.0]],
+    )  # fmt: skip
+    model = dem.ContactModel(cohesion="none", rolling="epsd", twisting=twisting)
+    sim = dem.Simulation(p, ms, 1e-8, ((-1e-3,) * 3, (1e-3,) * 3), model=model)
+    scene = SimpleNamespace(
+        measured=lambda s: np.ones(s.p.n, bool), config=SimpleNamespace(settle_speed=0.01)
+    )
+    return twist_hint(scene, sim)
+
+
+def test_an_unfinished_settle_under_epsd_names_the_twist():
+    """The max_time error of a settle held up by a free twist says so and names the flag;
+    with Marshall twisting it adds nothing."""
+    hint = _twist_hint("none")
+    assert "1 of the 1 particles" in hint and "300 rad/s" in hint
+    assert "--twisting marshall" in hint
+    assert _twist_hint("marshall") == ""

@@ -74,8 +74,8 @@ c)
     # First the twist: under EPSD nothing resists a spin about a contact's normal, and
     # the like-for-like heaps did not settle (docs/lammps.md, "The twist")
     models --scene repose --point 0.07,2e-3 --variant twisting --variant lammps-twisting
-    models --scene repose --point 0.15,2.5e-4 --variant reference --variant twisting \
-        --variant lammps --variant lammps-twisting --variant ours-default
+    models --scene repose --point 0.15,2.5e-4 --variant twisting --variant lammps-twisting \
+        --variant ours-default --variant reference --variant lammps
     models --scene repose --point 0.07,2e-3
     models --scene repose --point 0.15,2.5e-4
     ;;

@@ -45,3 +45,40 @@ def max_speed(v: np.ndarray) -> float:
 def slower_than(speed: float, limit: float) -> bool:
     """Settled: the fastest particle that counts is slower than ``limit`` [m/s]."""
     return speed < limit
+
+
+#: a contact "turns only about its normal" when this share of its relative spin is twist
+TWIST_SHARE = 0.9
+
+#: the fastest particles :func:`free_twists` looks at (it is a diagnosis, not a step)
+TWIST_LOOK = 200
+
+
+def free_twists(x, r, v, w, limit: float) -> tuple[int, int, float]:
+    """Why a settle did not end: of the particles faster than ``limit`` [m/s] (positions
+    ``x`` [m], radii ``r`` [m], velocities ``v`` [m/s], spins ``w`` [rad/s], the ones that
+    count), how many touch exactly one other particle and turn against it only about the
+    contact normal (a twist: at least :data:`TWIST_SHARE` of the relative spin), and the
+    largest such twist rate [rad/s]. Returns ``(fast, twisting, max_rate)``; the
+    :data:`TWIST_LOOK` fastest are examined."""
+    x, r, v, w = (np.asarray(a, float) for a in (x, r, v, w))
+    speed = np.sqrt((v**2).sum(axis=1))
+    fast = np.flatnonzero(speed >= limit)
+    fast = fast[np.argsort(speed[fast])[::-1][:TWIST_LOOK]]
+    twisting, rate = 0, 0.0
+    for i in fast:
+        d = x - x[i]
+        dist = np.sqrt((d**2).sum(axis=1))
+        # JKR holds a contact a little beyond touching: 0.2 % of the radii's sum
+        touch = np.flatnonzero((dist < 1.002 * (r + r[i])) & (dist > 0))
+        if len(touch) != 1:
+            continue
+        j = touch[0]
+        n = -d[j] / dist[j]
+        rel = w[i] - w[j]
+        twist = float(rel @ n)
+        total = float(np.sqrt(rel @ rel))
+        if total > 0 and abs(twist) >= TWIST_SHARE * total:
+            twisting += 1
+            rate = max(rate, abs(twist))
+    return int(len(np.flatnonzero(speed >= limit))), twisting, rate

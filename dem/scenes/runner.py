@@ -24,6 +24,7 @@ import numpy as np
 from .. import __version__
 from ..errors import DemInputError
 from ..simulation import Simulation
+from . import conditions
 from .backend import make_backend
 from .inputs import claim_folder
 from .phases import DONE
@@ -141,7 +142,7 @@ def run_scene(
                     raise DemInputError(
                         f"{scene.name}: phase {state['phase']!r} not finished after "
                         f"max_time = {cfg.max_time} s of simulated time; raise max_time "
-                        f"or settle_speed (now {cfg.settle_speed} m/s)"
+                        f"or settle_speed (now {cfg.settle_speed} m/s)" + twist_hint(scene, sim)
                     )
                 now = time.perf_counter()
                 stop = stop_after_chunks is not None and chunks_now >= stop_after_chunks
@@ -179,6 +180,26 @@ def run_scene(
 
 #: a run record keeps between this many and twice as many samples of the active particles
 MAX_ACTIVE_SAMPLES = 200
+
+
+def twist_hint(scene, sim) -> str:
+    """The cause of an unfinished settle when it is the free twist of EPSD rolling (a
+    particle on one contact spinning about its normal, which nothing resists without a
+    twisting model): a sentence naming the flag, or nothing."""
+    model = sim.model
+    if model.rolling != "epsd" or model.twisting != "none":
+        return ""
+    p, sel = sim.p, scene.measured(sim)
+    fast, twisting, rate = conditions.free_twists(
+        p.x[sel], p.r[sel], p.v[sel], p.w[sel], scene.config.settle_speed
+    )
+    if not twisting:
+        return ""
+    return (
+        f"; {twisting} of the {fast} particles still faster hang on one contact and turn "
+        f"only about its normal (up to {rate:.3g} rad/s), a twist that nothing resists "
+        "under --rolling epsd: add --twisting marshall"
+    )
 
 
 def _add_cost(state, phase, sim, n, steps, before, t0):
