@@ -649,7 +649,7 @@ def case(name: str) -> TwoBody:
         tb = replace(tb, twisting="marshall")
         rest = resting_contact_radius(tb) ** 2 / tb.rstar
         dt = 0.1 * rayleigh_time(tb)
-        tb = replace(tb, gap=-rest, dt=dt, steps=int(round(0.04 / dt, -3)), every=1000)
+        tb = replace(tb, gap=-rest, dt=dt, steps=int(round(0.02 / dt, -3)), every=1000)
         if name == "twisting":
             return tb
         # undamped, started at a fifth of the slider's torque: the twist stays stuck

@@ -39,7 +39,7 @@ def test_marshall_stops_a_spinning_sphere_at_its_friction_limit():
     """Sliding twist: the torque is the slider's (2/3) mu_s a m g, so the spin falls
     linearly; once it has stopped only the spring's stored twist swings on, at most
     M_crit / sqrt(k_tw I) (the elastic release of the torque at the limit)."""
-    w0 = 20.0
+    w0 = 16.0
     sim = _spinning("marshall", w0)
     assert sim.model.twisting == "marshall"
     m_crit = 2.0 / 3.0 * MU_S * _contact_radius() * mass() * G

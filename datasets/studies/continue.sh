@@ -75,7 +75,14 @@ c)
     # the like-for-like heaps did not settle (docs/lammps.md, "The twist")
     models --scene repose --point 0.07,2e-3 --variant twisting --variant lammps-twisting
     models --scene repose --point 0.15,2.5e-4 --variant twisting --variant lammps-twisting \
+        --variant ours-default --seeds 1
+    # the cup at Table 5's mid values with the twist resisted (its like-for-like cups
+    # crept past the quick cup's 0.3 s), one seed, then the three seeds of both
+    models --scene bulk-density --point 0.07,2e-3 --variant twisting --variant lammps-twisting \
+        --seeds 1
+    models --scene repose --point 0.15,2.5e-4 --variant twisting --variant lammps-twisting \
         --variant ours-default --variant reference --variant lammps
+    models --scene bulk-density --point 0.07,2e-3 --variant twisting --variant lammps-twisting
     models --scene repose --point 0.07,2e-3
     models --scene repose --point 0.15,2.5e-4
     ;;
