@@ -54,7 +54,7 @@ b)
     models --scene bulk-density
     # issue 12 at half size: the like-for-like cup on both engines near the targets
     models --scene bulk-density --base half --point 0.15,2.5e-4 --variant reference \
-        --variant lammps
+        --variant lammps --variant twisting --variant lammps-twisting
     # the cohesionless cup's size trend (is the quick cup's 11 % the same without cohesion?)
     study --scene bulk-density --mu-r 0.15 --w-jkr 0 --knob scale --knob coarse_graining \
         --ladder scale=0.2,0.3,0.4,0.5 --ladder coarse_graining=1.5,2,3 --seeds 3
