@@ -112,6 +112,13 @@ def add_dataset_parser(sub):
         "fidelity levels, also the bias between the levels at the points both ran.",
     )
     d.add_argument("files", nargs="+", help="dataset CSV files")
+    d.add_argument(
+        "--plot",
+        metavar="PNG",
+        default=None,
+        help="also draw the runs in (w_jkr, mu_r) coloured by their output, the target's "
+        "level line and the bias between levels (dem.dataset_plot); one material",
+    )
     d.set_defaults(func=_dataset)
     return d
 
@@ -133,9 +140,18 @@ def _dataset(args):
                 print(f"{f}: {name}, fidelity {level}")
                 print(summary(rows[rows["fidelity"] == level], powders.get(name)))
         frames.append(t)
-    table = bias_table(pd.concat(frames, ignore_index=True))
+    frame = pd.concat(frames, ignore_index=True)
+    table = bias_table(frame)
     if table:
         print(table)
+    if args.plot:
+        from .dataset_plot import plot_datasets
+        from .errors import DemInputError
+
+        materials = sorted(set(frame["material"]))
+        if len(materials) != 1:
+            raise DemInputError(f"--plot draws one material; the files hold {materials}")
+        print(f"plot: {plot_datasets(frame, powders, args.plot)}")
     return 0
 
 

@@ -411,3 +411,19 @@ def test_dataset_summary_and_cli(tmp_path, capsys):
     write_dataset(t, path)
     assert main(["dataset", str(path)]) == 0
     assert "fidelity quick" in capsys.readouterr().out
+
+
+def test_dataset_plot_draws_the_shipped_levels_and_refuses_two_materials(tmp_path, capsys):
+    """``dem dataset ... --plot``: the shipped AlSi10Mg levels in one picture (both scenes
+    and the bias panel); files of two materials are refused by name."""
+    import matplotlib.image as mpimg
+
+    gen = "datasets/generated/"
+    files = [gen + f for f in ("alsi10mg-quick-overlap.csv", "alsi10mg-half.csv")]
+    out = tmp_path / "coverage.png"
+    assert main(["dataset", *files, "--plot", str(out)]) == 0
+    assert f"plot: {out}" in capsys.readouterr().out
+    height, width = mpimg.imread(out).shape[:2]
+    assert width > 2.5 * height  # three panels side by side
+    assert main(["dataset", files[0], gen + "al2o3-quick.csv", "--plot", str(out)]) == 2
+    assert "--plot draws one material" in capsys.readouterr().err
