@@ -64,9 +64,8 @@ def free_twists(x, r, v, w, limit: float) -> tuple[int, int, float]:
     x, r, v, w = (np.asarray(a, float) for a in (x, r, v, w))
     speed = np.sqrt((v**2).sum(axis=1))
     fast = np.flatnonzero(speed >= limit)
-    fast = fast[np.argsort(speed[fast])[::-1][:TWIST_LOOK]]
     twisting, rate = 0, 0.0
-    for i in fast:
+    for i in fast[np.argsort(speed[fast])[::-1][:TWIST_LOOK]]:
         d = x - x[i]
         dist = np.sqrt((d**2).sum(axis=1))
         # JKR holds a contact a little beyond touching: 0.2 % of the radii's sum
@@ -81,4 +80,4 @@ def free_twists(x, r, v, w, limit: float) -> tuple[int, int, float]:
         if total > 0 and abs(twist) >= TWIST_SHARE * total:
             twisting += 1
             rate = max(rate, abs(twist))
-    return int(len(np.flatnonzero(speed >= limit))), twisting, rate
+    return len(fast), twisting, rate
