@@ -60,7 +60,7 @@ def register(sub):
         "--fidelity",
         default=None,
         help="one fidelity level for every scene, single-level (default: each scene its "
-        "own: the finest with enough rows, corrected by a finer one with a few)",
+        "own: the level with the most rows, corrected by the finest with a few)",
     )
     c.add_argument(
         "--size-ratio",

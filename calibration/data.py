@@ -301,9 +301,9 @@ def load(material=None, data=None, fidelity=None):
         material: powder name; with ``data`` None, its shipped datasets are read.
         data: a dataset file or a list of files (a user's own, in the sweep schema).
         fidelity: one level to calibrate every scene at, single-level. Default: each scene
-            its own (:func:`_levels`): the finest level (largest size ratio) with at least
-            :data:`MIN_ROWS` valid rows of that scene, or a finer one with at least
-            :data:`MIN_FINE_ROWS` corrected from it (two levels).
+            its own (:func:`_levels`): the level with the most valid rows of that scene
+            (at least :data:`MIN_ROWS`), corrected by the finest level with at least
+            :data:`MIN_FINE_ROWS` where there is one (two levels).
 
     When one scene has too few valid rows at every level (heaps that all failed their
     validity check, say), the calibration uses the other scene alone (``scenes``): its
@@ -357,23 +357,25 @@ def load(material=None, data=None, fidelity=None):
 
 
 def _levels(rows, scene, fidelity=None):
-    """``(fidelity, cheap)`` of one scene: the finest level (or the one asked, single-level)
-    with :data:`MIN_ROWS` valid rows of ``scene``; or, when a finer level has at least
-    :data:`MIN_FINE_ROWS`, that level corrected from the former (two levels). Levels are
-    ordered by their median size ratio. None when no level (or not the one asked) has
-    enough."""
+    """``(fidelity, cheap)`` of one scene. The base is the level (or the one asked,
+    single-level) with the most valid rows of ``scene``, at least :data:`MIN_ROWS`: the
+    level whose design covers the inputs. When a finer level has at least
+    :data:`MIN_FINE_ROWS`, the finest such level corrects it (two levels): six half cups
+    beside thirty-six quick ones make a two-level cup, not a six-point surrogate of its
+    own on the six points' narrower box. Levels are ordered by their median size ratio
+    (ties in rows go to the finer). None when no level (or not the one asked) has enough."""
     ok = rows[(rows["status"] == "ok") & (rows["scene"] == scene)]
     full, fine = [], []
     for level, g in ok.groupby("fidelity"):
         ratio = float(g["size_ratio"].median())
         if len(g) >= MIN_ROWS:
-            full.append((ratio, level))
+            full.append((len(g), ratio, level))
         if len(g) >= MIN_FINE_ROWS:
             fine.append((ratio, level))
     if fidelity is not None:
-        return (fidelity, None) if fidelity in [lv for _, lv in full] else None
+        return (fidelity, None) if fidelity in [lv for *_, lv in full] else None
     if not full:
         return None
-    base = max(full)
-    finer = [f for f in fine if f[0] > base[0]]
-    return (max(finer)[1], base[1]) if finer else (base[1], None)
+    _, base_ratio, base = max(full)
+    finer = [f for f in fine if f[0] > base_ratio]
+    return (max(finer)[1], base) if finer else (base, None)

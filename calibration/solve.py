@@ -474,7 +474,7 @@ def calibrate(
         target: a :class:`calibration.data.Target` (default: Table 4 of ``material``).
         mu_r: also solve w_jkr alone at this rolling friction (the paper's route).
         fidelity: one fidelity level for every scene, single-level (default: each scene
-            its own, the finest with enough rows, two-level where a finer level has a few;
+            its own, the level with the most rows, corrected by the finest with a few;
             :func:`calibration.data.load`).
         n_draws: Monte Carlo draws of the intervals.
         out_dir: folder of the PNG plots (default ``calibration-<material>``).

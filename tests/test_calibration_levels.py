@@ -78,16 +78,30 @@ def test_half_rows_of_both_scenes_make_both_two_level(tmp_path):
     assert isinstance(sur.alpha, TwoFidelity) and isinstance(sur.rho, TwoFidelity)
 
 
-def test_six_half_cups_make_the_cup_single_level_at_half(tmp_path):
-    """Enough half cups for a surrogate of their own: the cup is calibrated at half alone;
-    the collapses still pair heaps and cups at the quick level, where both ran."""
+def test_six_half_cups_still_correct_the_quick_ones(tmp_path):
+    """Six half cups beside twelve quick ones: the quick rows, more of them, stay the base
+    (and the box), the half ones correct them; the collapses pair heaps and cups at quick."""
     path = tmp_path / "powderium.csv"
     quick = synthetic(path, n=12)
     write_dataset(pd.concat([quick, half_rows(tmp_path, 6)]), path)
     cd = load(data=path)
-    assert cd.levels == {"repose": ("quick", None), "bulk-density": ("half", None)}
-    assert set(cd.cup["fidelity"]) == {"half"}
+    assert cd.levels == {"repose": ("quick", None), "bulk-density": ("half", "quick")}
+    assert set(cd.cup["fidelity"]) == {"half", "quick"}
+    assert cd.box() == load(data=path, fidelity="quick").box()
     assert cd.pair_level() == "quick" and len(cd.pairs()) == 12
+
+
+def test_a_level_with_more_rows_than_the_cheap_one_is_the_base(tmp_path):
+    """When the half cups outnumber the quick ones, half is the base, single-level: a
+    cheaper level with fewer rows corrects nothing."""
+    path = tmp_path / "powderium.csv"
+    quick = synthetic(path, n=12)
+    cups = quick[quick["scene"] == "bulk-density"]
+    few = pd.concat([quick[quick["scene"] == "repose"], cups.iloc[:7]])
+    write_dataset(pd.concat([few, half_rows(tmp_path, 8)]), path)
+    cd = load(data=path)
+    assert cd.levels["bulk-density"] == ("half", None)
+    assert set(cd.cup["fidelity"]) == {"half"}
 
 
 def test_an_explicit_fidelity_is_one_level_for_every_scene(half_cups):
