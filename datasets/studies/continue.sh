@@ -51,6 +51,11 @@ b)
     # Al2O3's quick heaps over the whole design (the first five formed no heap: does any
     # corner of the design form one?)
     data al2o3-quick --scene repose
+    # issue 12 at half size, first the like-for-like pair at one seed (about an hour ours,
+    # two on LAMMPS), then the rest of the quick cups, then the half cups' other variants
+    # and seeds
+    models --scene bulk-density --base half --point 0.15,2.5e-4 --variant reference \
+        --variant lammps --seeds 1
     models --scene bulk-density
     # issue 12 at half size: the like-for-like cup on both engines near the targets
     models --scene bulk-density --base half --point 0.15,2.5e-4 --variant reference \
