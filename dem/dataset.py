@@ -280,12 +280,14 @@ def summary(frame, target=None):
             continue
         spread = rows.groupby(["mu_r", "w_jkr"])[col].agg(["std", "count"])
         spread = spread[spread["count"] > 1]
-        sd = (
-            f"seed sd {spread['std'].mean():.3g} {unit} (mean over {len(spread)} points "
-            f"with {int(spread['count'].max())} seeds)"
-            if len(spread)
-            else "no repeated point yet"
-        )
+        sd = "no repeated point yet"
+        if len(spread):
+            lo, hi = spread["count"].min(), spread["count"].max()
+            seeds = f"{lo}" if lo == hi else f"{lo}-{hi}"
+            sd = (
+                f"seed sd {spread['std'].mean():.3g} {unit} (mean over {len(spread)} points "
+                f"with {seeds} valid seeds)"
+            )
         text = f"  {scene}: {col} {rows[col].min():.4g} to {rows[col].max():.4g} {unit}; {sd}"
         if target is not None:
             m = target.angle_of_repose if scene == "repose" else target.bulk_density

@@ -406,7 +406,7 @@ def test_dataset_summary_and_cli(tmp_path, capsys):
     text = summary(t, powder("AlSi10Mg"))
     assert "4 rows" in text and "bulk-density not_full: 1" in text
     assert "rho_s 1301 to 1303 kg/m^3" in text and "target 1330 +- 12 OUTSIDE" in text
-    assert "seed sd 0.707 kg/m^3 (mean over 1 points with 2 seeds)" in text
+    assert "seed sd 0.707 kg/m^3 (mean over 1 points with 2 valid seeds)" in text
     path = tmp_path / "d.csv"
     write_dataset(t, path)
     assert main(["dataset", str(path)]) == 0
