@@ -74,4 +74,5 @@ def test_level_bias_pairs_the_same_point_at_two_sizes():
     assert abs(heap["error"] - (66.0 - 62.5)) < 1e-9
     text = bias_table(pd.DataFrame(rows))
     assert "error -13.33 %" in text and "error +3.50 deg" in text
+    assert "repose: quick against half, 1 pair: mean error +3.50 deg" in text
     assert bias_table(pd.DataFrame(rows[4:8])) == ""
