@@ -411,8 +411,9 @@ def bias_table(frame) -> str:
         )
     for (scene, cheap, fine), g in b.groupby(["scene", "cheap", "fine"]):
         sd = f" +- {g['error'].std():.2f} (sd over points)" if len(g) > 1 else ""
+        pairs = f"{len(g)} pair{'s' if len(g) > 1 else ''}"
         lines.append(
-            f"  {scene}: {cheap} against {fine}, {len(g)} pair{'s' * (len(g) > 1)}: mean error "
+            f"  {scene}: {cheap} against {fine}, {pairs}: mean error "
             f"{g['error'].mean():+.2f}{sd} {unit[scene]}"
         )
     return "\n".join(lines)
