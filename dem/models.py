@@ -23,7 +23,9 @@ friction_load         the load L of the sliding and rolling limits: ``net`` (|F_
 rolling               ``none``, ``cdt`` (eq. 20), ``relative`` (eq. 21), ``epsd``
                       (elastic-plastic spring-dashpot, Ai et al. 2011 type C)
 twisting              ``none`` (the default), ``marshall`` (torsion spring and
-                      friction limit of the contact disc, Marshall 2009, as LAMMPS)
+                      friction limit of the contact disc, Marshall 2009),
+                      ``marshall-lammps`` (the same with LAMMPS's spring, 1/a
+                      times stiffer: for comparisons with LAMMPS)
 ====================  =========================================================
 
 The ``cohesion`` keyword (of earlier versions, and of the scenes' settings) names an

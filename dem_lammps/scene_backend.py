@@ -48,7 +48,9 @@ the whole bed at the end.
   (:func:`sds_coefficients`); ``cdt``, ``relative`` refused (no counterpart; sds is the
   closest);
 - twisting: ``marshall`` -> ``twisting marshall`` (the same slider (2/3) mu_s a L per
-  contact; LAMMPS's stuck-twist spring is stiffer, ``docs/lammps.md``); ``none`` -> none;
+  contact; LAMMPS's stuck-twist spring is 1/a times stiffer, ``docs/lammps.md``);
+  ``marshall-lammps`` (ours with LAMMPS's spring) -> ``twisting marshall`` exactly;
+  ``none`` -> none;
 - walls: ``Disc`` -> a closed ``cylinder`` region ``side out``, 1e-3 d_min thick below the
   disc's plane (top face, edge); ``Cylinder`` -> an open ``cylinder`` (both end faces open:
   inner and outer face, rims); ``Cone`` -> an open ``cone``; ``Plane`` -> a ``plane`` region.
@@ -117,7 +119,7 @@ ALLOWED = {
     "cohesion": ("none", "jkr-fmin-thornton"),
     "damping": ("tsuji (without cohesion)", "viscoelastic", "none"),
     "rolling": ("epsd", "none"),
-    "twisting": ("none", "marshall"),
+    "twisting": ("none", "marshall", "marshall-lammps"),
 }
 
 #: thickness of the region standing in for a (zero-thickness) disc, in smallest diameters
@@ -265,7 +267,7 @@ def granular_args(
         e_star = effective_modulus(a, b)
         k, g = sds_coefficients(inter, e_star, r_star, radius, mass, wall, adhesive)
         s += f" rolling sds {k:.12g} {g:.12g} {inter.mu_r:.12g}"
-    if model.twisting == "marshall":
+    if model.twisting in ("marshall", "marshall-lammps"):
         s += " twisting marshall"
     return s
 

@@ -224,7 +224,8 @@ def lammps_model(tb: TwoBody) -> str:
       (1.4 m R^2 on a wall, the harmonic mean 0.7 m R^2 for a pair), at the contact radius a0
       of the sphere resting under gravity (or of the JKR zero load) unless ``tb.k_roll`` /
       ``tb.gamma_roll`` are given; ``none`` -> nothing;
-    - twisting ``marshall`` -> ``twisting marshall``; ``none`` -> nothing.
+    - twisting ``marshall`` -> ``twisting marshall`` (its stuck-twist spring differs);
+      ``marshall-lammps`` -> ``twisting marshall`` exactly; ``none`` -> nothing.
 
     Raises :class:`dem_lammps.errors.LammpsInputError` for a sub-model LAMMPS has no
     counterpart of (``cdt``, ``relative`` rolling; the ``net``/``overlap`` friction loads
@@ -267,7 +268,7 @@ def lammps_model(tb: TwoBody) -> str:
             f"rolling={tb.rolling!r} has no LAMMPS counterpart: LAMMPS has 'sds', compare it "
             "with rolling='epsd'"
         )
-    if tb.twisting == "marshall":
+    if tb.twisting in ("marshall", "marshall-lammps"):
         s += " twisting marshall"
     elif tb.twisting != "none":
         raise LammpsInputError(f"twisting={tb.twisting!r} has no LAMMPS counterpart here")
@@ -605,7 +606,8 @@ def case(name: str) -> TwoBody:
       :func:`twist_deceleration` (the slider's (2/3) mu_s a m g over I);
       ``twisting-stuck``: the same undamped, started at a fifth of the slider's torque, so
       that the twist stays on its spring: ours swings back to -w0 after half the period
-      2 pi sqrt(I / k_tw).
+      2 pi sqrt(I / k_tw); ``twisting-stuck-lammps-spring``: the same with our
+      ``marshall-lammps`` (LAMMPS's spring 4 G* a^2), whose history should be LAMMPS's.
     """
     base = TwoBody()
     elastic = with_dt(replace(base, v=(0.1, 0.0, 0.0)), 0.2)
@@ -642,7 +644,7 @@ def case(name: str) -> TwoBody:
         rest = (3 * tb.mass * g / (4 * tb.estar * math.sqrt(tb.radius))) ** (2 / 3)
         dt = 0.1 * rayleigh_time(tb)
         return replace(tb, gap=-rest, dt=dt, steps=int(round(3e-3 / dt, -2)), every=100)
-    if name in ("twisting", "twisting-stuck"):
+    if name in ("twisting", "twisting-stuck", "twisting-stuck-lammps-spring"):
         tb = replace(base, kind="wall", v=(0.0, 0.0, 0.0), w=(0.0, 0.0, TWIST_SPIN))
         tb = replace(tb, gravity=(0.0, 0.0, -9.81), damping="tsuji", c_res=C_RES)
         tb = replace(tb, tangential="mindlin", mu_s=MU_S, mu_r=0.1, rolling="epsd")
@@ -659,7 +661,10 @@ def case(name: str) -> TwoBody:
         period = 2 * math.pi * math.sqrt(inertia / k_tw)
         every = max(1, int(period / dt / 200))
         steps = every * int(1.5 * period / dt / every)
-        return replace(tb, w=(0.0, 0.0, w0), steps=steps, every=every)
+        tb = replace(tb, w=(0.0, 0.0, w0), steps=steps, every=every)
+        if name == "twisting-stuck-lammps-spring":  # ours with LAMMPS's spring 4 G* a^2
+            tb = replace(tb, twisting="marshall-lammps")
+        return tb
     raise KeyError(f"unknown two-body case {name!r}; known: {CASES}")
 
 
@@ -678,6 +683,7 @@ CASES = (
     "rolling-cdt",
     "twisting",
     "twisting-stuck",
+    "twisting-stuck-lammps-spring",
 )
 
 #: the twisting case's spin about the normal [rad/s]
@@ -773,9 +779,13 @@ def comparison_rows() -> list[dict]:
             a, b = twist_deceleration(ours, tb), twist_deceleration(lmp, tb)
             add(name, "spin deceleration", "rad/s^2", a, b, theory)
             continue
-        if name == "twisting-stuck":
+        if name.startswith("twisting-stuck"):
             a, b = ours.w[:, 2].min() / tb.w[2], lmp.w[:, 2].min() / tb.w[2]
-            add(name, "least spin over 1.5 periods / w0", "-", float(a), float(b), -1.0)
+            theory = -1.0 if name == "twisting-stuck" else None
+            add(name, "least spin over 1.5 periods / w0", "-", float(a), float(b), theory)
+            if name != "twisting-stuck":
+                diff = float(np.abs(ours.w[:, 2] - lmp.w[:, 2]).max() / tb.w[2])
+                add(name, "max |w_ours - w_lammps| / w0 over the history", "-", diff, None)
             continue
         if name == "rolling":
             lammps_rolling = lmp

@@ -324,14 +324,17 @@ def test_the_cohesionless_mappings_run(kw):
         be.close()
 
 
-def test_marshall_twisting_maps_to_lammps_marshall():
+@pytest.mark.parametrize("twisting", ["marshall", "marshall-lammps"])
+def test_marshall_twisting_maps_to_lammps_marshall(twisting):
+    """Both of our Marshall models run on LAMMPS as its ``twisting marshall`` (exactly the
+    second, ours with LAMMPS's spring)."""
     from dem_lammps.scene_backend import granular_args
 
-    c = cup(twisting="marshall").config
+    c = cup(twisting=twisting).config
     ms = c.materials()
     solid = ms.materials[0]
     model = c.contact_model().reduced_to(ms.interactions.values())
-    assert model.twisting == "marshall" and refusals(model) == []
+    assert model.twisting == twisting and refusals(model) == []
     args = granular_args(model, ms.interaction(solid.name, solid.name), solid, solid, 1e-5, False)
     assert args.endswith(" twisting marshall")
     assert "twisting" not in granular_args(

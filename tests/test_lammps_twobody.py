@@ -219,3 +219,13 @@ def test_stuck_twist_swings_in_ours_and_not_in_lammps(runs):
     tb, ours, lmp = runs("twisting-stuck")
     assert ours.w[:, 2].min() / tb.w[2] == pytest.approx(-1.0, abs=0.01)
     assert lmp.w[:, 2].min() / tb.w[2] > -0.1
+
+
+def test_lammps_spring_in_ours_reproduces_lammps_stuck_twist(runs):
+    """Our ``marshall-lammps`` (the spring LAMMPS builds, 4 G* a^2) against LAMMPS's
+    ``twisting marshall`` in the stuck-twist case: the spin histories agree to 1e-3 w0,
+    so the rigid twist of the table above is that spring and nothing else."""
+    tb, ours, lmp = runs("twisting-stuck-lammps-spring")
+    assert tb.twisting == "marshall-lammps"
+    assert np.abs(ours.w[:, 2] - lmp.w[:, 2]).max() < 1e-3 * tb.w[2]
+    assert lmp.w[:, 2].min() / tb.w[2] > -0.01

@@ -81,6 +81,28 @@ def test_marshall_stuck_twist_oscillates_at_its_spring_frequency():
     assert measured == pytest.approx(period, rel=0.01)
 
 
+def test_marshall_lammps_holds_a_stuck_twist_rigidly():
+    """LAMMPS's spring (4 G* a^2, 1/a times Marshall's): a spin that Marshall's spring would
+    carry elastically (a fifth of the slider's torque) meets the slider at once, falls at
+    its deceleration (2/3) mu_s a m g / I and stops, never swinging back past 1 % of w0."""
+    m = material()
+    a = _contact_radius()
+    inertia = 0.4 * mass() * R**2
+    m_crit = 2.0 / 3.0 * MU_S * a * mass() * G
+    w0 = 0.2 * m_crit / math.sqrt(4.0 * dem.effective_shear_modulus(m, m) * a**3 * inertia)
+    sim = _spinning("marshall-lammps", w0)
+    t_stop = w0 * inertia / m_crit
+    t0 = sim.time
+    sim.run(max(1, int(0.5 * t_stop / sim.dt)), chunk=20000)
+    decel = (w0 - sim.p.w[0, 2]) / (sim.time - t0)
+    assert decel == pytest.approx(m_crit / inertia, rel=0.02)
+    least = w0
+    for _ in range(40):  # five stopping times, sampled
+        sim.run(max(1, int(t_stop / 8 / sim.dt)), chunk=20000)
+        least = min(least, sim.p.w[0, 2])
+    assert -0.01 * w0 < least and abs(sim.p.w[0, 2]) < 0.01 * w0
+
+
 def test_twisting_is_left_out_of_the_records_when_none():
     """A later slot at its default leaves the record (and so the key) of every earlier
     configuration as it was; a chosen model is recorded and read back."""

@@ -61,6 +61,31 @@ def marshall(nx, ny, nz, wx, wy, wz, hist, k, o, prm, a, eta_t, load, dt):
     return m * nx, m * ny, m * nz
 
 
+@njit(cache=True, inline="always")
+def marshall_lammps(nx, ny, nz, wx, wy, wz, hist, k, o, prm, a, eta_t, load, dt):
+    """Marshall twisting as LAMMPS 22 Jul 2025 builds it (``twisting marshall``): the same
+    damping and slider, but the spring 0.5 k_t a^2 from the Mindlin coefficient k_t = 8 G*
+    before its factor a, so 4 G* a^2 [N] read as N m/rad in SI units: 1/a times Marshall's
+    (about 5e5 times at a 2 um contact). The twist is then rigid-plastic in effect: the
+    torque reaches the slider within a step or two and a stuck twist barely turns. For
+    comparisons with LAMMPS only (``docs/lammps.md``, "The twist"). On slip the torque
+    opposes the twist rate, as LAMMPS's does, where :func:`marshall`'s keeps the spring's
+    sign."""
+    wn = wx * nx + wy * ny + wz * nz
+    psi = hist[k, o] + wn * dt
+    a2 = a * a
+    ktw = 4.0 * prm[P_GSTAR] * a2
+    ctw = 0.5 * eta_t * a2
+    m = -ktw * psi - ctw * wn
+    cap = 2.0 / 3.0 * prm[P_MUS] * a * load
+    if abs(m) > cap:
+        sign = 1.0 if wn > 0.0 else (-1.0 if wn < 0.0 else 0.0)
+        psi = (cap * sign - ctw * wn) / ktw if ktw > 0.0 else 0.0
+        m = -cap * sign
+    hist[k, o] = psi
+    return m * nx, m * ny, m * nz
+
+
 def _frictionless(i):
     return i.mu_s == 0.0
 
@@ -76,5 +101,20 @@ MARSHALL = register(
         test="tests/test_twisting.py::test_marshall_stops_a_spinning_sphere_at_its_friction_limit",
         doc="Marshall 2009 torsion: spring S_t a^2/2, slider (2/3) mu_s a L (LAMMPS "
         "twisting marshall)",
+    )
+)
+
+
+MARSHALL_LAMMPS = register(
+    SubModel(
+        "twisting",
+        "marshall-lammps",
+        marshall_lammps,
+        history=1,
+        params=("P_GSTAR", "P_MUS"),
+        inactive=_frictionless,
+        test="tests/test_twisting.py::test_marshall_lammps_holds_a_stuck_twist_rigidly",
+        doc="Marshall torsion with LAMMPS 22 Jul 2025's spring 4 G* a^2 (a factor a short: "
+        "rigid-plastic in effect), for comparisons with LAMMPS",
     )
 )

@@ -213,7 +213,8 @@ class SceneConfig:
     twisting: str = setting(
         "none",
         "twisting model: marshall resists the spin about a contact's normal (the twist that "
-        "epsd rolling leaves free; cdt and relative oppose it themselves)",
+        "epsd rolling leaves free; cdt and relative oppose it themselves); marshall-lammps "
+        "with the far stiffer spring LAMMPS builds (for comparisons with LAMMPS)",
         slot="twisting",
     )
     damping: str = setting(

@@ -6,7 +6,8 @@ JKR broken at the force minimum with the Thornton load, viscoelastic damping, EP
 rolling). Each variant (:data:`VARIANTS`) changes one thing from it: the engine that
 advances the dynamics (LAMMPS, its ``sds`` rolling standing for EPSD), or one of our
 sub-models back to our default (Tsuji damping, CDT rolling, JKR held down to delta_c), or
-the torsion EPSD leaves free (Marshall twisting, on either engine). So
+the torsion EPSD leaves free (Marshall twisting, on either engine, and on ours with the
+far stiffer spring LAMMPS builds for it, ``twisting-lammps-spring``). So
 each row of the report is the effect of one modelling difference, with its seed spread, and
 ``ours-default`` is what a plain ``dem run`` gives. Walls differ between the engines in
 LAMMPS alone (curvature, the history at a rim): their effect is inside ``lammps``.
@@ -37,6 +38,7 @@ VARIANTS = {
     "ours-default": dict(cohesion="jkr-thornton", damping="tsuji", rolling="cdt"),
     "twisting": dict(twisting="marshall"),
     "lammps-twisting": dict(backend="lammps", twisting="marshall"),
+    "twisting-lammps-spring": dict(twisting="marshall-lammps"),
 }
 
 #: variants that change the cohesion model, meaningless without cohesion
