@@ -43,11 +43,11 @@ def test_each_variant_is_read_back_from_its_row():
     assert models.variant_of({**MODEL_DEFAULTS, "rolling": "relative"}) is None
 
 
-def _row(variant, value, seed, status="ok", w=2.5e-4, reason=None):
+def _row(variant, value, seed, status="ok", w=2.5e-4, reason=None, fidelity="quick"):
     return dict(
         models.variant_settings(variant), scene="bulk-density", mu_r=0.15, w_jkr=w, seed=seed,
         status=status, status_reason=reason, rho_s=value if status == "ok" else math.nan,
-        wall_s=10.0, particle_steps=1e7,
+        wall_s=10.0, particle_steps=1e7, fidelity=fidelity,
     )  # fmt: skip
 
 
@@ -68,9 +68,31 @@ def test_the_table_gives_each_difference_from_the_reference_with_its_error():
     assert (cdt["ok"], cdt["runs"]) == (1, 2)
     assert cdt["failed"] == "failed (phase 'settle' not finished)"
     assert cdt["diff"] == pytest.approx(-10.0) and math.isnan(cdt["diff_se"])
+    # paired by seed: differences 50, 30, 70 -> 5 % ± (20 / sqrt 3) / 1000
+    assert tab.loc["lammps", "paired"] == pytest.approx(5.0)
+    assert tab.loc["lammps", "paired_se"] == pytest.approx(100 * 20 / math.sqrt(3) / 1000)
+    assert tab.loc["lammps", "pairs"] == 3 and tab.loc["reference", "pairs"] == 0
+    assert cdt["pairs"] == 1 and cdt["paired"] == pytest.approx(-10.0)
     text = models.markdown(tab.reset_index(), "bulk-density")
-    assert "| lammps | 3/3 | 1050 ± 10 | +5.00 ± 0.82 |" in text
-    assert "| rolling-cdt | 1/2 | 900 | -10.00 |" in text
+    assert "| lammps | 3/3 | 1050 ± 10 | +5.00 ± 0.82 | +5.00 ± 1.2 (3) |" in text
+    assert "| rolling-cdt | 1/2 | 900 | -10.00 | -10.00 (1) |" in text
+
+
+def test_each_fidelity_level_is_its_own_comparison():
+    """Rows of the same point at two sizes (``--base half`` writes to the same CSV) are
+    compared within their level only."""
+    rows = [_row("reference", 1000.0, 0), _row("lammps", 1010.0, 0)]
+    rows += [
+        _row("reference", 1400.0, 0, fidelity="half"),
+        _row("lammps", 1386.0, 0, fidelity="half"),
+    ]
+    tab = models.table(pd.DataFrame(rows), "bulk-density").set_index(["fidelity", "variant"])
+    assert tab.loc[("quick", "lammps"), "diff"] == pytest.approx(1.0)
+    assert tab.loc[("half", "lammps"), "diff"] == pytest.approx(-1.0)
+    assert tab.loc[("half", "reference"), "mean"] == pytest.approx(1400.0)
+    assert "| half | 0.15 | 0.00025 | lammps | 1/1 | 1386 | -1.00 |" in models.markdown(
+        tab.reset_index(), "bulk-density"
+    )
 
 
 @pytest.mark.parametrize(

@@ -103,40 +103,46 @@ def variant_of(row) -> str | None:
 
 
 def table(frame, scene: str):
-    """One row per point and variant: runs, valid runs, the mean and sd of the output
-    (alpha_s [deg] or rho_s [kg/m^3]), its difference from the reference at that point
-    (± the standard error of the difference of two means), the failure reasons, the mean
-    wall time and particle-steps per second."""
-    import numpy as np
+    """One row per fidelity level (``quick``, ``half``, ...), point and variant: runs, valid
+    runs, the mean and sd of the output (alpha_s [deg] or rho_s [kg/m^3]), its difference
+    from the reference at that level and point (± the standard error of the difference of
+    two means), the same difference paired by seed (the mean of the per-seed differences ±
+    its standard error, over the seeds valid in both: a seed feeds the same particles to
+    every variant, so pairing takes the feed's share of the spread out), the failure
+    reasons, the mean wall time and particle-steps per second."""
     import pandas as pd
 
     col = "alpha_s_deg" if scene == "repose" else "rho_s"
     f = frame[frame["scene"] == scene].copy()
     f["variant"] = [variant_of(r) for r in f.to_dict("records")]
     f = f[f["variant"].notna()]
+    if "fidelity" not in f:
+        f["fidelity"] = ""
+    f["fidelity"] = f["fidelity"].fillna("").astype(str)
     out = []
-    for (mu_r, w), g in f.groupby(["mu_r", "w_jkr"], sort=False):
+    for (level, mu_r, w), g in f.groupby(["fidelity", "mu_r", "w_jkr"], sort=False):
         cells = {}
         for name in VARIANTS:
             runs = g[g["variant"] == name]
             if runs.empty:
                 continue
-            ok = runs[runs["status"] == "ok"][col]
+            ok = runs[runs["status"] == "ok"].set_index("seed")[col]
             bad = runs[runs["status"] != "ok"]
             reasons = sorted({_why(r) for r in bad.to_dict("records")})
             cells[name] = dict(
-                mu_r=mu_r, w_jkr=w, variant=name, runs=len(runs), ok=len(ok),
-                mean=ok.mean() if len(ok) else np.nan,
-                sd=ok.std() if len(ok) > 1 else np.nan,
+                fidelity=level, mu_r=mu_r, w_jkr=w, variant=name, runs=len(runs), ok=len(ok),
+                mean=ok.mean() if len(ok) else math.nan,
+                sd=ok.std() if len(ok) > 1 else math.nan,
                 wall_s=runs["wall_s"].mean(),
                 speed=(runs["particle_steps"] / runs["wall_s"]).mean(),
-                failed=", ".join(reasons),
+                failed=", ".join(reasons), values=ok,
             )  # fmt: skip
         ref = cells.get("reference")
         for c in cells.values():
             c["diff"], c["diff_se"] = _difference(c, ref, scene)
+            c["paired"], c["paired_se"], c["pairs"] = _paired(c, ref, scene)
             out.append(c)
-    return pd.DataFrame(out)
+    return pd.DataFrame(out).drop(columns="values", errors="ignore")
 
 
 def _why(row) -> str:
@@ -165,25 +171,48 @@ def _difference(cell, ref, scene):
     return diff, se
 
 
+def _paired(cell, ref, scene):
+    """The mean of the per-seed differences cell - reference over the seeds valid in both,
+    in degrees or in % of the reference's mean, its standard error (NaN below 2 pairs) and
+    the number of pairs (NaN, NaN, 0 without a pair)."""
+    if ref is None or cell is ref:
+        return math.nan, math.nan, 0
+    d = (cell["values"] - ref["values"]).dropna()
+    if d.empty:
+        return math.nan, math.nan, 0
+    diff = float(d.mean())
+    se = float(d.std() / math.sqrt(len(d))) if len(d) > 1 else math.nan
+    if scene == "bulk-density":
+        diff, se = 100 * diff / ref["mean"], 100 * se / ref["mean"]
+    return diff, se, len(d)
+
+
 def markdown(tab, scene: str) -> str:
     """The table as markdown, one block per point."""
     unit = "deg" if scene == "repose" else "%"
     value = "alpha_s [deg]" if scene == "repose" else "rho_s [kg/m^3]"
     lines = [
-        f"| mu_r | w_jkr [J/m^2] | variant | ok/runs | {value} | minus reference [{unit}] "
+        f"| level | mu_r | w_jkr [J/m^2] | variant | ok/runs | {value} "
+        f"| minus reference [{unit}] | paired by seed [{unit}] (pairs) "
         "| wall [s] | particle-steps/s | not ok |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in tab.itertuples():
-        mean = "" if math.isnan(r.mean) else f"{r.mean:.4g}"
-        mean += "" if math.isnan(r.sd) else f" ± {r.sd:.2g}"
-        diff = "" if math.isnan(r.diff) else f"{r.diff:+.2f}"
-        diff += "" if math.isnan(r.diff_se) else f" ± {r.diff_se:.2g}"
+        mean = _pm(r.mean, r.sd, ".4g")
+        diff, paired = _pm(r.diff, r.diff_se, "+.2f"), _pm(r.paired, r.paired_se, "+.2f")
+        paired += f" ({r.pairs})" if r.pairs else ""
         lines.append(
-            f"| {r.mu_r:g} | {r.w_jkr:g} | {r.variant} | {r.ok}/{r.runs} | {mean} | {diff} "
-            f"| {r.wall_s:.0f} | {r.speed:.3g} | {r.failed} |"
+            f"| {r.fidelity} | {r.mu_r:g} | {r.w_jkr:g} | {r.variant} | {r.ok}/{r.runs} "
+            f"| {mean} | {diff} | {paired} | {r.wall_s:.0f} | {r.speed:.3g} | {r.failed} |"
         )
     return "\n".join(lines)
+
+
+def _pm(value, err, fmt) -> str:
+    """``"v ± e"`` (``"v"`` without an error, ``""`` without a value)."""
+    if math.isnan(value):
+        return ""
+    return f"{value:{fmt}}" + ("" if math.isnan(err) else f" ± {err:.2g}")
 
 
 def plot(tab, scene: str, path) -> None:
@@ -195,10 +224,11 @@ def plot(tab, scene: str, path) -> None:
     import matplotlib.pyplot as plt
 
     label = "alpha_s [deg]" if scene == "repose" else "rho_s [kg/m^3]"
-    points = list(dict.fromkeys(zip(tab["mu_r"], tab["w_jkr"])))
+    points = list(dict.fromkeys(zip(tab["fidelity"], tab["mu_r"], tab["w_jkr"])))
     fig, axes = plt.subplots(1, len(points), figsize=(3.6 * len(points), 3.6), squeeze=False)
-    for ax, (mu_r, w) in zip(axes[0], points):
-        cells = tab[(tab["mu_r"] == mu_r) & (tab["w_jkr"] == w)].reset_index(drop=True)
+    for ax, (level, mu_r, w) in zip(axes[0], points):
+        at = (tab["fidelity"] == level) & (tab["mu_r"] == mu_r) & (tab["w_jkr"] == w)
+        cells = tab[at].reset_index(drop=True)
         ref = cells[cells["variant"] == "reference"]
         if len(ref) and ref["ok"].iloc[0]:
             m, sd = ref["mean"].iloc[0], ref["sd"].fillna(0).iloc[0]
@@ -210,7 +240,7 @@ def plot(tab, scene: str, path) -> None:
             ax.annotate(f"none valid: {r['failed']}", (i, 0.02), rotation=90, fontsize=6, **where)
         ax.set_xticks(cells.index, cells["variant"], rotation=45, ha="right", fontsize=7)
         ax.set_xlim(-0.5, len(cells) - 0.5)
-        ax.set_title(f"mu_r {mu_r:g}, w_jkr {w:g} J/m^2", fontsize=8)
+        ax.set_title(f"{level}: mu_r {mu_r:g}, w_jkr {w:g} J/m^2", fontsize=8)
         ax.set_ylabel(label)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
