@@ -51,15 +51,15 @@ b)
     # Al2O3's quick heaps over the whole design (the first five formed no heap: does any
     # corner of the design form one?)
     data al2o3-quick --scene repose
-    # issue 12 at half size, first the like-for-like pair at one seed (about an hour ours,
-    # two on LAMMPS), then the rest of the quick cups, then the half cups' other variants
-    # and seeds
-    models --scene bulk-density --base half --point 0.15,2.5e-4 --variant reference \
-        --variant lammps --seeds 1
+    # issue 12 at half size, the like-for-like pair with the twist resisted by the same
+    # spring in both engines (without twisting the half cup does not settle: free twists,
+    # docs/lammps.md) at one seed (about an hour ours, 1.5 h on LAMMPS), then the rest of
+    # the quick cups, then the half cups' other seeds and Marshall's spring
+    models --scene bulk-density --base half --point 0.15,2.5e-4 \
+        --variant twisting-lammps-spring --variant lammps-twisting --seeds 1
     models --scene bulk-density
-    # issue 12 at half size: the like-for-like cup on both engines near the targets
-    models --scene bulk-density --base half --point 0.15,2.5e-4 --variant reference \
-        --variant lammps --variant twisting --variant lammps-twisting
+    models --scene bulk-density --base half --point 0.15,2.5e-4 \
+        --variant twisting-lammps-spring --variant lammps-twisting --variant twisting
     # the cohesionless cup's size trend (is the quick cup's 11 % the same without cohesion?)
     study --scene bulk-density --mu-r 0.15 --w-jkr 0 --knob scale --knob coarse_graining \
         --ladder scale=0.2,0.3,0.4,0.5 --ladder coarse_graining=1.5,2,3 --seeds 3
@@ -90,6 +90,15 @@ c)
     models --scene bulk-density --point 0.07,2e-3 --variant twisting --variant lammps-twisting
     models --scene repose --point 0.07,2e-3
     models --scene repose --point 0.15,2.5e-4
+    # the twist spring alone (ours with LAMMPS's spring, 24 Dec 2026: done at both points)
+    models --scene bulk-density --point 0.07,2e-3 --point 0.15,2.5e-4 \
+        --variant twisting-lammps-spring
+    # the heap at half size near the targets: our default, then the like-for-like pair
+    # with the twist resisted (each 1-3 h ours, 2-4 h on LAMMPS)
+    models --scene repose --base half --point 0.15,2.5e-4 --variant ours-default \
+        --variant twisting --variant lammps-twisting --seeds 1
+    models --scene repose --base half --point 0.15,2.5e-4 --variant ours-default \
+        --variant twisting --variant lammps-twisting
     ;;
 *)
     echo "usage: continue.sh a|b|c" >&2
