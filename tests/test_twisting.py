@@ -126,13 +126,11 @@ def test_free_twists_names_the_particles_spinning_on_one_contact():
     assert free_twists(x, [R] * 3, v, w, 0.01) == (2, 1, 300.0)
 
 
-def _twist_hint(twisting):
-    """:func:`dem.scenes.runner.twist_hint` of two spheres stacked on one contact, the upper
-    one moving at 0.02 m/s and spinning about the bond at 300 rad/s (every particle counts,
-    settle speed 0.01 m/s)."""
+def _twister(twisting):
+    """Two spheres stacked on one contact, the upper one moving at 0.02 m/s and spinning
+    about the bond at 300 rad/s, and a stand-in scene that counts every particle (settle
+    speed 0.01 m/s)."""
     from types import SimpleNamespace
-
-    from dem.scenes.runner import twist_hint
 
     ms = materials(mu_s=MU_S, mu_r=0.05, c_res=0.95)
     p = dem.Particles.spheres(
@@ -142,9 +140,70 @@ def _twist_hint(twisting):
     model = dem.ContactModel(cohesion="none", rolling="epsd", twisting=twisting)
     sim = dem.Simulation(p, ms, 1e-8, ((-1e-3,) * 3, (1e-3,) * 3), model=model)
     scene = SimpleNamespace(
-        measured=lambda s: np.ones(s.p.n, bool), config=SimpleNamespace(settle_speed=0.01)
-    )
-    return twist_hint(scene, sim)
+        measured=lambda s: np.ones(s.p.n, bool), config=SimpleNamespace(settle_speed=0.01),
+        name="cup",
+    )  # fmt: skip
+    return scene, sim
+
+
+def _twist_hint(twisting):
+    """:func:`dem.scenes.runner.twist_hint` of :func:`_twister`."""
+    from dem.scenes.runner import twist_hint
+
+    return twist_hint(*_twister(twisting))
+
+
+def test_a_settle_held_up_by_the_same_free_twist_is_stopped():
+    """The watch starts on the first sight of the twister, and after TWIST_STALL of
+    simulated time with the same particle, at no less than half its rate, the stall is
+    named with its flag; a rate that has halved restarts the watch; another fast particle,
+    or Marshall twisting, ends it."""
+    from dem.scenes import conditions
+    from dem.scenes.scene import Scene
+
+    scene, sim = _twister("none")
+    sel = np.ones(sim.p.n, bool)
+    state = {}
+    Scene.watch_free_twists(scene, sim, state, sel)
+    assert state["twist_watch"]["ids"] == [int(sim.p.ids[1])] and "stalled" not in state
+    sim.time += 0.5 * conditions.TWIST_STALL
+    Scene.watch_free_twists(scene, sim, state, sel)
+    assert "stalled" not in state
+    sim.time += 0.5 * conditions.TWIST_STALL
+    Scene.watch_free_twists(scene, sim, state, sel)
+    assert "the settle cannot end" in state["stalled"] and "the same 1," in state["stalled"]
+    assert "300 rad/s" in state["stalled"] and "--twisting marshall" in state["stalled"]
+    state.pop("stalled")
+    sim.p.w[1, 2] = 100.0  # the twist slows to a third: a new watch from now
+    Scene.watch_free_twists(scene, sim, state, sel)
+    assert state["twist_watch"]["since"] == sim.time and "stalled" not in state
+    sim.p.v[0], sim.p.w[0] = (0.03, 0.0, 0.0), (500.0, 0.0, 0.0)  # a roll: not a twist alone
+    Scene.watch_free_twists(scene, sim, state, sel)
+    assert "twist_watch" not in state
+    scene, sim = _twister("marshall")
+    Scene.watch_free_twists(scene, sim, state, np.ones(sim.p.n, bool))
+    assert "twist_watch" not in state
+
+
+def test_a_stalled_settle_stops_the_run_with_a_checkpoint(tmp_path, monkeypatch):
+    """The runner stops a run whose settle is stalled with the stall's reason, leaving a
+    checkpoint to inspect."""
+    from dem.errors import DemInputError
+    from dem.scenes import BulkDensity, BulkDensityConfig
+    from dem.scenes.scene import Scene
+
+    def stall(self, sim, state, sel):
+        state["stalled"] = "cup: the settle cannot end (a test)"
+
+    monkeypatch.setattr(Scene, "watch_free_twists", stall)
+    cfg = BulkDensityConfig(
+        mu_r=0.05, w_jkr=5e-4, seed=3, scale=0.2, coarse_graining=2.0, feed_rate=2e-3,
+        max_time=0.3, chunk=1000, settle_speed=0.05,
+    )  # fmt: skip
+    with pytest.raises(DemInputError, match="the settle cannot end"):
+        BulkDensity(cfg).run(tmp_path / "run", progress=False)
+    assert (tmp_path / "run" / "checkpoint.npz").exists()
+    assert not (tmp_path / "run" / "result.json").exists()
 
 
 def test_an_unfinished_settle_under_epsd_names_the_twist():

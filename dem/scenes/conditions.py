@@ -53,6 +53,19 @@ TWIST_SHARE = 0.9
 #: the fastest particles :func:`free_twists` looks at (it is a diagnosis, not a step)
 TWIST_LOOK = 200
 
+#: how long [s of simulated time] the same free twisters, and nothing else, may hold up a
+#: settle before it is stopped as one that cannot end (:meth:`dem.scenes.scene.Scene.
+#: watch_free_twists`): a twist that anything resists decays within a few contact times
+#: (microseconds), and this one keeps at least half its rate over the whole window
+TWIST_STALL = 0.01
+
+
+def twist_is_free(model) -> bool:
+    """Whether a spin about a contact's normal meets no torque under ``model`` (a
+    :class:`dem.ContactModel`): EPSD rolling (in-plane only) and no twisting model. CDT
+    and relative rolling oppose the whole spin."""
+    return model.rolling == "epsd" and model.twisting == "none"
+
 
 def free_twists(x, r, v, w, limit: float) -> tuple[int, int, float]:
     """Why a settle did not end: of the particles faster than ``limit`` [m/s] (positions
@@ -61,10 +74,18 @@ def free_twists(x, r, v, w, limit: float) -> tuple[int, int, float]:
     contact normal (a twist: at least :data:`TWIST_SHARE` of the relative spin), and the
     largest such twist rate [rad/s]. Returns ``(fast, twisting, max_rate)``; the
     :data:`TWIST_LOOK` fastest are examined."""
+    fast, twisters, rates = free_twisters(x, r, v, w, limit)
+    return fast, len(twisters), float(rates.max(initial=0.0))
+
+
+def free_twisters(x, r, v, w, limit: float) -> tuple[int, np.ndarray, np.ndarray]:
+    """:func:`free_twists` with the particles named: ``(fast, indices, rates)``, the count
+    of particles faster than ``limit``, the indices (into the arrays) of the free twisters
+    among the :data:`TWIST_LOOK` fastest, and their twist rates [rad/s]."""
     x, r, v, w = (np.asarray(a, float) for a in (x, r, v, w))
     speed = np.sqrt((v**2).sum(axis=1))
     fast = np.flatnonzero(speed >= limit)
-    twisting, rate = 0, 0.0
+    found, rates = [], []
     for i in fast[np.argsort(speed[fast])[::-1][:TWIST_LOOK]]:
         d = x - x[i]
         dist = np.sqrt((d**2).sum(axis=1))
@@ -78,6 +99,6 @@ def free_twists(x, r, v, w, limit: float) -> tuple[int, int, float]:
         twist = float(rel @ n)
         total = float(np.sqrt(rel @ rel))
         if total > 0 and abs(twist) >= TWIST_SHARE * total:
-            twisting += 1
-            rate = max(rate, abs(twist))
-    return len(fast), twisting, rate
+            found.append(i)
+            rates.append(abs(twist))
+    return len(fast), np.array(found, dtype=np.int64), np.array(rates, dtype=float)

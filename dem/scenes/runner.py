@@ -137,6 +137,10 @@ def run_scene(
                     bar.update(sim, state)
                 _add_cost(state, phase_now, sim, n_now, cfg.chunk, before, t_chunk)
                 running = state["phase"] != DONE
+                stalled = state.pop("stalled", None)
+                if stalled and running:
+                    checkpoint(wall0)  # to inspect; a resumed run stops again
+                    raise DemInputError(stalled)
                 if sim.time > cfg.max_time and running:
                     checkpoint(wall0)  # to inspect or resume
                     raise DemInputError(
@@ -186,8 +190,7 @@ def twist_hint(scene, sim) -> str:
     """The cause of an unfinished settle when it is the free twist of EPSD rolling (a
     particle on one contact spinning about its normal, which nothing resists without a
     twisting model): a sentence naming the flag, or nothing."""
-    model = sim.model
-    if model.rolling != "epsd" or model.twisting != "none":
+    if not conditions.twist_is_free(sim.model):
         return ""
     p, sel = sim.p, scene.measured(sim)
     fast, twisting, rate = conditions.free_twists(

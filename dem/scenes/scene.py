@@ -112,8 +112,45 @@ class Scene:
 
     def settle_step(self, sim: Simulation, state: dict, rng: np.random.Generator) -> None:
         """A settling phase's step: the largest speed of the particles the measurement uses
-        (:meth:`measured`) into ``state["settled_speed"]``."""
-        state["settled_speed"] = conditions.max_speed(sim.p.v[self.measured(sim)])
+        (:meth:`measured`) into ``state["settled_speed"]``, then :meth:`watch_free_twists`."""
+        sel = self.measured(sim)
+        state["settled_speed"] = conditions.max_speed(sim.p.v[sel])
+        self.watch_free_twists(sim, state, sel)
+
+    def watch_free_twists(self, sim: Simulation, state: dict, sel: np.ndarray) -> None:
+        """Stop a settle that cannot end. Under EPSD rolling without a twisting model a
+        particle on one contact that spins about its normal never slows down
+        (:func:`~dem.scenes.conditions.free_twisters`). When the only particles of ``sel``
+        faster than ``settle_speed`` have been the same free twisters for
+        :data:`~dem.scenes.conditions.TWIST_STALL` of simulated time, at no less than half
+        their first twist rate, ``state["stalled"]`` gets the reason and the flag to
+        change (the runner stops the run with it). The watch lives in
+        ``state["twist_watch"]`` (persistent ids, start time, rate)."""
+        limit = self.config.settle_speed
+        p = sim.p
+        speed = np.sqrt((p.v[sel] ** 2).sum(axis=1))
+        n_fast = int((speed >= limit).sum())
+        if not conditions.twist_is_free(sim.model) or not 0 < n_fast <= conditions.TWIST_LOOK:
+            state.pop("twist_watch", None)
+            return
+        fast, idx, rates = conditions.free_twisters(p.x[sel], p.r[sel], p.v[sel], p.w[sel], limit)
+        if len(idx) < fast:
+            state.pop("twist_watch", None)
+            return
+        ids, rate = sorted(int(i) for i in p.ids[sel][idx]), float(rates.max())
+        watch = state.get("twist_watch")
+        if watch is None or watch["ids"] != ids or rate < 0.5 * watch["rate"]:
+            state["twist_watch"] = dict(since=sim.time, ids=ids, rate=rate)
+            return
+        held = sim.time - watch["since"]
+        if held >= conditions.TWIST_STALL:
+            state["stalled"] = (
+                f"{self.name}: the settle cannot end: for {1e3 * held:.3g} ms of simulated "
+                f"time (to t = {sim.time:.4g} s) the only particles faster than settle_speed "
+                f"= {limit:g} m/s have been the same {len(ids)}, each hanging on one contact "
+                f"and turning only about its normal (up to {rate:.3g} rad/s), a twist that "
+                "nothing resists under --rolling epsd: add --twisting marshall"
+            )
 
     # --- stop conditions: named predicates of (sim, state)
     def stopped_growing(self, sim: Simulation, state: dict) -> bool:
