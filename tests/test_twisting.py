@@ -155,9 +155,9 @@ def _twist_hint(twisting):
 
 def test_a_settle_held_up_by_the_same_free_twist_is_stopped():
     """The watch starts on the first sight of the twister, and after TWIST_STALL of
-    simulated time with the same particle, at no less than half its rate, the stall is
-    named with its flag; a rate that has halved restarts the watch; another fast particle,
-    or Marshall twisting, ends it."""
+    simulated time in which every fast particle was a free twister, the fastest at no less
+    than half its rate, the stall is named with its flag; a rate that has halved restarts
+    the watch; a fast particle that is not twisting, or Marshall twisting, ends it."""
     from dem.scenes import conditions
     from dem.scenes.scene import Scene
 
@@ -171,7 +171,7 @@ def test_a_settle_held_up_by_the_same_free_twist_is_stopped():
     assert "stalled" not in state
     sim.time += 0.5 * conditions.TWIST_STALL
     Scene.watch_free_twists(scene, sim, state, sel)
-    assert "the settle cannot end" in state["stalled"] and "the same 1," in state["stalled"]
+    assert "the settle cannot end" in state["stalled"] and "(1 in all)" in state["stalled"]
     assert "300 rad/s" in state["stalled"] and "--twisting marshall" in state["stalled"]
     state.pop("stalled")
     sim.p.w[1, 2] = 100.0  # the twist slows to a third: a new watch from now

@@ -58,7 +58,8 @@ def run_scene(
     SIGTERM stop the run at the next chunk boundary with a checkpoint (:class:`Interrupted`);
     so does ``stop_after_chunks`` chunks of this call (tests). A run whose phases are not
     done after ``max_time`` of simulated time stops with :class:`dem.DemInputError` (and a
-    checkpoint to inspect or resume). A backend that cannot run the scene
+    checkpoint to inspect or resume), and so does one whose settle cannot end
+    (:meth:`dem.scenes.scene.Scene.watch_free_twists`). A backend that cannot run the scene
     (``config.backend``, :meth:`check`) refuses it before anything is written.
 
     On several processes (``config.ranks`` > 1: LAMMPS on MPI ranks) this call claims the

@@ -120,12 +120,14 @@ class Scene:
     def watch_free_twists(self, sim: Simulation, state: dict, sel: np.ndarray) -> None:
         """Stop a settle that cannot end. Under EPSD rolling without a twisting model a
         particle on one contact that spins about its normal never slows down
-        (:func:`~dem.scenes.conditions.free_twisters`). When the only particles of ``sel``
-        faster than ``settle_speed`` have been the same free twisters for
-        :data:`~dem.scenes.conditions.TWIST_STALL` of simulated time, at no less than half
-        their first twist rate, ``state["stalled"]`` gets the reason and the flag to
-        change (the runner stops the run with it). The watch lives in
-        ``state["twist_watch"]`` (persistent ids, start time, rate)."""
+        (:func:`~dem.scenes.conditions.free_twisters`). When at every chunk boundary for
+        :data:`~dem.scenes.conditions.TWIST_STALL` of simulated time every particle of
+        ``sel`` faster than ``settle_speed`` has been a free twister, and the fastest twist
+        has kept at least half its rate, ``state["stalled"]`` gets the reason and the flag
+        to change (the runner stops the run with it). Which particles are the fast ones may
+        change: a pair pivoting on one contact crosses ``settle_speed`` back and forth. The
+        watch lives in ``state["twist_watch"]`` (start time, first rate, persistent ids
+        seen)."""
         limit = self.config.settle_speed
         p = sim.p
         speed = np.sqrt((p.v[sel] ** 2).sum(axis=1))
@@ -137,19 +139,21 @@ class Scene:
         if len(idx) < fast:
             state.pop("twist_watch", None)
             return
-        ids, rate = sorted(int(i) for i in p.ids[sel][idx]), float(rates.max())
+        ids, rate = [int(i) for i in p.ids[sel][idx]], float(rates.max())
         watch = state.get("twist_watch")
-        if watch is None or watch["ids"] != ids or rate < 0.5 * watch["rate"]:
-            state["twist_watch"] = dict(since=sim.time, ids=ids, rate=rate)
+        if watch is None or rate < 0.5 * watch["rate"]:
+            state["twist_watch"] = dict(since=sim.time, rate=rate, ids=sorted(ids))
             return
+        watch["ids"] = sorted(set(watch["ids"]) | set(ids))
         held = sim.time - watch["since"]
         if held >= conditions.TWIST_STALL:
             state["stalled"] = (
                 f"{self.name}: the settle cannot end: for {1e3 * held:.3g} ms of simulated "
                 f"time (to t = {sim.time:.4g} s) the only particles faster than settle_speed "
-                f"= {limit:g} m/s have been the same {len(ids)}, each hanging on one contact "
-                f"and turning only about its normal (up to {rate:.3g} rad/s), a twist that "
-                "nothing resists under --rolling epsd: add --twisting marshall"
+                f"= {limit:g} m/s have been free twisters ({len(watch['ids'])} in all), each "
+                f"hanging on one contact and turning only about its normal (up to "
+                f"{rate:.3g} rad/s), a twist that nothing resists under --rolling epsd: add "
+                "--twisting marshall"
             )
 
     # --- stop conditions: named predicates of (sim, state)
