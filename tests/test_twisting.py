@@ -171,7 +171,8 @@ def test_a_settle_held_up_by_the_same_free_twist_is_stopped():
     assert "stalled" not in state
     sim.time += 0.5 * conditions.TWIST_STALL
     Scene.watch_free_twists(scene, sim, state, sel)
-    assert "the settle cannot end" in state["stalled"] and "(1 in all)" in state["stalled"]
+    assert "the settle cannot end (free twists); for 10 ms" in state["stalled"]
+    assert "(1 in all)" in state["stalled"]
     assert "300 rad/s" in state["stalled"] and "--twisting marshall" in state["stalled"]
     state.pop("stalled")
     sim.p.w[1, 2] = 100.0  # the twist slows to a third: a new watch from now

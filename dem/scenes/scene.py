@@ -148,9 +148,10 @@ class Scene:
         held = sim.time - watch["since"]
         if held >= conditions.TWIST_STALL:
             state["stalled"] = (
-                f"{self.name}: the settle cannot end: for {1e3 * held:.3g} ms of simulated "
-                f"time (to t = {sim.time:.4g} s) the only particles faster than settle_speed "
-                f"= {limit:g} m/s have been free twisters ({len(watch['ids'])} in all), each "
+                f"{self.name}: the settle cannot end (free twists); for {1e3 * held:.3g} ms "
+                f"of simulated time (to t = {sim.time:.4g} s) the only particles faster than "
+                f"settle_speed = {limit:g} m/s have been free twisters ({len(watch['ids'])} "
+                "in all), each "
                 f"hanging on one contact and turning only about its normal (up to "
                 f"{rate:.3g} rad/s), a twist that nothing resists under --rolling epsd: add "
                 "--twisting marshall"
