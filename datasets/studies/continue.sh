@@ -60,6 +60,10 @@ b)
     models --scene bulk-density
     models --scene bulk-density --base half --point 0.15,2.5e-4 \
         --variant twisting-lammps-spring --variant lammps-twisting --variant twisting
+    # the half pair without twisting, for the table's record: they stop as free-twist
+    # stalls (their checkpoints of 24 Dec 2026 stood at t = 0.043 and 0.028 s)
+    models --scene bulk-density --base half --point 0.15,2.5e-4 --variant reference \
+        --variant lammps --seeds 1
     # the cohesionless cup's size trend (is the quick cup's 11 % the same without cohesion?)
     study --scene bulk-density --mu-r 0.15 --w-jkr 0 --knob scale --knob coarse_graining \
         --ladder scale=0.2,0.3,0.4,0.5 --ladder coarse_graining=1.5,2,3 --seeds 3
