@@ -162,27 +162,35 @@ def test_a_settle_held_up_by_the_same_free_twist_is_stopped():
     from dem.scenes.scene import Scene
 
     scene, sim = _twister("none")
-    sel = np.ones(sim.p.n, bool)
     state = {}
-    Scene.watch_free_twists(scene, sim, state, sel)
+
+    def settle_step():  # Scene.settle_step on the stand-in scene
+        sel = scene.measured(sim)
+        state["settled_speed"] = conditions.max_speed(sim.p.v[sel])
+        Scene.watch_free_twists(scene, sim, state, sel)
+
+    settle_step()
     assert state["twist_watch"]["ids"] == [int(sim.p.ids[1])] and "stalled" not in state
     sim.time += 0.5 * conditions.TWIST_STALL
-    Scene.watch_free_twists(scene, sim, state, sel)
+    settle_step()
     assert "stalled" not in state
     sim.time += 0.5 * conditions.TWIST_STALL
-    Scene.watch_free_twists(scene, sim, state, sel)
+    settle_step()
     assert "the settle cannot end (free twists); for 10 ms" in state["stalled"]
     assert "(1 in all)" in state["stalled"]
     assert "300 rad/s" in state["stalled"] and "--twisting marshall" in state["stalled"]
     state.pop("stalled")
     sim.p.w[1, 2] = 100.0  # the twist slows to a third: a new watch from now
-    Scene.watch_free_twists(scene, sim, state, sel)
+    settle_step()
     assert state["twist_watch"]["since"] == sim.time and "stalled" not in state
     sim.p.v[0], sim.p.w[0] = (0.03, 0.0, 0.0), (500.0, 0.0, 0.0)  # a roll: not a twist alone
-    Scene.watch_free_twists(scene, sim, state, sel)
+    settle_step()
     assert "twist_watch" not in state
+    sim.p.v[:] = 0.0  # settled: nothing to watch
+    settle_step()
+    assert "twist_watch" not in state and "stalled" not in state
     scene, sim = _twister("marshall")
-    Scene.watch_free_twists(scene, sim, state, np.ones(sim.p.n, bool))
+    settle_step()
     assert "twist_watch" not in state
 
 

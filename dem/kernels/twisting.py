@@ -42,23 +42,36 @@ NONE = register(
 
 
 @njit(cache=True, inline="always")
+def _spring_slider(nx, ny, nz, wx, wy, wz, hist, k, o, ktw, ctw, cap, dt, oppose_rate):
+    """The twist spring ktw [N m/rad] and dashpot ctw [N m s] on the angle in history column
+    o, capped at the slider cap [N m]. On slip the torque is the cap against the spring
+    (``oppose_rate`` False, Marshall) or against the twist rate (True, LAMMPS), and the
+    angle is reset so that spring plus damping equals it. Returns the torque on i."""
+    wn = wx * nx + wy * ny + wz * nz
+    psi = hist[k, o] + wn * dt
+    m = -ktw * psi - ctw * wn
+    if abs(m) > cap:
+        if oppose_rate:
+            sign = 1.0 if wn > 0.0 else (-1.0 if wn < 0.0 else 0.0)
+            psi = (cap * sign - ctw * wn) / ktw if ktw > 0.0 else 0.0
+            m = -cap * sign
+        else:
+            m = cap if m > 0.0 else -cap
+            psi = -(m + ctw * wn) / ktw if ktw > 0.0 else 0.0
+    hist[k, o] = psi
+    return m * nx, m * ny, m * nz
+
+
+@njit(cache=True, inline="always")
 def marshall(nx, ny, nz, wx, wy, wz, hist, k, o, prm, a, eta_t, load, dt):
     """Marshall 2009 (eq. 30, 32, 34, 44): a spring k_tw = S_t a^2 / 2 (S_t = 8 G* a, the
     Mindlin stiffness) on the twist angle (history column o), damping eta_t a^2 / 2 and a
     slider at (2/3) mu_s a L, the torque of a uniform Coulomb traction over the contact
     disc; on slip the angle is reset so that spring plus damping equals the limit."""
-    wn = wx * nx + wy * ny + wz * nz
-    psi = hist[k, o] + wn * dt
     a2 = a * a
     ktw = 4.0 * prm[P_GSTAR] * a * a2
-    ctw = 0.5 * eta_t * a2
-    m = -ktw * psi - ctw * wn
     cap = 2.0 / 3.0 * prm[P_MUS] * a * load
-    if abs(m) > cap:
-        m = cap if m > 0.0 else -cap
-        psi = -(m + ctw * wn) / ktw if ktw > 0.0 else 0.0
-    hist[k, o] = psi
-    return m * nx, m * ny, m * nz
+    return _spring_slider(nx, ny, nz, wx, wy, wz, hist, k, o, ktw, 0.5 * eta_t * a2, cap, dt, False)
 
 
 @njit(cache=True, inline="always")
@@ -71,19 +84,10 @@ def marshall_lammps(nx, ny, nz, wx, wy, wz, hist, k, o, prm, a, eta_t, load, dt)
     comparisons with LAMMPS only (``docs/lammps.md``, "The twist"). On slip the torque
     opposes the twist rate, as LAMMPS's does, where :func:`marshall`'s keeps the spring's
     sign."""
-    wn = wx * nx + wy * ny + wz * nz
-    psi = hist[k, o] + wn * dt
     a2 = a * a
     ktw = 4.0 * prm[P_GSTAR] * a2
-    ctw = 0.5 * eta_t * a2
-    m = -ktw * psi - ctw * wn
     cap = 2.0 / 3.0 * prm[P_MUS] * a * load
-    if abs(m) > cap:
-        sign = 1.0 if wn > 0.0 else (-1.0 if wn < 0.0 else 0.0)
-        psi = (cap * sign - ctw * wn) / ktw if ktw > 0.0 else 0.0
-        m = -cap * sign
-    hist[k, o] = psi
-    return m * nx, m * ny, m * nz
+    return _spring_slider(nx, ny, nz, wx, wy, wz, hist, k, o, ktw, 0.5 * eta_t * a2, cap, dt, True)
 
 
 def _frictionless(i):

@@ -129,14 +129,12 @@ class Scene:
         watch lives in ``state["twist_watch"]`` (start time, first rate, persistent ids
         seen)."""
         limit = self.config.settle_speed
-        p = sim.p
-        speed = np.sqrt((p.v[sel] ** 2).sum(axis=1))
-        n_fast = int((speed >= limit).sum())
-        if not conditions.twist_is_free(sim.model) or not 0 < n_fast <= conditions.TWIST_LOOK:
-            state.pop("twist_watch", None)
+        if not conditions.twist_is_free(sim.model) or state["settled_speed"] < limit:
+            state.pop("twist_watch", None)  # a model that resists the twist costs nothing
             return
+        p = sim.p
         fast, idx, rates = conditions.free_twisters(p.x[sel], p.r[sel], p.v[sel], p.w[sel], limit)
-        if len(idx) < fast:
+        if not 0 < fast <= conditions.TWIST_LOOK or len(idx) < fast:
             state.pop("twist_watch", None)
             return
         ids, rate = [int(i) for i in p.ids[sel][idx]], float(rates.max())
@@ -151,10 +149,9 @@ class Scene:
                 f"{self.name}: the settle cannot end (free twists); for {1e3 * held:.3g} ms "
                 f"of simulated time (to t = {sim.time:.4g} s) the only particles faster than "
                 f"settle_speed = {limit:g} m/s have been free twisters ({len(watch['ids'])} "
-                "in all), each "
-                f"hanging on one contact and turning only about its normal (up to "
-                f"{rate:.3g} rad/s), a twist that nothing resists under --rolling epsd: add "
-                "--twisting marshall"
+                "in all), each hanging on one contact and turning only about its normal (up "
+                f"to {rate:.3g} rad/s), a twist that nothing resists under --rolling epsd: "
+                "add --twisting marshall"
             )
 
     # --- stop conditions: named predicates of (sim, state)
