@@ -97,12 +97,17 @@ c)
     # the twist spring alone (ours with LAMMPS's spring, 24 Dec 2026: done at both points)
     models --scene bulk-density --point 0.07,2e-3 --point 0.15,2.5e-4 \
         --variant twisting-lammps-spring
+    # seeds 3-5 of the quick cups where three seeds read too much (24 Dec 2026: done)
+    models --scene bulk-density --point 0.07,2e-3 --point 0.15,2.5e-4 --variant reference \
+        --variant lammps --variant twisting --variant lammps-twisting \
+        --variant twisting-lammps-spring --seeds 6
     # the heap at half size near the targets: our default, then the like-for-like pair
-    # with the twist resisted (each 1-3 h ours, 2-4 h on LAMMPS)
+    # with the twist resisted by the same spring in both engines, as in the half cup
+    # (each 1-3 h ours, 2-4 h on LAMMPS)
     models --scene repose --base half --point 0.15,2.5e-4 --variant ours-default \
-        --variant twisting --variant lammps-twisting --seeds 1
+        --variant twisting-lammps-spring --variant lammps-twisting --seeds 1
     models --scene repose --base half --point 0.15,2.5e-4 --variant ours-default \
-        --variant twisting --variant lammps-twisting
+        --variant twisting-lammps-spring --variant lammps-twisting
     ;;
 *)
     echo "usage: continue.sh a|b|c" >&2
