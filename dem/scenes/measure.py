@@ -263,3 +263,43 @@ def cup_density(
         out["quadrants"] = vals
         out["spread"] = float(np.std(vals, ddof=1))
     return out
+
+
+def cup_zones(
+    x: ArrayLike,
+    r: ArrayLike,
+    centre: Sequence[float],
+    cup_radius: float,
+    bottom_z: float,
+    rim_z: float,
+    band: float,
+) -> dict:
+    """Where a cup's solid lies: the solid volume [m^3] below the rim plane of the particles
+    whose centres lie inside the cup (as :func:`cup_density` counts it), split by where each
+    centre is. ``wall``: within ``band`` [m] of the side wall; ``floor``: within ``band`` of
+    the floor and not in ``wall``; ``top``: within ``band`` below the rim and in neither;
+    ``bulk``: the rest. Returns ``{zone: (solid volume, zone volume)}``; the solid volumes
+    sum to the cup's, so a difference between two cups splits into the zones' differences."""
+    x = np.asarray(x, float)
+    r = np.asarray(r, float)
+    if not band > 0.0:
+        raise ValueError(f"band = {band!r}: must be > 0 (m)")
+    rho = np.hypot(x[:, 0] - centre[0], x[:, 1] - centre[1])
+    z = x[:, 2]
+    vol = volume_below(z, r, rim_z) * ((rho < cup_radius) & (z > bottom_z))
+    height = rim_z - bottom_z
+    inner = max(cup_radius - band, 0.0)
+    wall = rho >= inner
+    floor = ~wall & (z < bottom_z + band)
+    top = ~wall & ~floor & (z >= rim_z - band)
+    bulk = ~(wall | floor | top)
+    core = math.pi * inner**2
+    slab = min(band, height)
+    zone_volume = dict(
+        wall=math.pi * (cup_radius**2 - inner**2) * height,
+        floor=core * slab,
+        top=core * min(band, max(height - slab, 0.0)),
+    )
+    zone_volume["bulk"] = math.pi * cup_radius**2 * height - sum(zone_volume.values())
+    masks = dict(wall=wall, floor=floor, top=top, bulk=bulk)
+    return {k: (float(np.sum(vol[m])), zone_volume[k]) for k, m in masks.items()}
