@@ -38,6 +38,12 @@ def test_each_sphere_goes_to_the_zone_of_its_centre_and_the_zones_add_up():
         cup_zones(x, rr, (0, 0, 0), R, 0.0, H, 0.0)
 
 
+def test_a_pair_difference_is_split_in_percent_of_the_second_cups_solid():
+    b = dict(wall=(2.0, 9.0), floor=(1.0, 9.0), top=(1.0, 9.0), bulk=(6.0, 9.0))
+    a = dict(wall=(2.1, 9.0), floor=(0.9, 9.0), top=(1.0, 9.0), bulk=(6.3, 9.0))
+    assert cz.difference(a, b) == pytest.approx([1.0, -1.0, 0.0, 3.0], rel=1e-12)
+
+
 def test_the_command_splits_a_finished_cup_and_refuses_an_unfinished_one(tmp_path, capsys):
     cfg = BulkDensityConfig(
         mu_r=0.05, w_jkr=5e-4, seed=3, scale=0.2, coarse_graining=2.0, feed_rate=2e-3,

@@ -228,6 +228,15 @@ def volume_below(z_centre: ArrayLike, r: ArrayLike, z_plane: float) -> np.ndarra
     return np.pi * h * h * (3.0 * r - h) / 3.0
 
 
+def _solid_in_cup(x, r, centre, cup_radius, bottom_z, rim_z):
+    """Each sphere's volume [m^3] below the rim plane if its centre lies inside the cup (else
+    0), with the centres' offsets dx, dy from the axis and the inside mask."""
+    dx = x[:, 0] - centre[0]
+    dy = x[:, 1] - centre[1]
+    inside = (np.hypot(dx, dy) < cup_radius) & (x[:, 2] > bottom_z)
+    return volume_below(x[:, 2], r, rim_z) * inside, dx, dy, inside
+
+
 def cup_density(
     x: ArrayLike,
     r: ArrayLike,
@@ -247,10 +256,7 @@ def cup_density(
     x = np.asarray(x, float)
     r = np.asarray(r, float)
     dens = np.broadcast_to(np.asarray(density, float), r.shape)
-    dx = x[:, 0] - centre[0]
-    dy = x[:, 1] - centre[1]
-    inside = (np.hypot(dx, dy) < cup_radius) & (x[:, 2] > bottom_z)
-    vol = volume_below(x[:, 2], r, rim_z) * inside
+    vol, dx, dy, inside = _solid_in_cup(x, r, centre, cup_radius, bottom_z, rim_z)
     cup = math.pi * cup_radius**2 * (rim_z - bottom_z)
     mass = float(np.sum(vol * dens))
     out = dict(
@@ -280,13 +286,12 @@ def cup_zones(
     the floor and not in ``wall``; ``top``: within ``band`` below the rim and in neither;
     ``bulk``: the rest. Returns ``{zone: (solid volume, zone volume)}``; the solid volumes
     sum to the cup's, so a difference between two cups splits into the zones' differences."""
-    x = np.asarray(x, float)
-    r = np.asarray(r, float)
     if not band > 0.0:
         raise ValueError(f"band = {band!r}: must be > 0 (m)")
-    rho = np.hypot(x[:, 0] - centre[0], x[:, 1] - centre[1])
+    x = np.asarray(x, float)
+    vol, dx, dy, _ = _solid_in_cup(x, np.asarray(r, float), centre, cup_radius, bottom_z, rim_z)
+    rho = np.hypot(dx, dy)
     z = x[:, 2]
-    vol = volume_below(z, r, rim_z) * ((rho < cup_radius) & (z > bottom_z))
     height = rim_z - bottom_z
     inner = max(cup_radius - band, 0.0)
     wall = rho >= inner

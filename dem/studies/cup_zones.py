@@ -47,25 +47,26 @@ def run_zones(run: str | Path, band: float = 1.5) -> dict:
     return out
 
 
-def _table(runs, band):
+def difference(za: dict, zb: dict) -> list[float]:
+    """Run a minus run b, zone by zone (:data:`ZONES`), in % of b's total solid."""
+    total = sum(zb[k][0] for k in ZONES)
+    return [100.0 * (za[k][0] - zb[k][0]) / total for k in ZONES]
+
+
+def _table(zones: dict) -> list[str]:
     lines = ["| run | particles | " + " | ".join(f"{k} fraction" for k in ZONES) + " |"]
     lines.append("|---" * (2 + len(ZONES)) + "|")
-    for run in runs:
-        zs = run_zones(run, band)
+    for run, zs in zones.items():
         cells = " | ".join(f"{zs[k][0] / zs[k][1]:.4f}" for k in ZONES)
         lines.append(f"| {Path(run).name} | {zs['n']} | {cells} |")
     return lines
 
 
-def _pairs(runs, minus, band):
+def _pairs(zones: dict, runs, minus) -> list[str]:
     lines = ["| pair | total [%] | " + " | ".join(f"{k} [%]" for k in ZONES) + " |"]
     lines.append("|---" * (2 + len(ZONES)) + "|")
-    diffs = []
-    for a, b in zip(runs, minus):
-        za, zb = run_zones(a, band), run_zones(b, band)
-        total = sum(zb[k][0] for k in ZONES)
-        d = [100.0 * (za[k][0] - zb[k][0]) / total for k in ZONES]
-        diffs.append(d)
+    diffs = [difference(zones[a], zones[b]) for a, b in zip(runs, minus)]
+    for (a, b), d in zip(zip(runs, minus), diffs):
         cells = " | ".join(f"{v:+.3f}" for v in d)
         lines.append(f"| {Path(a).name} − {Path(b).name} | {sum(d):+.3f} | {cells} |")
     if len(diffs) > 1:
@@ -86,9 +87,10 @@ def main(argv=None) -> int:
     if not a.band > 0:
         raise SystemExit(f"--band {a.band}: must be > 0 (median diameters)")
     try:
-        lines = _table(a.runs + (a.minus or []), a.band)
+        zones = {run: run_zones(run, a.band) for run in a.runs + (a.minus or [])}
+        lines = _table(zones)
         if a.minus:
-            lines += [""] + _pairs(a.runs, a.minus, a.band)
+            lines += [""] + _pairs(zones, a.runs, a.minus)
     except DemInputError as exc:
         raise SystemExit(f"error: {exc}") from None
     print("\n".join(lines))
