@@ -76,6 +76,10 @@ class Interaction:
         load-controlled pull-off force 3 pi gamma r*.
     rolling_damping : viscous damping ratio eta_r of the EPSD rolling model (0 <= eta_r <= 1).
     eta_n0 : prefactor [1/(m s)] of the ``viscoelastic`` damping, -eta_n0 a m* v_n (>= 0).
+    k_roll, gamma_roll : spring [N/m] and dashpot [kg/s] of the ``sds`` rolling model
+        (LAMMPS's ``rolling sds k_roll gamma_roll mu_r``), both >= 0: a torque stiffness
+        k_roll r*^2 [N m/rad] and damping gamma_roll r*^2 [N m s], the same at every contact
+        radius (:func:`sds_like_epsd` matches them to EPSD at one contact).
     """
 
     mu_s: float = 0.0
@@ -84,6 +88,8 @@ class Interaction:
     w_jkr: float = 0.0
     rolling_damping: float = 0.3
     eta_n0: float = 0.0
+    k_roll: float = 0.0
+    gamma_roll: float = 0.0
 
     def __post_init__(self):
         w = to_si(self.w_jkr, "J/m^2", "w_jkr")
@@ -98,6 +104,9 @@ class Interaction:
         check_range(self.rolling_damping, "rolling_damping", 0.0, 1.0)
         object.__setattr__(self, "eta_n0", to_si(self.eta_n0, "1/(m*s)", "eta_n0"))
         check_range(self.eta_n0, "eta_n0 [1/(m s)]", 0.0)
+        for name, unit in (("k_roll", "N/m"), ("gamma_roll", "kg/s")):
+            object.__setattr__(self, name, to_si(getattr(self, name), unit, name))
+            check_range(getattr(self, name), f"{name} [{unit}]", 0.0)
 
     @property
     def damping_factor(self):
@@ -117,6 +126,49 @@ def eta_n0_like_tsuji(c_res: float, e_star: float, m_star: float, a: float) -> f
     check_range(a, "contact radius a [m]", 0.0, low_open=True)
     check_range(m_star, "m* [kg]", 0.0, low_open=True)
     return Interaction(c_res=c_res).damping_factor * math.sqrt(2.0 * e_star / (a * m_star))
+
+
+def sds_like_epsd(
+    mu_r: float, rolling_damping: float, e_star: float, a: float, r_star: float, i_r: float
+) -> tuple[float, float]:
+    """``(k_roll [N/m], gamma_roll [kg/s])`` of the ``sds`` rolling model equal to EPSD at
+    the contact radius ``a`` [m] of a contact of effective radius ``r_star`` [m] and
+    contact-point inertia ``i_r`` [kg m^2] (E* [Pa]): EPSD's torque stiffness 2.25 (2 E* a)
+    mu_r^2 r*^2 is k_roll r*^2, its damping 2 eta_r sqrt(i_r k_r) is gamma_roll r*^2. EPSD's
+    stiffness grows as a, sds's stays: stiffer contacts roll more freely under sds, softer
+    ones less (``dem_lammps`` maps EPSD onto LAMMPS's sds with this match)."""
+    check_range(a, "contact radius a [m]", 0.0, low_open=True)
+    check_range(r_star, "r* [m]", 0.0, low_open=True)
+    check_range(i_r, "contact-point inertia [kg m^2]", 0.0)
+    k_roll = 2.25 * 2.0 * e_star * a * mu_r**2
+    gamma_roll = 2.0 * rolling_damping * math.sqrt(i_r * k_roll * r_star**2) / r_star**2
+    return k_roll, gamma_roll
+
+
+def reference_contact_radius(gamma: float, e_star: float, r_star: float) -> float:
+    """Contact radius a0 [m] of the scenes' reference contact, at which the coefficients
+    that LAMMPS and our like-for-like models hold constant are matched (the viscoelastic
+    eta_n0, the sds rolling spring): the JKR zero-load radius (9 pi gamma r*^2 / E*)^(1/3)
+    with adhesion (gamma [J/m^2] > 0), else the Hertz radius at an overlap of 1e-3 r*."""
+    if gamma > 0:
+        return (9.0 * math.pi * gamma * r_star**2 / e_star) ** (1.0 / 3.0)
+    return math.sqrt(1e-3) * r_star
+
+
+def sds_at_reference_contact(
+    inter: Interaction, e_star: float, radius: float, density: float, wall: bool, adhesive: bool
+) -> tuple[float, float]:
+    """``(k_roll [N/m], gamma_roll [kg/s])`` equal to EPSD (:func:`sds_like_epsd`) at the
+    reference contact (:func:`reference_contact_radius`, with ``inter.w_jkr`` when the normal
+    model is ``adhesive``) of two spheres of ``radius`` [m] and ``density`` [kg/m^3]
+    (r* = R/2, contact-point inertia 0.7 m R^2) or, with ``wall``, of one on a flat wall
+    (r* = R, 1.4 m R^2). E* [Pa] is the pair's."""
+    r_star = radius if wall else 0.5 * radius
+    a0 = reference_contact_radius(inter.w_jkr if adhesive else 0.0, e_star, r_star)
+    mass = density * 4.0 / 3.0 * math.pi * radius**3
+    i_body = 1.4 * mass * radius**2
+    i_r = i_body if wall else 0.5 * i_body
+    return sds_like_epsd(inter.mu_r, inter.rolling_damping, e_star, a0, r_star, i_r)
 
 
 def effective_modulus(a: Material, b: Material) -> float:
@@ -241,6 +293,8 @@ class MaterialSet:
             row[ids.P_GAMMA] = inter.w_jkr
             row[ids.P_ROLL_DAMP] = inter.rolling_damping
             row[ids.P_ETA_N0] = inter.eta_n0
+            row[ids.P_K_ROLL] = inter.k_roll
+            row[ids.P_GAMMA_ROLL] = inter.gamma_roll
             t[i, j] = row
             t[j, i] = row
         return t

@@ -21,7 +21,9 @@ friction_load         the load L of the sliding and rolling limits: ``net`` (|F_
                       1991, as LAMMPS; the default), ``overlap`` (the Hertz force of the
                       overlap)
 rolling               ``none``, ``cdt`` (eq. 20), ``relative`` (eq. 21), ``epsd``
-                      (elastic-plastic spring-dashpot, Ai et al. 2011 type C)
+                      (elastic-plastic spring-dashpot, Ai et al. 2011 type C),
+                      ``sds`` (LAMMPS's spring-dashpot-slider, constant spring:
+                      for comparisons with LAMMPS)
 twisting              ``none`` (the default), ``marshall`` (torsion spring and
                       friction limit of the contact disc, Marshall 2009),
                       ``marshall-lammps`` (the same with LAMMPS's spring, 1/a
@@ -231,6 +233,17 @@ class ContactModel:
             if row.inactive is not None and all(row.inactive(i) for i in inter):
                 out = replace(out, **{slot: row.fallback})
         return out
+
+    def check(self, interactions: dict) -> None:
+        """Raise :class:`dem.DemInputError` where a sub-model lacks what it needs from the
+        coefficients of a pair, ``interactions`` ``{(a, b): Interaction}`` (the rows'
+        ``requires``), naming the pair."""
+        for slot in SLOTS:
+            needs = self.row(slot).requires
+            for pair, inter in interactions.items() if needs is not None else ():
+                why = needs(inter)
+                if why:
+                    raise DemInputError(f"{slot} {getattr(self, slot)}, pair {pair}: {why}")
 
     def to_dict(self) -> dict[str, str]:
         """The plain-data form of checkpoints and input records; ``ContactModel(**d)``

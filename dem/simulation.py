@@ -263,6 +263,7 @@ class Simulation:
         # reduce over every interaction of the set (not only the pairs present now), so
         # that particles added later never change the compiled model
         self.model = self.requested_model.reduced_to(self.materials.interactions.values())
+        self.model.check(self.materials.interactions)
         self._check_dt()
         r = self.p.r
         rmin = float(r.min()) if r.size else 1.0

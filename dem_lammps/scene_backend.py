@@ -44,9 +44,10 @@ the whole bed at the end.
 - tangential: ``mindlin`` -> ``mindlin NULL x mu_s`` (x = sqrt(2(1-nu)/(2-nu)) with Tsuji, 1
   otherwise); ``none`` -> ``linear_nohistory 0 0``;
 - friction load: ``thornton`` (LAMMPS's JKR load); ``net``, ``overlap`` refused with JKR;
-- rolling: ``epsd`` -> ``sds k gamma mu_r``, k and gamma EPSD's at the reference contact
-  (:func:`sds_coefficients`); ``cdt``, ``relative`` refused (no counterpart; sds is the
-  closest);
+- rolling: ``sds`` -> ``sds k_roll gamma_roll mu_r`` exactly (the scene derives them at the
+  reference contact); ``epsd`` -> the same ``sds``, k and gamma EPSD's at the reference
+  contact (:func:`dem.materials.sds_at_reference_contact`), so equal to ``sds`` there and
+  not elsewhere; ``cdt``, ``relative`` refused (no counterpart; sds is the closest);
 - twisting: ``marshall`` -> ``twisting marshall`` (the same slider (2/3) mu_s a L per
   contact; LAMMPS's stuck-twist spring is 1/a times stiffer, ``docs/lammps.md``);
   ``marshall-lammps`` (ours with LAMMPS's spring) -> ``twisting marshall`` exactly;
@@ -118,7 +119,7 @@ if TYPE_CHECKING:
 ALLOWED = {
     "cohesion": ("none", "jkr-fmin-thornton"),
     "damping": ("tsuji (without cohesion)", "viscoelastic", "none"),
-    "rolling": ("epsd", "none"),
+    "rolling": ("sds", "epsd (as sds matched at the reference contact)", "none"),
     "twisting": ("none", "marshall", "marshall-lammps"),
 }
 
@@ -160,10 +161,11 @@ def refusals(model: ContactModel) -> list[str]:
             f"--damping {model.damping}: no LAMMPS counterpart; allowed: "
             f"{', '.join(ALLOWED['damping'])}"
         )
-    if model.rolling not in ("epsd", "none"):
+    if model.rolling not in ("epsd", "sds", "none"):
         out.append(
-            f"--rolling {model.rolling}: no LAMMPS counterpart; use --rolling epsd, the "
-            "closest (LAMMPS's rolling sds: the same slider mu_r r* L, a spring-dashpot); "
+            f"--rolling {model.rolling}: no LAMMPS counterpart; use --rolling sds (LAMMPS's "
+            "exactly) or epsd (sds matched to it at the reference contact), the closest: "
+            "the same slider mu_r r* L, a spring-dashpot; "
             f"allowed: {', '.join(ALLOWED['rolling'])}"
         )
     if model.tangential not in ("mindlin", "none"):
@@ -191,42 +193,6 @@ def lammps_elastic(a: Material, b: Material) -> tuple[float, float]:
     return 2.0 * (1.0 - nu * nu) * e_star, nu
 
 
-def reference_contact_radius(gamma: float, e_star: float, r_star: float) -> float:
-    """Contact radius a0 [m] of the reference contact: the JKR zero-load radius
-    (9 pi gamma r*^2 / E*)^(1/3) with adhesion (gamma [J/m^2] > 0), else the Hertz radius
-    at an overlap of 1e-3 r* (the reference of the viscoelastic match,
-    :meth:`dem.scenes.SceneConfig.materials`)."""
-    if gamma > 0:
-        return (9.0 * math.pi * gamma * r_star**2 / e_star) ** (1.0 / 3.0)
-    return math.sqrt(1e-3) * r_star
-
-
-def sds_coefficients(
-    inter: Interaction,
-    e_star: float,
-    r_star: float,
-    radius: float,
-    mass: float,
-    wall: bool,
-    adhesive: bool = True,
-) -> tuple[float, float]:
-    """``(k_roll [N/m], gamma_roll [kg/s])`` of LAMMPS ``rolling sds`` equal to our EPSD at
-    the reference contact a0 (:func:`reference_contact_radius`, with the surface energy
-    ``inter.w_jkr`` when the normal model is ``adhesive``, else none) of spheres of
-    ``radius`` [m] and ``mass`` [kg] (as :func:`dem_lammps.twobody.sds_coefficients`):
-    EPSD's torque
-    stiffness 2.25 (2 E* a0) mu_r^2 r*^2 is LAMMPS's k_roll r*^2, its damping
-    2 eta_r sqrt(I_r k_r) is gamma_roll r*^2, with I_r the contact-point inertia 1.4 m R^2 on
-    a wall and half of it for a pair."""
-    gamma = inter.w_jkr if adhesive else 0.0
-    a0 = reference_contact_radius(gamma, e_star, r_star)
-    k_roll = 2.25 * 2.0 * e_star * a0 * inter.mu_r**2
-    i_body = 1.4 * mass * radius**2
-    i_r = i_body if wall else 0.5 * i_body
-    gamma_roll = 2.0 * inter.rolling_damping * math.sqrt(i_r * k_roll * r_star**2) / r_star**2
-    return k_roll, gamma_roll
-
-
 def granular_args(
     model: ContactModel,
     inter: Interaction,
@@ -245,7 +211,7 @@ def granular_args(
     why = refusals(model)
     if why:
         raise LammpsInputError("; ".join(why))
-    from dem.materials import effective_modulus  # noqa: PLC0415
+    from dem.materials import effective_modulus, sds_at_reference_contact  # noqa: PLC0415
 
     e, nu = lammps_elastic(a, b)
     damp = {"tsuji": inter.c_res, "viscoelastic": inter.eta_n0, "none": 0.0}[model.damping]
@@ -261,12 +227,12 @@ def granular_args(
         tang = "linear_nohistory 0 0"
     s = f"{normal} damping {dname} tangential {tang}"
     if model.rolling == "epsd":
-        mass = a.density * 4.0 / 3.0 * math.pi * radius**3
-        r_star = radius if wall else 0.5 * radius
         adhesive = model.row("normal").adhesive
         e_star = effective_modulus(a, b)
-        k, g = sds_coefficients(inter, e_star, r_star, radius, mass, wall, adhesive)
+        k, g = sds_at_reference_contact(inter, e_star, radius, a.density, wall, adhesive)
         s += f" rolling sds {k:.12g} {g:.12g} {inter.mu_r:.12g}"
+    elif model.rolling == "sds":
+        s += f" rolling sds {inter.k_roll:.12g} {inter.gamma_roll:.12g} {inter.mu_r:.12g}"
     if model.twisting in ("marshall", "marshall-lammps"):
         s += " twisting marshall"
     return s

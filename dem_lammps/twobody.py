@@ -155,6 +155,7 @@ class Ours:
             w_jkr=tb.w_jkr,
             eta_n0=tb.eta_n0,
             rolling_damping=tb.rolling_damping,
+            **_our_sds(tb),
         )
         ms = dem.MaterialSet([mat], {("m", "m"): inter})
         v, w = tb.velocities()
@@ -219,7 +220,8 @@ def lammps_model(tb: TwoBody) -> str:
     - tangential ``mindlin`` -> ``mindlin NULL x mu_s``, the damping multiplier
       x = sqrt(2 (1 - nu) / (2 - nu)) with ``tsuji`` (the ratio sqrt(S_t / S_n) of EDEM's
       tangential damping) and 1 with ``viscoelastic``; ``none`` -> ``linear_nohistory 0 0``;
-    - rolling ``epsd`` -> ``sds k_roll gamma_roll mu_r``: k_roll = 2.25 (2 E* a0) mu_r^2 and
+    - rolling ``sds`` -> ``sds`` with the same k_roll, gamma_roll (below); ``epsd`` ->
+      ``sds k_roll gamma_roll mu_r``: k_roll = 2.25 (2 E* a0) mu_r^2 and
       gamma_roll = 2 eta_r sqrt(I_r k_roll), I_r the contact-point inertia of our EPSD
       (1.4 m R^2 on a wall, the harmonic mean 0.7 m R^2 for a pair), at the contact radius a0
       of the sphere resting under gravity (or of the JKR zero load) unless ``tb.k_roll`` /
@@ -260,7 +262,7 @@ def lammps_model(tb: TwoBody) -> str:
     else:
         raise LammpsInputError(f"tangential={tb.tangential!r} has no LAMMPS counterpart here")
     s = f"{normal} damping {dname} tangential {tang}"
-    if tb.rolling == "epsd":
+    if tb.rolling in ("epsd", "sds"):
         k_roll, gamma_roll = sds_coefficients(tb)
         s += f" rolling sds {k_roll:.12g} {gamma_roll:.12g} {tb.mu_r:.12g}"
     elif tb.rolling != "none":
@@ -285,6 +287,15 @@ def resting_contact_radius(tb: TwoBody) -> float:
     if g > 0 and tb.kind == "wall":
         return (3 * tb.mass * g * tb.rstar / (4 * tb.estar)) ** (1 / 3)
     return math.sqrt(1e-3) * tb.rstar
+
+
+def _our_sds(tb: TwoBody) -> dict:
+    """The ``k_roll``, ``gamma_roll`` of our ``sds`` rolling: LAMMPS's (:func:`sds_coefficients`);
+    none for another rolling model."""
+    if tb.rolling != "sds":
+        return {}
+    k_roll, gamma_roll = sds_coefficients(tb)
+    return dict(k_roll=k_roll, gamma_roll=gamma_roll)
 
 
 def sds_coefficients(tb: TwoBody) -> tuple[float, float]:
@@ -601,6 +612,11 @@ def case(name: str) -> TwoBody:
     - ``rolling``: a sphere rolling without slip at 1 cm/s on the floor under gravity,
       Hertz + Tsuji + Mindlin + EPSD (mu_r 0.1) against ``rolling sds``; ``rolling-cdt``: our
       CDT instead (no LAMMPS counterpart);
+    - ``rolling-impact``: a pair at 0.2 m/s relative, Hertz, undamped, spinning oppositely
+      about z at 500 rad/s each (a pure relative rolling of 1000 rad/s, no sliding), EPSD
+      (mu_r 0.1) against ``rolling sds`` matched at the reference contact: the contact
+      grows past it, so EPSD's spring is stiffer there; ``rolling-impact-sds``: our ``sds``,
+      LAMMPS's rolling exactly;
     - ``twisting``: a sphere at rest on the floor spinning at 100 rad/s about the normal,
       the rolling case's model with Marshall twisting on both sides, for
       :func:`twist_deceleration` (the slider's (2/3) mu_s a m g over I);
@@ -644,6 +660,9 @@ def case(name: str) -> TwoBody:
         rest = (3 * tb.mass * g / (4 * tb.estar * math.sqrt(tb.radius))) ** (2 / 3)
         dt = 0.1 * rayleigh_time(tb)
         return replace(tb, gap=-rest, dt=dt, steps=int(round(3e-3 / dt, -2)), every=100)
+    if name in ("rolling-impact", "rolling-impact-sds"):
+        tb = with_dt(replace(base, v=(0.1, 0.0, 0.0), w=(0.0, 0.0, ROLL_SPIN)), 0.2)
+        return replace(tb, mu_r=0.1, rolling="epsd" if name == "rolling-impact" else "sds")
     if name in ("twisting", "twisting-stuck", "twisting-stuck-lammps-spring"):
         tb = replace(base, kind="wall", v=(0.0, 0.0, 0.0), w=(0.0, 0.0, TWIST_SPIN))
         tb = replace(tb, gravity=(0.0, 0.0, -9.81), damping="tsuji", c_res=C_RES)
@@ -681,10 +700,15 @@ CASES = (
     "pull-off",
     "rolling",
     "rolling-cdt",
+    "rolling-impact",
+    "rolling-impact-sds",
     "twisting",
     "twisting-stuck",
     "twisting-stuck-lammps-spring",
 )
+
+#: the rolling-impact cases' spin of each body about z [rad/s] (opposite: pure rolling)
+ROLL_SPIN = 500.0
 
 #: the twisting case's spin about the normal [rad/s]
 TWIST_SPIN = 100.0
@@ -786,6 +810,13 @@ def comparison_rows() -> list[dict]:
             if name != "twisting-stuck":
                 diff = float(np.abs(ours.w[:, 2] - lmp.w[:, 2]).max() / tb.w[2])
                 add(name, "max |w_ours - w_lammps| / w0 over the history", "-", diff, None)
+            continue
+        if name.startswith("rolling-impact"):
+            w0 = tb.w[2]
+            a, b = float(ours.w[-1, 2] / w0), float(lmp.w[-1, 2] / w0)
+            add(name, "spin after / w0", "-", a, b)
+            diff = float(np.abs(ours.w[:, 2] - lmp.w[:, 2]).max() / w0)
+            add(name, "max |w_ours - w_lammps| / w0 over the history", "-", diff, None)
             continue
         if name == "rolling":
             lammps_rolling = lmp

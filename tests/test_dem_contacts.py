@@ -112,14 +112,23 @@ def test_sliding_sphere_ends_rolling_at_five_sevenths():
     assert sim.p.w[0, 1] * R == pytest.approx(5 / 7 * u0, rel=0.01)  # rolling: v = w r
 
 
-@pytest.mark.parametrize("rolling", ["cdt", "relative", "epsd"])
+def _sds_on_floor(mu_r):
+    """sds coefficients equal to EPSD's for a sphere resting on the floor (Hertz contact
+    radius under its weight, contact-point inertia 1.4 m R^2)."""
+    a = (3 * mass() * 9.81 * R / (4 * e_star())) ** (1 / 3)
+    k, g = dem.materials.sds_like_epsd(mu_r, 0.3, e_star(), a, R, 1.4 * mass() * R**2)
+    return dict(k_roll=k, gamma_roll=g)
+
+
+@pytest.mark.parametrize("rolling", ["cdt", "relative", "epsd", "sds"])
 def test_rolling_resistance_decelerates_at_five_sevenths_mu_r_g(rolling):
     """A sphere rolling without slip on a floor under a rolling torque of magnitude
     mu_r m g R decelerates at (5/7) mu_r g: CDT (arm R_i = r - delta/2), the relative model
-    (arm r* = r against a wall) and EPSD once its spring has reached the slider (mu_r r* L);
-    the arms differ from r by < 1e-3 here."""
+    (arm r* = r against a wall) and EPSD and sds once their springs have reached the slider
+    (mu_r r* L); the arms differ from r by < 1e-3 here."""
     mu_r, g, u0 = 0.02, 9.81, 0.02
-    ms = materials(mu_s=0.5, mu_r=mu_r, c_res=0.5)
+    extra = _sds_on_floor(mu_r) if rolling == "sds" else {}
+    ms = materials(mu_s=0.5, mu_r=mu_r, c_res=0.5, **extra)
     sim = sphere_on_floor(
         ms, v=(u0, 0, 0), w=(0, u0 / R, 0), model=dem.ContactModel(cohesion="none", rolling=rolling)
     )

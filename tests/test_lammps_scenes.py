@@ -239,6 +239,34 @@ def test_pair_coefficients_are_those_of_dem_lammps_coefficients():
         assert float(v) == pytest.approx(ref[k], rel=1e-9), k
 
 
+@pytest.mark.parametrize("w_jkr", [0.0, 2.5e-4])
+def test_our_sds_rolling_is_the_deck_that_lammps_runs_for_epsd(w_jkr):
+    """``--rolling sds`` derives its spring and dashpot where the LAMMPS backend maps EPSD:
+    the particle pair's and every wall's ``pair_style granular`` model is the same string
+    under ``rolling sds`` as under ``rolling epsd`` (so a LAMMPS run of either is the same
+    run, and our ``sds`` run differs from it in the engine alone)."""
+    from dem_lammps.scene_backend import granular_args
+
+    decks = {}
+    for rolling in ("epsd", "sds"):
+        c = cup(rolling=rolling, w_jkr=w_jkr).config
+        ms = c.materials()
+        model = c.contact_model().reduced_to(ms.interactions.values())
+        solid = ms.materials[0]
+        decks[rolling] = [
+            granular_args(model, ms.interaction(solid.name, m.name), solid, m, c.psd.median / 2,
+                          wall=m.name != solid.name)
+            for m in ms.materials
+        ]  # fmt: skip
+    assert len(decks["sds"]) == 2 and "rolling sds" in decks["sds"][1]
+    for epsd, sds in zip(decks["epsd"], decks["sds"], strict=True):
+        we, ws = epsd.split(), sds.split()
+        assert we[:-3] == ws[:-3]
+        np.testing.assert_allclose([float(x) for x in ws[-3:]], [float(x) for x in we[-3:]],
+                                   rtol=1e-11)  # fmt: skip
+    assert decks["sds"][0] != decks["sds"][1]  # the wall's reference contact is its own
+
+
 def test_walls_map_to_regions_along_z_only():
     from dem.walls import Cone, Cylinder, Disc, Plane
     from dem_lammps.scene_backend import region_command

@@ -229,3 +229,20 @@ def test_lammps_spring_in_ours_reproduces_lammps_stuck_twist(runs):
     assert tb.twisting == "marshall-lammps"
     assert np.abs(ours.w[:, 2] - lmp.w[:, 2]).max() < 1e-3 * tb.w[2]
     assert lmp.w[:, 2].min() / tb.w[2] > -0.01
+
+
+def test_our_sds_rolling_is_lammps_rolling_in_an_impact(runs):
+    """A pair colliding while rolling on each other (opposite spins, no sliding): our ``sds``
+    against LAMMPS's ``rolling sds`` with the same spring and dashpot gives the same spin
+    history to 1e-3 w0 (measured 2.4e-5) and the same spin after to 1e-9. EPSD, matched to
+    sds at the reference contact, is stiffer over the impact's larger contact: it takes 43 %
+    of the spin where sds takes 2.5 % (the gap in its direction: at least 10 % more)."""
+    tb, ours, lmp = runs("rolling-impact-sds")
+    assert tb.rolling == "sds"
+    w0 = tb.w[2]
+    assert np.abs(ours.w[:, 2] - lmp.w[:, 2]).max() < 1e-3 * w0
+    assert ours.w[-1, 2] == pytest.approx(lmp.w[-1, 2], rel=1e-9)
+    assert 0.5 < lmp.w[-1, 2] / w0 < 0.999  # the rolling spring took some, not all
+    tb_e, ours_e, lmp_e = runs("rolling-impact")
+    assert lmp_e.w[-1, 2] == pytest.approx(lmp.w[-1, 2], rel=1e-12)  # the same LAMMPS deck
+    assert ours_e.w[-1, 2] / w0 < lmp.w[-1, 2] / w0 - 0.1

@@ -10,10 +10,10 @@ from dem.studies import models
 
 
 def test_the_plan_covers_every_point_variant_and_seed_once():
-    """3 points x 9 variants x 3 seeds, less the break-point variant where w = 0; distinct
+    """3 points x 10 variants x 3 seeds, less the break-point variant where w = 0; distinct
     keys; each run has its variant's models and the point's inputs, seed round by round."""
     runs = models.plan("AlSi10Mg", "bulk-density")
-    assert len(runs) == 3 * (3 * len(models.VARIANTS) - 1) and len(models.VARIANTS) == 9
+    assert len(runs) == 3 * (3 * len(models.VARIANTS) - 1) and len(models.VARIANTS) == 10
     assert len({spec.key for *_, spec in runs}) == len(runs)
     assert not [r for r in runs if r[1][1] == 0 and r[0] == "break-delta-c"]
     assert [r[2] for r in runs] == sorted(r[2] for r in runs)

@@ -37,7 +37,9 @@ P_MUR = 4  # rolling friction mu_r [-]
 P_GAMMA = 5  # surface energy gamma = w_jkr [J/m^2]
 P_ROLL_DAMP = 6  # rolling viscous damping ratio eta_r of the EPSD model [-]
 P_ETA_N0 = 7  # viscoelastic damping prefactor eta_n0 [1/(m s)]
-NPARAM = 8  # columns of the table; dem.kernels.contact.pair_params loads them all
+P_K_ROLL = 8  # sds rolling spring k_roll [N/m] (torque stiffness k_roll r*^2)
+P_GAMMA_ROLL = 9  # sds rolling dashpot gamma_roll [kg/s] (torque damping gamma_roll r*^2)
+NPARAM = 10  # columns of the table; dem.kernels.contact.pair_params loads them all
 
 # columns of the wall table walls[k, :] -----------------------------------------------------
 W_KIND = 0

@@ -78,6 +78,9 @@ class SubModel:
         contact still holds (the neighbour list's skin must cover it); None: touching only.
     energy_guard : False where :meth:`dem.Simulation.energy` does not account for the
         model's work (JKR's adhesion), so that the energy-growth guard must stay off.
+    requires : ``f(interaction) -> message | None``: what the model needs from a pair's
+        coefficients that it lacks (e.g. ``sds`` rolling a spring), None when it has it;
+        :meth:`dem.ContactModel.check` raises the message.
     doc : one line for listings.
     id : set by :func:`register`.
     """
@@ -94,6 +97,7 @@ class SubModel:
     adhesive: bool = False
     reach: Callable | None = None
     energy_guard: bool = True
+    requires: Callable[[Any], str | None] | None = None
     doc: str = ""
     id: int = -1
 

@@ -25,7 +25,7 @@ import math
 
 from numba import njit
 
-from .ids import P_ESTAR, P_MUR, P_ROLL_DAMP
+from .ids import P_ESTAR, P_GAMMA_ROLL, P_K_ROLL, P_MUR, P_ROLL_DAMP
 from .registry import SubModel, declare_slot, register
 from .springs import rotate_into_plane, slider
 
@@ -191,5 +191,65 @@ EPSD = register(
         test="tests/test_dem_contacts.py::test_rolling_resistance_decelerates_at_five_sevenths_"
         "mu_r_g[epsd]",
         doc="elastic-plastic spring-dashpot (Ai et al. 2011, type C)",
+    )
+)
+
+
+# --------------------------------------------------------------------------- SDS
+@njit(cache=True, inline="always")
+def sds(nx, ny, nz, wx, wy, wz, hist, k, o, prm, a, rstar, irot, load, dt):
+    """LAMMPS's ``rolling sds``: a spring k_roll r*^2 and a dashpot gamma_roll r*^2, both
+    the same at any contact radius, on the rolling angle (history o:o+3), spring and dashpot
+    together capped at mu_r r* L; on slip the angle is reset so that spring plus dashpot
+    equals the cap (the damping stays on while sliding, where EPSD switches it off)."""
+    dn = wx * nx + wy * ny + wz * nz
+    rwx = wx - dn * nx
+    rwy = wy - dn * ny
+    rwz = wz - dn * nz
+    hx, hy, hz = rotate_into_plane(hist, k, o, nx, ny, nz)
+    hx += rwx * dt
+    hy += rwy * dt
+    hz += rwz * dt
+    r2 = rstar * rstar
+    kr = prm[P_K_ROLL] * r2
+    cr = prm[P_GAMMA_ROLL] * r2
+    mx, my, mz, slides = slider(
+        -kr * hx - cr * rwx, -kr * hy - cr * rwy, -kr * hz - cr * rwz, prm[P_MUR] * rstar * load
+    )
+    if slides and kr > 0.0:
+        hx = -(mx + cr * rwx) / kr
+        hy = -(my + cr * rwy) / kr
+        hz = -(mz + cr * rwz) / kr
+    hist[k, o] = hx
+    hist[k, o + 1] = hy
+    hist[k, o + 2] = hz
+    return mx, my, mz, 0.0
+
+
+def _sds_needs_a_spring(i):
+    """The sds model's spring must be set wherever it acts (a scene derives it from the
+    reference contact, ``--rolling sds``)."""
+    if i.mu_r > 0.0 and i.k_roll <= 0.0:
+        return (
+            f"rolling sds with mu_r = {i.mu_r:g} needs k_roll > 0 [N/m] (and gamma_roll >= 0 "
+            "[kg/s]): set Interaction(k_roll=..., gamma_roll=...), e.g. from "
+            "dem.materials.sds_like_epsd, or run a scene, which derives them"
+        )
+    return None
+
+
+SDS = register(
+    SubModel(
+        "rolling",
+        "sds",
+        sds,
+        history=3,
+        params=("P_MUR", "P_K_ROLL", "P_GAMMA_ROLL"),
+        inactive=_no_rolling_friction,
+        requires=_sds_needs_a_spring,
+        test="tests/test_dem_contacts.py::test_rolling_resistance_decelerates_at_five_sevenths_"
+        "mu_r_g[sds]",
+        doc="LAMMPS's spring-dashpot-slider: constant spring k_roll r*^2 and dashpot "
+        "gamma_roll r*^2, capped at mu_r r* L (for comparisons with LAMMPS)",
     )
 )

@@ -14,7 +14,13 @@ from dataclasses import Field, dataclass, field, fields, replace
 
 from ..errors import DemInputError
 from ..freezing import Freezing
-from ..materials import MaterialSet, effective_modulus, eta_n0_like_tsuji
+from ..materials import (
+    MaterialSet,
+    effective_modulus,
+    eta_n0_like_tsuji,
+    reference_contact_radius,
+    sds_at_reference_contact,
+)
 from ..models import ContactModel
 from ..psd import LogNormalPSD
 from ..timestep import time_step
@@ -336,15 +342,17 @@ class SceneConfig:
         ms = self.powder.materials(self.mu_r, self.w_jkr * self.coarse_graining**2, self.e_scale)
         if self.damping == "viscoelastic":
             ms = self._viscoelastic(ms)
+        if self.rolling == "sds":
+            ms = self._sds(ms)
         return ms
 
     def _viscoelastic(self, ms: MaterialSet) -> MaterialSet:
         """``ms`` with each pair's eta_n0 (:func:`dem.materials.eta_n0_like_tsuji`) matched
         to its restitution at one reference contact, that of :mod:`dem_lammps`: two powder
-        spheres of the median diameter at the JKR zero-load contact radius a_0 = (9 pi gamma
-        r*^2 / E*)^(1/3) (without adhesion, w_jkr = 0 or ``cohesion="none"``, the Hertz radius
-        at an overlap of 1e-3 r*). The
-        wall pair uses the same contact with its own restitution."""
+        spheres of the median diameter at :func:`dem.materials.reference_contact_radius`
+        (the JKR zero-load radius; without adhesion, w_jkr = 0 or ``cohesion="none"``, the
+        Hertz radius at an overlap of 1e-3 r*). The wall pair uses the same contact with its
+        own restitution."""
         solid = ms.materials[ms.index(self.powder.name)]
         r = self.psd.median / 2
         r_star = r / 2
@@ -353,13 +361,26 @@ class SceneConfig:
         adhesive = self.contact_model().row("normal").adhesive
         out = {}
         for pair, inter in ms.interactions.items():
-            gamma = inter.w_jkr if adhesive else 0.0
-            a0 = (
-                (9.0 * math.pi * gamma * r_star**2 / e_star) ** (1.0 / 3.0)
-                if gamma > 0
-                else math.sqrt(1e-3) * r_star
-            )
+            a0 = reference_contact_radius(inter.w_jkr if adhesive else 0.0, e_star, r_star)
             out[pair] = replace(inter, eta_n0=eta_n0_like_tsuji(inter.c_res, e_star, m_star, a0))
+        return MaterialSet(list(ms.materials), out)
+
+    def _sds(self, ms: MaterialSet) -> MaterialSet:
+        """``ms`` with each pair's ``sds`` rolling spring and dashpot equal to EPSD's at the
+        reference contact (:func:`dem.materials.sds_at_reference_contact`) of median
+        spheres: two of them for the powder pair, one on a flat wall for a wall pair, as
+        the LAMMPS backend maps EPSD, so that ``--rolling sds`` is LAMMPS's rolling in our
+        engine."""
+        r = self.psd.median / 2
+        adhesive = self.contact_model().row("normal").adhesive
+        out = {}
+        for (na, nb), inter in ms.interactions.items():
+            a, b = ms.materials[ms.index(na)], ms.materials[ms.index(nb)]
+            wall = (na, nb) != (self.powder.name, self.powder.name)
+            k, g = sds_at_reference_contact(
+                inter, effective_modulus(a, b), r, self.powder.material.density, wall, adhesive
+            )
+            out[(na, nb)] = replace(inter, k_roll=k, gamma_roll=g)
         return MaterialSet(list(ms.materials), out)
 
     def contact_model(self) -> ContactModel:

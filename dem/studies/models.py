@@ -39,6 +39,9 @@ VARIANTS = {
     "twisting": dict(twisting="marshall"),
     "lammps-twisting": dict(backend="lammps", twisting="marshall"),
     "twisting-lammps-spring": dict(twisting="marshall-lammps"),
+    # LAMMPS's rolling and twist springs in our engine: against lammps-twisting, whose deck
+    # is the same, the engines differ in the integrator and the walls alone
+    "sds-lammps-spring": dict(rolling="sds", twisting="marshall-lammps"),
 }
 
 #: variants that change the cohesion model, meaningless without cohesion
