@@ -15,7 +15,7 @@ import math
 import numpy as np
 import numpy.typing as npt
 
-from dem.materials import Interaction, eta_n0_like_tsuji
+from dem.materials import Interaction, eta_n0_like_tsuji, sds_like_epsd
 
 
 def lammps_contact_coeffs(params: dict, radii: npt.ArrayLike) -> dict:
@@ -88,10 +88,7 @@ def lammps_contact_coeffs(params: dict, radii: npt.ArrayLike) -> dict:
     beta = Interaction(c_res=c).damping_factor / (2.0 * math.sqrt(5.0 / 6.0))
     eta_n0 = eta_n0_like_tsuji(c, E_star, m_star, a_ref)
     k_n = 2.0 * E_star * a_ref
-    k_roll = 2.25 * k_n * mu_r**2
-    k_r = k_roll * R_star**2
-    I_r = 0.7 * m * r_med**2
-    gamma_roll = 0.3 * 2.0 * math.sqrt(I_r * k_r) / R_star**2
+    k_roll, gamma_roll = sds_like_epsd(mu_r, 0.3, E_star, a_ref, R_star, 0.7 * m * r_med**2)
     return {
         "E": E,
         "nu": nu,

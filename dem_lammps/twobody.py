@@ -306,13 +306,12 @@ def sds_coefficients(tb: TwoBody) -> tuple[float, float]:
     2 eta_r sqrt(I_r k_r)."""
     if tb.k_roll is not None and tb.gamma_roll is not None:
         return tb.k_roll, tb.gamma_roll
-    a0 = resting_contact_radius(tb)
-    k_roll = 2.25 * 2 * tb.estar * a0 * tb.mu_r**2
-    k_r = k_roll * tb.rstar**2
+    from dem.materials import sds_like_epsd  # noqa: PLC0415
+
     i_body = 0.4 * tb.mass * tb.radius**2 + tb.mass * tb.radius**2
     i_r = i_body if tb.kind == "wall" else 0.5 * i_body
-    gamma_roll = 2 * tb.rolling_damping * math.sqrt(i_r * k_r) / tb.rstar**2
-    return k_roll, gamma_roll
+    a0 = resting_contact_radius(tb)
+    return sds_like_epsd(tb.mu_r, tb.rolling_damping, tb.estar, a0, tb.rstar, i_r)
 
 
 def lammps_commands(tb: TwoBody) -> list[str]:
@@ -764,7 +763,10 @@ def comparison_rows() -> list[dict]:
     rows = []
 
     def add(name, quantity, unit, ours, lammps, theory=None):
-        rel = (ours - lammps) / abs(lammps) if lammps else float("nan")
+        if lammps is None:  # a figure of ours alone (a difference of histories)
+            rel = None
+        else:
+            rel = (ours - lammps) / abs(lammps) if lammps else float("nan")
         rows.append(
             dict(
                 case=name,
