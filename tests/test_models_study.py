@@ -102,6 +102,7 @@ def test_each_fidelity_level_is_its_own_comparison():
         (["--point=-0.1,0"], "must be finite and >= 0"),
         (["--variant", "lammpss"], "--variant 'lammpss' is unknown"),
         (["--seeds", "0"], "--seeds 0: give at least 1"),
+        (["--seed", "-1"], "--seed -1: give a seed >= 0"),
     ],
 )
 def test_bad_study_arguments_are_one_line_errors(tmp_path, capsys, argv, message):
@@ -121,6 +122,10 @@ def test_dry_run_lists_the_runs_and_report_only_reads_the_csv(tmp_path, capsys):
     assert main([*argv, "--dry-run"]) == 0
     text = capsys.readouterr().out
     assert "lammps" in text and "2 distinct runs, 2 pending" in text
+    # --seed picks seeds, in place of 0..--seeds-1 (a seed another process is not running)
+    assert main([*argv, "--seed", "4", "--seed", "2", "--seed", "4", "--dry-run"]) == 0
+    listed = [ln for ln in capsys.readouterr().out.splitlines() if " seed " in ln]
+    assert [ln.split()[-1] for ln in listed] == ["4", "4", "2", "2"]
     rows = [_row("reference", 1000.0, 0), _row("lammps", 1020.0, 0)]
     pd.DataFrame(rows).to_csv(out, index=False)
     assert main([*argv, "--report-only"]) == 0

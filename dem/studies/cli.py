@@ -11,6 +11,8 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
+from ..errors import DemInputError
+
 STABILITY_CSV = "datasets/studies/stability.csv"
 
 
@@ -28,12 +30,33 @@ def add_study_parser(sub):
     return s
 
 
+def seeds_of(args) -> list[int]:
+    """The seeds a study runs: ``--seed`` as given, else 0..``--seeds``-1."""
+    if args.seed:
+        bad = [n for n in args.seed if n < 0]
+        if bad:
+            raise DemInputError(f"--seed {bad[0]}: give a seed >= 0")
+        return list(dict.fromkeys(args.seed))
+    if args.seeds < 1:
+        raise DemInputError(f"--seeds {args.seeds}: give at least 1")
+    return list(range(args.seeds))
+
+
 def add_common_arguments(p, name: str) -> None:
     """The arguments every scene study shares: powder, scene, seeds, base level, fixed
     settings, the CSV (default ``datasets/studies/<name>-...``), report-only, dry run."""
     p.add_argument("--material", default="AlSi10Mg", help="powder (default: %(default)s)")
     p.add_argument("--scene", required=True, choices=["repose", "bulk-density"])
     p.add_argument("--seeds", type=int, default=3, help="seeds 0..N-1 (default: %(default)s)")
+    p.add_argument(
+        "--seed",
+        type=int,
+        action="append",
+        default=None,
+        metavar="N",
+        help="run this seed only (repeat; instead of --seeds): e.g. a seed another process "
+        "is not running",
+    )
     p.add_argument("--base", default="quick", choices=["quick", "half", "full"])
     p.add_argument(
         "--set", action="append", default=None, metavar="NAME=VALUE", help="a fixed setting"

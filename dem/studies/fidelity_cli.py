@@ -13,8 +13,6 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from ..errors import DemInputError
-
 
 def add_fidelity_parser(group):
     from .fidelity import ALIASES, LADDERS
@@ -68,14 +66,14 @@ def _extra(args) -> dict:
 
 
 def _fidelity(args):
+    from .cli import seeds_of
     from .fidelity import make_sweep, parse_ladder, plan, reference_settings, study_path
 
-    if args.seeds < 1:
-        raise DemInputError(f"--seeds {args.seeds}: give at least 1")
+    seeds = seeds_of(args)
     ladders = dict(parse_ladder(t) for t in args.ladder or ())
     knobs = args.knob or list(ladders) or ["dt_fraction", "e_scale"]
     extra = _extra(args)
-    rungs = plan(args.material, args.scene, knobs, range(args.seeds), args.base, extra, ladders)
+    rungs = plan(args.material, args.scene, knobs, seeds, args.base, extra, ladders)
     out = Path(args.out) if args.out else study_path(args.material, args.scene)
     sweep = make_sweep(rungs, out)
     if args.dry_run:

@@ -282,15 +282,15 @@ def _models(args):
     from ..dataset import read_dataset
     from ..scenes import SCENES
     from ..sweep import Sweep
+    from .cli import seeds_of
 
-    if args.seeds < 1:
-        raise DemInputError(f"--seeds {args.seeds}: give at least 1")
+    seeds = seeds_of(args)
     points = [parse_point(t) for t in args.point] if args.point else POINTS
     variants = args.variant or list(VARIANTS)
     for name in variants:
         variant_settings(name)
     extra = _settings(SCENES[args.scene][1], args.set)
-    runs = plan(args.material, args.scene, points, range(args.seeds), variants, args.base, extra)
+    runs = plan(args.material, args.scene, points, seeds, variants, args.base, extra)
     out = Path(args.out) if args.out else study_path(args.material, args.scene)
     sweep = Sweep([spec for *_, spec in runs], out)
     if args.dry_run:
