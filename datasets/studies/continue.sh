@@ -4,7 +4,7 @@
 # the order its runs are worth running.
 # Every command resumes (a rerun skips the rows in its CSV, and a stopped run restarts
 # from its checkpoint on the machine that ran it): rerun this script to continue.
-# From the repository root, one lane per core (c is a third lane, for issue 12):
+# From the repository root, one lane per core (c and d are further lanes, for issue 12):
 #   nohup nice -n 10 bash datasets/studies/continue.sh a > continue-a.log 2>&1 &
 #   nohup nice -n 10 bash datasets/studies/continue.sh b > continue-b.log 2>&1 &
 # What has run is in docs/fidelity.md, datasets/studies/README.md and datasets/README.md.
@@ -101,16 +101,26 @@ c)
     models --scene bulk-density --point 0.07,2e-3 --point 0.15,2.5e-4 --variant reference \
         --variant lammps --variant twisting --variant lammps-twisting \
         --variant twisting-lammps-spring --seeds 6
-    # the heap at half size near the targets: our default, then the like-for-like pair
-    # with the twist resisted by the same spring in both engines, as in the half cup
-    # (each 1-3 h ours, 2-4 h on LAMMPS)
-    models --scene repose --base half --point 0.15,2.5e-4 --variant ours-default \
-        --variant twisting-lammps-spring --variant lammps-twisting --seeds 1
-    models --scene repose --base half --point 0.15,2.5e-4 --variant ours-default \
-        --variant twisting-lammps-spring --variant lammps-twisting
+    # LAMMPS's rolling in our engine (sds-lammps-spring): the half cup's engine gap with
+    # the same deck in both engines (24 Dec 2026: seeds 0-2 run), and the quick heap
+    models --scene bulk-density --base half --point 0.15,2.5e-4 --variant sds-lammps-spring
+    models --scene repose --point 0.15,2.5e-4 --variant sds-lammps-spring
+    # the heap at half size near the targets, the like-for-like pair with the twist on the
+    # same spring in both engines, as in the half cup (ours 75 min at seed 0, 24 Dec 2026;
+    # LAMMPS about 2 h a heap on one rank): a session lasts 3 h and a run's checkpoint does
+    # not survive it, so run LAMMPS's seed 0 in this lane and ours in lane d beside it
+    models --scene repose --base half --point 0.15,2.5e-4 --variant lammps-twisting --seed 0
+    models --scene repose --base half --point 0.15,2.5e-4 --variant lammps-twisting --seed 1
+    models --scene repose --base half --point 0.15,2.5e-4 --variant lammps-twisting --seed 2
+    ;;
+d)
+    # ours beside lane c's LAMMPS half heaps, then our default at half size
+    models --scene repose --base half --point 0.15,2.5e-4 --variant twisting-lammps-spring \
+        --variant sds-lammps-spring
+    models --scene repose --base half --point 0.15,2.5e-4 --variant ours-default
     ;;
 *)
-    echo "usage: continue.sh a|b|c" >&2
+    echo "usage: continue.sh a|b|c|d" >&2
     exit 2
     ;;
 esac
