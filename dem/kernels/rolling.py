@@ -27,7 +27,7 @@ from numba import njit
 
 from .ids import P_ESTAR, P_GAMMA_ROLL, P_K_ROLL, P_MUR, P_ROLL_DAMP
 from .registry import SubModel, declare_slot, register
-from .springs import rotate_into_plane, slider
+from .springs import advance_in_plane, capped_spring_dashpot, slider
 
 
 @njit(cache=True, inline="always")
@@ -150,13 +150,7 @@ def epsd(nx, ny, nz, wx, wy, wz, hist, k, o, prm, a, rstar, irot, load, dt):
     (history o:o+3), slider at mu_r r* L, viscous damping 2 eta_r sqrt(I_r k_r) switched off
     while sliding."""
     dn = wx * nx + wy * ny + wz * nz
-    rwx = wx - dn * nx
-    rwy = wy - dn * ny
-    rwz = wz - dn * nz
-    hx, hy, hz = rotate_into_plane(hist, k, o, nx, ny, nz)
-    hx += rwx * dt
-    hy += rwy * dt
-    hz += rwz * dt
+    rwx, rwy, rwz, hx, hy, hz = advance_in_plane(hist, k, o, nx, ny, nz, wx, wy, wz, dn, dt)
     mur = prm[P_MUR]
     kr = 2.25 * (2.0 * prm[P_ESTAR] * a) * mur * mur * rstar * rstar
     mx = -kr * hx
@@ -203,23 +197,12 @@ def sds(nx, ny, nz, wx, wy, wz, hist, k, o, prm, a, rstar, irot, load, dt):
     together capped at mu_r r* L; on slip the angle is reset so that spring plus dashpot
     equals the cap (the damping stays on while sliding, where EPSD switches it off)."""
     dn = wx * nx + wy * ny + wz * nz
-    rwx = wx - dn * nx
-    rwy = wy - dn * ny
-    rwz = wz - dn * nz
-    hx, hy, hz = rotate_into_plane(hist, k, o, nx, ny, nz)
-    hx += rwx * dt
-    hy += rwy * dt
-    hz += rwz * dt
+    rwx, rwy, rwz, hx, hy, hz = advance_in_plane(hist, k, o, nx, ny, nz, wx, wy, wz, dn, dt)
     r2 = rstar * rstar
-    kr = prm[P_K_ROLL] * r2
-    cr = prm[P_GAMMA_ROLL] * r2
-    mx, my, mz, slides = slider(
-        -kr * hx - cr * rwx, -kr * hy - cr * rwy, -kr * hz - cr * rwz, prm[P_MUR] * rstar * load
-    )
-    if slides and kr > 0.0:
-        hx = -(mx + cr * rwx) / kr
-        hy = -(my + cr * rwy) / kr
-        hz = -(mz + cr * rwz) / kr
+    mx, my, mz, hx, hy, hz = capped_spring_dashpot(
+        rwx, rwy, rwz, hx, hy, hz, prm[P_K_ROLL] * r2, prm[P_GAMMA_ROLL] * r2,
+        prm[P_MUR] * rstar * load,
+    )  # fmt: skip
     hist[k, o] = hx
     hist[k, o + 1] = hy
     hist[k, o + 2] = hz

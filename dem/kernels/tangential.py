@@ -15,7 +15,7 @@ from numba import njit
 
 from .ids import P_GSTAR, P_MUS
 from .registry import SubModel, declare_slot, register
-from .springs import rotate_into_plane, slider
+from .springs import advance_in_plane, capped_spring_dashpot
 
 declare_slot(
     "tangential",
@@ -48,23 +48,11 @@ def mindlin(fx, fy, fz, nx, ny, nz, vx, vy, vz, vn, hist, k, o, prm, a, mstar, e
     (history o:o+3, rotated into the tangent plane each step), damping -eta_t v_t (eq. 17)
     and the Coulomb cap mu_s L (eq. 16): on slip the spring is reset so that spring plus
     damping equals the cap."""
-    tvx = vx - vn * nx
-    tvy = vy - vn * ny
-    tvz = vz - vn * nz
-    sx, sy, sz = rotate_into_plane(hist, k, o, nx, ny, nz)
-    sx += tvx * dt
-    sy += tvy * dt
-    sz += tvz * dt
+    tvx, tvy, tvz, sx, sy, sz = advance_in_plane(hist, k, o, nx, ny, nz, vx, vy, vz, vn, dt)
     st = 8.0 * prm[P_GSTAR] * a
-    ftx = -st * sx - eta_t * tvx
-    fty = -st * sy - eta_t * tvy
-    ftz = -st * sz - eta_t * tvz
-    ftx, fty, ftz, slides = slider(ftx, fty, ftz, prm[P_MUS] * load)
-    if slides:
-        if st > 0.0:
-            sx = -(ftx + eta_t * tvx) / st
-            sy = -(fty + eta_t * tvy) / st
-            sz = -(ftz + eta_t * tvz) / st
+    ftx, fty, ftz, sx, sy, sz = capped_spring_dashpot(
+        tvx, tvy, tvz, sx, sy, sz, st, eta_t, prm[P_MUS] * load
+    )
     hist[k, o] = sx
     hist[k, o + 1] = sy
     hist[k, o + 2] = sz
