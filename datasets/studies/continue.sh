@@ -106,14 +106,14 @@ c)
     models --scene bulk-density --base half --point 0.15,2.5e-4 --variant sds-lammps-spring
     models --scene repose --point 0.15,2.5e-4 --variant sds-lammps-spring
     # the heap at half size near the targets, the like-for-like pair with the twist on the
-    # same spring in both engines, as in the half cup (ours 75 min at seed 0; LAMMPS
-    # 1.6-1.7 h a heap on one rank, seeds 0 and 1 side by side, 24 Dec 2026): a session
-    # lasts 3 h and a run's checkpoint does not survive it, so start seed 2 at a session's
-    # beginning, with lane d beside it
-    models --scene repose --base half --point 0.15,2.5e-4 --variant lammps-twisting --seed 2
+    # same spring in both engines, as in the half cup (24 Dec 2026: LAMMPS seeds 0-2 run,
+    # 1.6-2.2 h a heap on one rank beside other runs)
+    models --scene repose --base half --point 0.15,2.5e-4 --variant lammps-twisting
     ;;
 d)
-    # ours beside lane c's LAMMPS half heaps, then our default at half size
+    # ours beside lane c's LAMMPS half heaps (70-75 min a heap under EPSD, 45-70 min
+    # under sds; a session lasts 3 h and a run's checkpoint does not survive it, so start
+    # one at a session's beginning), then our default at half size
     models --scene repose --base half --point 0.15,2.5e-4 --variant twisting-lammps-spring \
         --variant sds-lammps-spring
     models --scene repose --base half --point 0.15,2.5e-4 --variant ours-default
