@@ -111,9 +111,10 @@ c)
     models --scene repose --base half --point 0.15,2.5e-4 --variant lammps-twisting
     ;;
 d)
-    # ours beside lane c's LAMMPS half heaps (70-75 min a heap under EPSD, 45-70 min
-    # under sds; a session lasts 3 h and a run's checkpoint does not survive it, so start
-    # one at a session's beginning), then our default at half size
+    # ours beside lane c's LAMMPS half heaps (70-95 min a heap under EPSD, 45-85 min
+    # under sds; a session lasts 3 h, so start one at a session's beginning: a killed run
+    # resumes from its checkpoint only where the run folder was kept), then our default
+    # at half size (30-32 min a heap; 24 Dec 2026: seeds 0-2 of all three run)
     models --scene repose --base half --point 0.15,2.5e-4 --variant twisting-lammps-spring \
         --variant sds-lammps-spring
     models --scene repose --base half --point 0.15,2.5e-4 --variant ours-default
