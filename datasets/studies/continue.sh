@@ -118,6 +118,8 @@ d)
     models --scene repose --base half --point 0.15,2.5e-4 --variant twisting-lammps-spring \
         --variant sds-lammps-spring
     models --scene repose --base half --point 0.15,2.5e-4 --variant ours-default
+    # and our default half cup there (about 37 min a cup; 24 Dec 2026: seeds 0-2 run)
+    models --scene bulk-density --base half --point 0.15,2.5e-4 --variant ours-default
     ;;
 *)
     echo "usage: continue.sh a|b|c|d" >&2
